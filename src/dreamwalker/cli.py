@@ -1,0 +1,148 @@
+"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, bench.
+
+Every command takes ``--preset`` (paper, cpu, test). Errors a user can fix are printed as one
+line (``error: ...``) with exit code 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from .errors import DreamwalkerError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+data_app = typer.Typer(no_args_is_help=True, help="Inspect and validate episode files.")
+app.add_typer(data_app, name="data")
+console = Console()
+
+PRESET_HELP = "Config preset: paper, cpu or test."
+
+
+def friendly_errors(command):
+    """Turn user-facing errors into one red line and exit code 2."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except (DreamwalkerError, ValueError, FileNotFoundError, PermissionError) as error:
+            console.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
+            raise typer.Exit(2) from None
+
+    return wrapper
+
+
+@app.command()
+@friendly_errors
+def world(
+    seed: int = typer.Option(0, help="Seed of the procedural house."),
+    glb: Path | None = typer.Option(None, help="Load this .glb/.gltf scene instead of a house."),
+    up_axis: str = typer.Option("y", help="Up axis of --glb: y or z."),
+    out: Path = typer.Option(Path("out/world"), help="Folder for the pictures."),
+    export_glb: bool = typer.Option(False, help="Also write the scene as scene.glb."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+):
+    """Build a house (or load a mesh) and write its top-down map and a panorama."""
+    from .commands.world import run_world
+
+    run_world(seed=seed, glb=glb, up_axis=up_axis, out=out, export=export_glb, preset=preset)
+
+
+@app.command()
+@friendly_errors
+def episodes(
+    out: Path = typer.Argument(..., help="Folder to write the benchmark into."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    seed: int = typer.Option(0, help="Benchmark seed."),
+    workers: int = typer.Option(2, help="Worker processes (one house each at a time)."),
+):
+    """Generate a benchmark (train, val_seen, val_unseen, test) in R2R-CE's file layout."""
+    from .commands.episodes import run_episodes
+
+    run_episodes(out=out, preset=preset, seed=seed, workers=workers)
+
+
+@data_app.command("check")
+@friendly_errors
+def data_check(
+    path: Path = typer.Argument(..., help="An R2R-CE {split}.json.gz or {split}_gt.json.gz."),
+    max_errors: int = typer.Option(20, help="Show at most this many errors."),
+):
+    """Validate an episode or ground-truth file and print its statistics or first errors."""
+    from .data.check import check_file, format_report
+
+    report = check_file(path, max_errors=max_errors)
+    console.print(format_report(report), highlight=False, soft_wrap=True)
+    if report.errors:
+        raise typer.Exit(1)
+
+
+@app.command("eval")
+@friendly_errors
+def evaluate(
+    data: Path = typer.Option(..., help="Benchmark folder (with {split}/{split}.json.gz)."),
+    split: str = typer.Option("val_unseen", help="Split to evaluate."),
+    agent: str = typer.Option("oracle", help="Agent: random, forward or oracle."),
+    out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
+    workers: int = typer.Option(2, help="Worker processes."),
+    resume: bool = typer.Option(True, help="Skip episodes already in the results folder."),
+    max_episodes: int | None = typer.Option(None, help="Evaluate only the first N episodes."),
+    seed: int = typer.Option(0, help="Agent seed."),
+    scene_dir: Path | None = typer.Option(None, help="Folder that mesh scene ids are under."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+):
+    """Run an agent over a split; write per-episode JSON lines and a summary table."""
+    from .commands.evaluate import run_eval
+
+    summary = run_eval(
+        data=data,
+        split=split,
+        agent=agent,
+        out=out or Path("runs") / f"{agent}_{split}",
+        workers=workers,
+        resume=resume,
+        max_episodes=max_episodes,
+        seed=seed,
+        scene_dir=scene_dir,
+        preset=preset,
+    )
+    console.print(summary, highlight=False)
+
+
+@app.command()
+@friendly_errors
+def demo(
+    out: Path = typer.Option(Path("out/demo"), help="Folder for the benchmark, runs, pictures."),
+    episodes: int = typer.Option(6, help="Episodes per agent."),
+    workers: int = typer.Option(2, help="Worker processes."),
+):
+    """From nothing: build a tiny benchmark, run the oracle and random agents, write pictures."""
+    from .commands.demo import run_demo
+
+    run_demo(out=out, num_episodes=episodes, workers=workers)
+
+
+@app.command()
+@friendly_errors
+def bench(
+    quick: bool = typer.Option(False, help="Fewer repetitions (for a smoke run)."),
+    out: Path | None = typer.Option(None, help="Write the results as markdown here."),
+    only: str | None = typer.Option(None, help="Run only benchmarks whose name has this."),
+):
+    """Run the speed and memory benchmarks in benchmarks/."""
+    from .commands.bench import run_bench
+
+    run_bench(quick=quick, out=out, only=only)
+
+
+def main() -> None:  # pragma: no cover - console entry point
+    app(prog_name="dreamwalker")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,83 @@
+"""``dreamwalker bench``: run the benchmarks in ``benchmarks/`` and record what they measured.
+
+Each ``benchmarks/bench_*.py`` has ``run(quick: bool) -> dict[str, float | str]`` whose keys
+carry their units (``render_64px_ms``, ``steps_per_s``). Results print as a table and, with
+``--out``, are written as markdown with the machine they were measured on.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+
+def find_benchmarks() -> Path:
+    """The ``benchmarks/`` folder: beside the source checkout, or under the current folder."""
+    here = Path(__file__).resolve()
+    for candidate in (here.parents[3] / "benchmarks", Path.cwd() / "benchmarks"):
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError("no benchmarks/ folder: run `dreamwalker bench` from a checkout")
+
+
+def machine_description() -> str:
+    """One line naming the CPU, core count, Python and numpy."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (
+        f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"numpy {np.__version__}"
+    )
+
+
+def _load(path: Path):
+    spec = importlib.util.spec_from_file_location(f"dreamwalker_bench_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)  # type: ignore[union-attr]
+    return module
+
+
+def results_markdown(results: dict[str, dict], machine: str) -> str:
+    lines = [f"Machine: {machine}", "", "| benchmark | measure | value |", "|---|---|---|"]
+    for name, values in results.items():
+        for key, value in values.items():
+            shown = f"{value:.4g}" if isinstance(value, float) else str(value)
+            lines.append(f"| {name} | {key} | {shown} |")
+    return "\n".join(lines) + "\n"
+
+
+def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, dict]:
+    console = Console()
+    folder = find_benchmarks()
+    results: dict[str, dict] = {}
+    for path in sorted(folder.glob("bench_*.py")):
+        name = path.stem.removeprefix("bench_")
+        if only and only not in name:
+            continue
+        started = time.perf_counter()
+        console.print(f"[bold]{name}[/] ...")
+        results[name] = _load(path).run(quick=quick)
+        console.print(f"  done in {time.perf_counter() - started:.1f} s")
+    table = Table("benchmark", "measure", "value")
+    for name, values in results.items():
+        for key, value in values.items():
+            table.add_row(name, key, f"{value:.4g}" if isinstance(value, float) else str(value))
+    console.print(table)
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(results_markdown(results, machine_description()))
+        console.print(f"wrote {out}")
+    return results

@@ -1,0 +1,32 @@
+"""``dreamwalker episodes``: generate a benchmark into a folder."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from rich.console import Console
+
+from ..config import preset as get_preset
+from ..config import with_benchmark_seed
+from ..data.generate import house_jobs, write_benchmark
+from ..paths import ensure_output_dir
+from .progress import progress_bar
+
+
+def run_episodes(*, out: Path, preset: str, seed: int, workers: int) -> dict:
+    """Generate the preset's benchmark with ``seed`` into ``out``; returns the manifest."""
+    console = Console()
+    config = with_benchmark_seed(get_preset(preset), seed)
+    folder = ensure_output_dir(out)
+    houses = len(house_jobs(config.benchmark))
+    started = time.perf_counter()
+    with progress_bar("houses", houses) as advance:
+        manifest = write_benchmark(
+            folder, config.benchmark, config.world, workers=workers, on_house=advance
+        )
+    seconds = time.perf_counter() - started
+    counts = ", ".join(f"{split} {n}" for split, n in manifest["episodes"].items())
+    console.print(f"episodes: {counts}; vocabulary {manifest['vocabulary_size']} words")
+    console.print(f"wrote {folder} in {seconds:.0f} s ({seconds / houses:.1f} s per house)")
+    return manifest

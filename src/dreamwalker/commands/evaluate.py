@@ -1,0 +1,75 @@
+"""``dreamwalker eval``: run an agent over a benchmark split."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from functools import partial
+from pathlib import Path
+
+from ..config import Config, from_dict
+from ..config import preset as get_preset
+from ..data.io import read_episodes
+from ..data.schema import Episode
+from ..evaluation.agents import agent_factory
+from ..evaluation.runner import run_evaluation
+from ..evaluation.tables import results_table_markdown
+from ..paths import ensure_output_dir
+from ..world.env import VLNCEEnv
+from ..world.scene import WorldConfig
+
+
+def benchmark_config(data: Path, preset: str) -> Config:
+    """The preset, with the house, navigation and viewpoint settings the benchmark in ``data``
+    was generated with (from its ``benchmark.json``), so procedural scene ids rebuild the same
+    houses. Rendering follows the preset."""
+    config = get_preset(preset)
+    manifest_path = Path(data) / "benchmark.json"
+    if not manifest_path.is_file():
+        return config
+    stored = from_dict(WorldConfig, json.loads(manifest_path.read_text())["world"])
+    world = replace(stored, render=config.world.render)
+    return replace(config, world=world)
+
+
+def split_episodes(data: Path, split: str) -> list[Episode]:
+    """Episodes of a split for scoring: a test split is scored with its held-back goals
+    (``test_goals.json.gz``) when the folder has them."""
+    folder = Path(data) / split
+    scoring = folder / f"{split}_goals.json.gz"
+    path = scoring if scoring.is_file() else folder / f"{split}.json.gz"
+    if not path.is_file():
+        raise FileNotFoundError(f"no episodes for split {split!r}: {path} does not exist")
+    return list(read_episodes(path).episodes)
+
+
+def run_eval(
+    *,
+    data: Path,
+    split: str,
+    agent: str,
+    out: Path,
+    workers: int,
+    resume: bool,
+    max_episodes: int | None,
+    seed: int,
+    scene_dir: Path | None,
+    preset: str,
+) -> str:
+    """Evaluate and return the summary as a markdown table."""
+    config = benchmark_config(data, preset)
+    episodes = split_episodes(data, split)[:max_episodes]
+    folder = ensure_output_dir(out)
+    make_env = partial(VLNCEEnv, config.world, config.env, scene_dir)
+    summary = run_evaluation(
+        episodes,
+        make_env,
+        agent_factory(agent, seed=seed),
+        folder,
+        workers=workers,
+        resume=resume,
+        progress=True,
+        split=split,
+        agent_name=agent,
+    )
+    return results_table_markdown({agent: summary.metrics})

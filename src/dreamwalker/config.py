@@ -1,0 +1,98 @@
+"""Typed configuration and its presets: ``paper``, ``cpu`` (the default) and ``test`` (tiny).
+
+Each part owns its config dataclass next to its code (``HouseConfig`` in ``world/house.py`` and
+so on); a ``Config`` bundles them. Presets differ in sizes, never in rules: the ``paper`` preset
+renders 224-pixel views as the paper does, ``cpu`` 64-pixel views that a laptop CPU handles, and
+``test`` the smallest settings that still exercise every code path.
+"""
+
+from __future__ import annotations
+
+import json
+import typing
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
+
+from .data.generate import BenchmarkConfig
+from .world.env import EnvConfig
+from .world.house import HouseConfig
+from .world.render import RenderConfig
+from .world.scene import WorldConfig
+
+PRESETS = ("paper", "cpu", "test")
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration of a run."""
+
+    preset: str = "cpu"
+    """The preset this config started from."""
+    world: WorldConfig = field(default_factory=WorldConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    benchmark: BenchmarkConfig = field(default_factory=BenchmarkConfig)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), indent=2, sort_keys=True)
+
+
+def _paper() -> Config:
+    world = WorldConfig(render=RenderConfig(view_size_px=224))
+    benchmark = BenchmarkConfig(
+        train_houses=60,
+        val_unseen_houses=11,
+        test_houses=18,
+        paths_per_house={"train": 60, "val_seen": 5, "val_unseen": 55, "test": 60},
+    )
+    return Config("paper", world, EnvConfig(), benchmark)
+
+
+def _cpu() -> Config:
+    return Config("cpu", WorldConfig(render=RenderConfig(view_size_px=64)), EnvConfig())
+
+
+def _test() -> Config:
+    world = WorldConfig(
+        house=HouseConfig(min_rooms=4, max_rooms=6), render=RenderConfig(view_size_px=16)
+    )
+    benchmark = BenchmarkConfig(
+        train_houses=2,
+        val_unseen_houses=1,
+        test_houses=1,
+        paths_per_house={"train": 3, "val_seen": 1, "val_unseen": 3, "test": 2},
+        instructions_per_path=2,
+    )
+    return Config("test", world, EnvConfig(), benchmark)
+
+
+def preset(name: str = "cpu") -> Config:
+    """The named preset; raises ``ValueError`` listing the known ones."""
+    builders = {"paper": _paper, "cpu": _cpu, "test": _test}
+    if name not in builders:
+        raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+    return builders[name]()
+
+
+def with_benchmark_seed(config: Config, seed: int) -> Config:
+    return replace(config, benchmark=replace(config.benchmark, seed=seed))
+
+
+def from_dict(cls, data: dict):
+    """Rebuild a (nested) config dataclass from ``asdict`` output, e.g. read back from JSON.
+
+    Unknown keys are an error naming the key; missing keys keep their defaults; lists become
+    tuples where the field is a tuple.
+    """
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in fields(cls)}
+    unknown = set(data) - names
+    if unknown:
+        raise ValueError(f"{cls.__name__}: unknown field(s) {', '.join(sorted(unknown))}")
+    values = {}
+    for name, value in data.items():
+        kind = hints[name]
+        if is_dataclass(kind) and isinstance(value, dict):
+            value = from_dict(kind, value)
+        elif typing.get_origin(kind) is tuple and isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        values[name] = value
+    return cls(**values)

@@ -1,0 +1,309 @@
+"""Generate an R2R-CE-style benchmark over procedural houses.
+
+Splits follow R2R-CE: ``train`` houses; ``val_seen``, new paths in the train houses; ``val_unseen``
+and ``test``, new houses. Each path is a walk over the house's viewpoint graph with 4-7 viewpoints
+and 5-20 m of geodesic length; its ground truth comes from the shortest-path follower and its
+instructions from the path description. The test split's public file has no goals, reference
+paths or distances; they are kept in ``test/test_goals.json.gz`` for scoring.
+
+Output layout (as ``R2R_VLNCE_v1-3_preprocessed``)::
+
+    out/benchmark.json                      config, house seeds, counts
+    out/{split}/{split}.json.gz             episodes + instruction_vocab
+    out/{split}/{split}_gt.json.gz          ground-truth actions and locations
+    out/test/test_goals.json.gz             test episodes with goals (scoring only)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from ..geometry import heading_to_quaternion
+from ..world.follower import follow_path
+from ..world.scene import Scene, WorldConfig, house_scene_id, load_scene
+from .instructions import InstructionConfig, generate_instruction
+from .io import write_episodes, write_ground_truth
+from .path_description import describe_path
+from .schema import Episode, EpisodeSet, Goal, GroundTruth, Instruction
+from .vocab import build_vocabulary, encode
+
+SPLITS = ("train", "val_seen", "val_unseen", "test")
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """Sizes and rules of a generated benchmark."""
+
+    seed: int = 0
+    """Seeds house choice and every episode draw."""
+    train_houses: int = 16
+    """Houses in train (and val_seen)."""
+    val_unseen_houses: int = 4
+    """Houses only in val_unseen."""
+    test_houses: int = 4
+    """Houses only in test."""
+    paths_per_house: dict[str, int] = field(
+        default_factory=lambda: {"train": 24, "val_seen": 3, "val_unseen": 12, "test": 12}
+    )
+    """Reference paths drawn per house, by split."""
+    instructions_per_path: int = 3
+    """Instructions (episodes) per path, as R2R's three annotators."""
+    min_viewpoints: int = 4
+    max_viewpoints: int = 7
+    min_geodesic_m: float = 5.0
+    max_geodesic_m: float = 20.0
+    cross_room_fraction: float = 0.9
+    """Share of paths whose goal lies in another room than the start."""
+    attempts_per_path: int = 40
+    """Draws tried before a house is declared short of paths."""
+    instruction: InstructionConfig = field(default_factory=InstructionConfig)
+
+
+def house_seeds(config: BenchmarkConfig) -> dict[str, list[int]]:
+    """The house seeds of each split (val_seen reuses train's)."""
+    base = 1 + 10_000 * config.seed
+    train = [base + i for i in range(config.train_houses)]
+    return {
+        "train": train,
+        "val_seen": train,
+        "val_unseen": [base + 3_000 + i for i in range(config.val_unseen_houses)],
+        "test": [base + 6_000 + i for i in range(config.test_houses)],
+    }
+
+
+@dataclass(frozen=True)
+class PathRecord:
+    """One reference path with its ground truth and instructions, before tokenisation."""
+
+    split: str
+    scene_id: str
+    start: tuple[float, float, float]
+    heading_rad: float
+    goal: tuple[float, float, float]
+    reference_path: tuple[tuple[float, float, float], ...]
+    geodesic_m: float
+    truth: GroundTruth
+    instructions: tuple[str, ...]
+
+
+def _graph_predecessors(scene: Scene) -> np.ndarray:
+    """``[N, N]`` predecessors of the length-shortest routes between all viewpoint pairs
+    (-9999 where unreachable), as scipy's ``shortest_path`` gives them."""
+    graph = scene.viewpoint_graph
+    n = len(graph.positions)
+    edges = np.asarray(graph.edges)
+    lengths = np.linalg.norm(graph.positions[edges[:, 0]] - graph.positions[edges[:, 1]], axis=1)
+    matrix = csr_matrix((lengths, (edges[:, 0], edges[:, 1])), shape=(n, n))
+    _, predecessors = shortest_path(matrix, directed=False, return_predecessors=True)
+    return predecessors
+
+
+def _route(predecessors: np.ndarray, start: int, goal: int) -> list[int]:
+    route = [goal]
+    while route[-1] != start:
+        previous = predecessors[start, route[-1]]
+        if previous < 0:
+            return []
+        route.append(int(previous))
+    return route[::-1]
+
+
+def _draw_path(
+    scene: Scene,
+    predecessors: np.ndarray,
+    rng: np.random.Generator,
+    config: BenchmarkConfig,
+    used: set[tuple[int, int]],
+) -> tuple[list[int], float] | None:
+    """Draw a (route, geodesic) satisfying the config, or ``None`` after too many attempts."""
+    graph = scene.viewpoint_graph
+    n = len(graph.positions)
+    navigator = scene.navigator
+    for _ in range(config.attempts_per_path):
+        start, goal = (int(v) for v in rng.choice(n, size=2, replace=False))
+        if (start, goal) in used:
+            continue
+        rooms = graph.room_of
+        want_cross = rng.random() < config.cross_room_fraction
+        if scene.layout is not None and want_cross != (rooms[start] != rooms[goal]):
+            continue
+        route = _route(predecessors, start, goal)
+        if not config.min_viewpoints <= len(route) <= config.max_viewpoints:
+            continue
+        geodesic = navigator.geodesic_distance(graph.positions[start], graph.positions[goal])
+        if config.min_geodesic_m <= geodesic <= config.max_geodesic_m:
+            return route, float(geodesic)
+    return None
+
+
+def _as_vec3(point) -> tuple[float, float, float]:
+    return tuple(round(float(v), 4) for v in point)  # type: ignore[return-value]
+
+
+def house_paths(
+    house_seed: int, counts: dict[str, int], config: BenchmarkConfig, world: WorldConfig
+) -> list[PathRecord]:
+    """Draw the paths of one house for every split in ``counts`` (never the same start-goal
+    pair twice across splits), with ground truth and instructions."""
+    scene = load_scene(house_scene_id(house_seed), world)
+    predecessors = _graph_predecessors(scene)
+    rng = np.random.default_rng([config.seed, house_seed])
+    used: set[tuple[int, int]] = set()
+    records = []
+    for split, count in counts.items():
+        for _ in range(count):
+            record = _make_record(scene, predecessors, rng, config, used, split)
+            if record is not None:
+                records.append(record)
+    return records
+
+
+def _make_record(scene, predecessors, rng, config, used, split) -> PathRecord | None:
+    for _ in range(4):
+        drawn = _draw_path(scene, predecessors, rng, config, used)
+        if drawn is None:
+            return None
+        route, geodesic = drawn
+        points = scene.viewpoint_graph.positions[route]
+        heading = float(rng.uniform(-math.pi, math.pi))
+        walk = follow_path(scene.navigator, points[0], heading, list(points[1:]))
+        if not walk.reached:
+            used.add((route[0], route[-1]))
+            continue
+        used.add((route[0], route[-1]))
+        dense = np.asarray(walk.locations)[:, [0, 2]]
+        description = describe_path(scene.layout, dense, heading)
+        texts = tuple(
+            generate_instruction(description, rng, config.instruction)
+            for _ in range(config.instructions_per_path)
+        )
+        truth = GroundTruth(
+            locations=tuple(_as_vec3(p) for p in walk.locations),
+            actions=tuple(int(a) for a in walk.actions),
+            forward_steps=int(walk.forward_steps),
+        )
+        return PathRecord(
+            split=split,
+            scene_id=scene.scene_id,
+            start=_as_vec3(points[0]),
+            heading_rad=heading,
+            goal=_as_vec3(points[-1]),
+            reference_path=tuple(_as_vec3(p) for p in points),
+            geodesic_m=round(geodesic, 4),
+            truth=truth,
+            instructions=texts,
+        )
+    return None
+
+
+def house_jobs(config: BenchmarkConfig) -> list[tuple[int, dict[str, int]]]:
+    seeds = house_seeds(config)
+    jobs: dict[int, dict[str, int]] = {}
+    for split in SPLITS:
+        for seed in seeds[split]:
+            jobs.setdefault(seed, {})[split] = config.paths_per_house[split]
+    return list(jobs.items())
+
+
+def _run_job(args) -> list[PathRecord]:
+    seed, counts, config, world = args
+    return house_paths(seed, counts, config, world)
+
+
+def generate_records(
+    config: BenchmarkConfig,
+    world: WorldConfig,
+    workers: int = 1,
+    on_house: Callable[[int, int], None] | None = None,
+) -> list[PathRecord]:
+    """All path records of the benchmark, in a deterministic order (house seed, then draw).
+
+    ``on_house(done, total)`` is called after each house (for progress bars).
+    """
+    jobs = [(seed, counts, config, world) for seed, counts in house_jobs(config)]
+    results: list[list[PathRecord]] = []
+    if workers <= 1:
+        for job in jobs:
+            results.append(_run_job(job))
+            if on_house:
+                on_house(len(results), len(jobs))
+    else:
+        context = multiprocessing.get_context("spawn")
+        with context.Pool(workers) as pool:
+            for records in pool.imap(_run_job, jobs):
+                results.append(records)
+                if on_house:
+                    on_house(len(results), len(jobs))
+    return [record for house in results for record in house]
+
+
+def records_to_splits(
+    records: list[PathRecord],
+) -> tuple[dict[str, list[tuple[Episode, GroundTruth]]], object]:
+    """Number and tokenise episodes; the vocabulary is built from train instructions."""
+    vocab = build_vocabulary(
+        [text for r in records if r.split == "train" for text in r.instructions]
+    )
+    splits: dict[str, list[tuple[Episode, GroundTruth]]] = {s: [] for s in SPLITS}
+    episode_id = 0
+    for trajectory_id, record in enumerate(sorted(records, key=lambda r: SPLITS.index(r.split))):
+        for text in record.instructions:
+            episode_id += 1
+            episode = Episode(
+                episode_id=episode_id,
+                trajectory_id=trajectory_id,
+                scene_id=record.scene_id,
+                start_position=record.start,
+                start_rotation=tuple(heading_to_quaternion(record.heading_rad)),
+                instruction=Instruction(text, encode(text, vocab)),
+                goals=(Goal(record.goal, 3.0),),
+                reference_path=record.reference_path,
+                info={"geodesic_distance": record.geodesic_m},
+            )
+            splits[record.split].append((episode, record.truth))
+    return splits, vocab
+
+
+def public_episode(episode: Episode) -> Episode:
+    """The episode as a test split publishes it: no goals, reference path or distances."""
+    return replace(episode, goals=None, reference_path=None, info=None)
+
+
+def write_benchmark(
+    out_dir: str | Path,
+    config: BenchmarkConfig,
+    world: WorldConfig,
+    workers: int = 1,
+    on_house: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Generate and write the whole benchmark; returns the manifest (also ``benchmark.json``)."""
+    out = Path(out_dir)
+    records = generate_records(config, world, workers, on_house)
+    splits, vocab = records_to_splits(records)
+    for split, pairs in splits.items():
+        folder = out / split
+        episodes = tuple(e for e, _ in pairs)
+        truth = {str(e.episode_id): t for e, t in pairs}
+        if split == "test":
+            write_episodes(EpisodeSet(episodes, vocab), folder / "test_goals.json.gz")
+            episodes = tuple(public_episode(e) for e in episodes)
+        write_episodes(EpisodeSet(episodes, vocab), folder / f"{split}.json.gz")
+        write_ground_truth(truth, folder / f"{split}_gt.json.gz")
+    manifest = {
+        "config": asdict(config),
+        "world": asdict(world),
+        "house_seeds": house_seeds(config),
+        "episodes": {split: len(pairs) for split, pairs in splits.items()},
+        "vocabulary_size": vocab.num_vocab,
+    }
+    (out / "benchmark.json").write_text(json.dumps(manifest, indent=2))
+    return manifest

@@ -1,0 +1,56 @@
+"""Agents by name, built in a form worker processes can pickle.
+
+``agent_factory(name, seed, **options)`` returns a top-level callable ``env -> Agent`` that the
+runner sends to its workers. Privileged agents (the oracle) read the environment's scene; all
+others see only observations and the instruction.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+from ..protocols import Agent
+from ..world.env import VLNCEEnv
+from ..world.follower import ShortestPathFollower
+from .baselines import ForwardAgent, OracleAgent, RandomAgent
+
+AGENT_NAMES = ("random", "forward", "oracle")
+
+
+class SceneFollower:
+    """A shortest-path follower for whatever scene the environment is in now.
+
+    The oracle keeps one follower per scene, built on first use of that scene's navigator.
+    """
+
+    def __init__(self, env: VLNCEEnv, goal_radius_m: float = 0.5):
+        self.env = env
+        self.goal_radius_m = goal_radius_m
+        self._followers: dict[str, ShortestPathFollower] = {}
+
+    def next_action(self, position, heading_rad: float, target) -> int:
+        scene = self.env.scene
+        follower = self._followers.get(scene.scene_id)
+        if follower is None:
+            follower = ShortestPathFollower(scene.navigator, goal_radius_m=self.goal_radius_m)
+            self._followers = {scene.scene_id: follower}
+        return int(follower.next_action(position, heading_rad, target))
+
+
+def build_agent(name: str, env: VLNCEEnv, seed: int = 0, forward_steps: int = 40) -> Agent:
+    """Build the named agent for ``env``."""
+    if name == "random":
+        return RandomAgent(seed=seed)
+    if name == "forward":
+        return ForwardAgent(num_forward=forward_steps)
+    if name == "oracle":
+        return OracleAgent(env, SceneFollower(env))
+    raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
+
+
+def agent_factory(name: str, seed: int = 0, **options):
+    """A picklable ``env -> Agent`` for the runner's workers."""
+    if name not in AGENT_NAMES:
+        raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
+    return partial(build_agent, name, seed=seed, **options)
+
