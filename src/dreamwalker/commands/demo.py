@@ -54,7 +54,7 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
             resume=False,
             progress=True,
             split="val_unseen",
-            agent_name=agent,
+            agent=agent,
         )
         rows[agent] = summary.metrics
     table = results_table_markdown(rows)

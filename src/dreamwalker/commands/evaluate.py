@@ -70,6 +70,6 @@ def run_eval(
         resume=resume,
         progress=True,
         split=split,
-        agent_name=agent,
+        agent=agent,
     )
     return results_table_markdown({agent: summary.metrics})

@@ -20,7 +20,7 @@ import json
 import math
 import multiprocessing
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -273,11 +273,6 @@ def records_to_splits(
     return splits, vocab
 
 
-def public_episode(episode: Episode) -> Episode:
-    """The episode as a test split publishes it: no goals, reference path or distances."""
-    return replace(episode, goals=None, reference_path=None, info=None)
-
-
 def write_benchmark(
     out_dir: str | Path,
     config: BenchmarkConfig,
@@ -295,7 +290,7 @@ def write_benchmark(
         truth = {str(e.episode_id): t for e, t in pairs}
         if split == "test":
             write_episodes(EpisodeSet(episodes, vocab), folder / "test_goals.json.gz")
-            episodes = tuple(public_episode(e) for e in episodes)
+            episodes = tuple(e.public() for e in episodes)
         write_episodes(EpisodeSet(episodes, vocab), folder / f"{split}.json.gz")
         write_ground_truth(truth, folder / f"{split}_gt.json.gz")
     manifest = {

@@ -7,7 +7,7 @@ file. Reading, writing and validation live in ``data/io.py``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -62,6 +62,11 @@ class Episode:
     @property
     def geodesic_distance(self) -> float | None:
         return None if self.info is None else self.info.get("geodesic_distance")
+
+    def public(self) -> Episode:
+        """The episode as an agent may see it, and as a test split publishes it: no goals,
+        reference path or distances."""
+        return replace(self, goals=None, reference_path=None, info=None)
 
 
 @dataclass(frozen=True)

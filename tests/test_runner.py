@@ -1,0 +1,396 @@
+"""The evaluation runner on a tiny real world: an open plane with VLN-CE's actions.
+
+``PlaneEnv`` satisfies ``protocols.NavigationEnv``: 0.25 m forward steps, 15 deg turns, the
+500-action cap, Euclidean geodesic distance, observations carrying only pose and instruction.
+Kill tests run the runner in a child Python process and SIGKILL it (or one of its workers).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dreamwalker.actions import FORWARD_STEP_M, MAX_EPISODE_ACTIONS, TURN_ANGLE_RAD, Action
+from dreamwalker.data.schema import Episode, Goal, GroundTruth, Instruction
+from dreamwalker.evaluation.baselines import oracle_agent_factory, random_agent_factory
+from dreamwalker.evaluation.runner import (
+    EvalConfig,
+    EvaluationError,
+    load_results,
+    run_evaluation,
+    run_from_config,
+)
+from dreamwalker.evaluation.tables import Column, results_table_markdown
+from dreamwalker.geometry import (
+    heading_to_forward,
+    heading_to_quaternion,
+    quaternion_to_heading,
+    relative_heading,
+    wrap_angle,
+)
+from dreamwalker.protocols import NavigationEnv, StepResult
+
+TESTS_DIR = Path(__file__).resolve().parent
+
+
+class PlaneEnv:
+    """VLN-CE on an unbounded open floor (y = 0); geodesic distance is Euclidean.
+
+    Args:
+        step_delay_s: sleep per step, seconds, to make episodes last long enough to be killed.
+        pid_dir: if set, the environment writes a file named after its process id there.
+    """
+
+    def __init__(self, step_delay_s: float = 0.0, pid_dir: str | None = None):
+        self.step_delay_s = step_delay_s
+        if pid_dir is not None:
+            Path(pid_dir, f"{os.getpid()}.pid").write_text(str(os.getpid()))
+        self._positions: list[np.ndarray] = [np.zeros(3)]
+        self._heading = 0.0
+        self._actions: list[int] = []
+        self._over = True
+        self._instruction: dict = {}
+
+    def reset(self, episode: Episode) -> dict:
+        self._positions = [np.asarray(episode.start_position, dtype=np.float64)]
+        self._heading = quaternion_to_heading(episode.start_rotation)
+        self._actions = []
+        self._over = False
+        self._instruction = {
+            "text": episode.instruction.instruction_text,
+            "tokens": np.asarray(episode.instruction.instruction_tokens, dtype=np.int64),
+        }
+        return self._observations()
+
+    def step(self, action: int) -> StepResult:
+        if self._over:
+            raise RuntimeError("episode over")
+        action = Action(int(action))
+        position = self._positions[-1]
+        if action == Action.MOVE_FORWARD:
+            position = position + FORWARD_STEP_M * heading_to_forward(self._heading)
+        elif action == Action.TURN_LEFT:
+            self._heading = wrap_angle(self._heading + TURN_ANGLE_RAD)
+        elif action == Action.TURN_RIGHT:
+            self._heading = wrap_angle(self._heading - TURN_ANGLE_RAD)
+        self._positions.append(position)
+        self._actions.append(int(action))
+        self._over = action == Action.STOP or len(self._actions) >= MAX_EPISODE_ACTIONS
+        if self.step_delay_s:
+            time.sleep(self.step_delay_s)
+        return StepResult(self._observations(), self._over, {})
+
+    @property
+    def episode_over(self) -> bool:
+        return self._over
+
+    @property
+    def position(self) -> np.ndarray:
+        return self._positions[-1].copy()
+
+    @property
+    def heading(self) -> float:
+        return float(self._heading)
+
+    def trajectory(self) -> np.ndarray:
+        return np.stack(self._positions)
+
+    def geodesic_distance(self, a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.linalg.norm(np.asarray(a, np.float64) - np.asarray(b, np.float64)))
+
+    def _observations(self) -> dict:
+        pose = {"position": self.position, "heading": self.heading}
+        return {"pose": pose, "instruction": self._instruction}
+
+
+class PlaneFollower:
+    """Greedy follower on the open plane: turn toward the target, walk, STOP inside the radius."""
+
+    def __init__(self, goal_radius_m: float = 0.5):
+        self.goal_radius_m = goal_radius_m
+
+    def next_action(self, position: np.ndarray, heading_rad: float, target: np.ndarray) -> int:
+        here = np.array([position[0], position[2]])
+        there = np.array([target[0], target[2]])
+        if np.linalg.norm(there - here) < self.goal_radius_m:
+            return int(Action.STOP)
+        error = wrap_angle(relative_heading(here, there) - heading_rad)
+        if abs(error) <= TURN_ANGLE_RAD / 2 + 1e-9:
+            return int(Action.MOVE_FORWARD)
+        return int(Action.TURN_LEFT if error > 0 else Action.TURN_RIGHT)
+
+
+def make_plane_follower(env: NavigationEnv) -> PlaneFollower:
+    return PlaneFollower()
+
+
+def plane_episodes(count: int, seed: int = 0) -> list[Episode]:
+    """Episodes with a start in [-5, 5]^2, a random heading and a goal 4..10 m away; the
+    reference path is the straight line, one point per 0.25 m."""
+    rng = np.random.default_rng(seed)
+    episodes = []
+    for index in range(count):
+        start = np.array([rng.uniform(-5, 5), 0.0, rng.uniform(-5, 5)])
+        angle, distance = rng.uniform(-math.pi, math.pi), rng.uniform(4.0, 10.0)
+        goal = start + distance * heading_to_forward(angle)
+        points = int(distance / FORWARD_STEP_M) + 1
+        line = [tuple(start + t * (goal - start)) for t in np.linspace(0.0, 1.0, points)]
+        episodes.append(
+            Episode(
+                episode_id=100 + index,
+                trajectory_id=index,
+                scene_id="plane/0",
+                start_position=tuple(start),
+                start_rotation=tuple(heading_to_quaternion(rng.uniform(-math.pi, math.pi))),
+                instruction=Instruction("walk to the goal", (5, 6, 7) + (0,) * 197),
+                goals=(Goal(tuple(goal)),),
+                reference_path=tuple(line),
+                info={"geodesic_distance": float(distance)},
+            )
+        )
+    return episodes
+
+
+EPISODES = plane_episodes(12)
+RANDOM = random_agent_factory(seed=3, max_actions=200)
+ORACLE = oracle_agent_factory(make_plane_follower)
+
+
+def without_seconds(records: list[dict]) -> dict:
+    """Records keyed by episode id, with the (timing-dependent) seconds removed."""
+    keyed = {}
+    for record in records:
+        assert record["episode_id"] not in keyed, "an episode appears twice"
+        keyed[record["episode_id"]] = {k: v for k, v in record.items() if k != "seconds"}
+    return keyed
+
+
+def subprocess_main(argv: list[str]) -> None:
+    """Entry point of the child process in the kill tests."""
+    output_dir, workers, delay, pid_dir = argv[0], int(argv[1]), float(argv[2]), argv[3]
+    make_env = functools.partial(PlaneEnv, step_delay_s=delay, pid_dir=pid_dir or None)
+    run_evaluation(EPISODES, make_env, RANDOM, output_dir, workers=workers, progress=False)
+
+
+def start_child(
+    output_dir: Path, workers: int, delay: float, pid_dir: str = ""
+) -> subprocess.Popen:
+    code = (
+        f"import sys; sys.path.insert(0, {str(TESTS_DIR)!r}); "
+        "import test_runner; test_runner.subprocess_main(sys.argv[1:])"
+    )
+    return subprocess.Popen(
+        [sys.executable, "-c", code, str(output_dir), str(workers), str(delay), pid_dir],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+
+
+def count_lines(path: Path) -> int:
+    return path.read_bytes().count(b"\n") if path.exists() else 0
+
+
+def wait_for(predicate, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise TimeoutError("condition not reached")
+        time.sleep(0.01)
+
+
+def kill_group(process: subprocess.Popen) -> None:
+    """SIGKILL the child and every process in its session (its workers)."""
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    process.wait(timeout=30)
+
+
+@pytest.fixture(scope="module")
+def serial_random(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("serial_random")
+    run_evaluation(EPISODES, PlaneEnv, RANDOM, out, progress=False, agent="random")
+    return without_seconds(load_results(out))
+
+
+def test_plane_env_satisfies_protocol():
+    assert isinstance(PlaneEnv(), NavigationEnv)
+
+
+def test_serial_run_writes_every_file(tmp_path, serial_random):
+    summary = run_evaluation(
+        EPISODES, PlaneEnv, RANDOM, tmp_path, progress=True, split="plane", agent="random"
+    )
+    assert summary.count == len(EPISODES) and summary.run == len(EPISODES)
+    assert without_seconds(load_results(tmp_path)) == serial_random
+    stored = json.loads((tmp_path / "summary.json").read_text())
+    assert stored["split"] == "plane" and stored["agent"] == "random"
+    assert stored["count"] == len(EPISODES)
+    assert stored["metrics"]["sr"] == pytest.approx(summary.metrics["sr"])
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert config["workers"] == 1 and config["resume"] is True
+    record = load_results(tmp_path)[0]
+    assert set(record) >= {"episode_id", "scene_id", "metrics", "trajectory", "actions", "seconds"}
+    assert len(record["trajectory"]) == len(record["actions"]) + 1
+    assert record["metrics"]["steps"] == len(record["actions"])
+    assert all(round(v, 3) == v for point in record["trajectory"] for v in point)
+
+
+def test_two_workers_match_serial(tmp_path, serial_random):
+    run_evaluation(EPISODES, PlaneEnv, RANDOM, tmp_path, workers=2, progress=False)
+    assert without_seconds(load_results(tmp_path)) == serial_random
+
+
+def test_summary_markdown_columns_in_paper_order(tmp_path):
+    run_evaluation(EPISODES[:3], PlaneEnv, ORACLE, tmp_path, progress=False, agent="oracle")
+    text = (tmp_path / "summary.md").read_text()
+    header = next(line for line in text.splitlines() if line.startswith("| Agent"))
+    cells = [c.strip().rstrip("↑↓") for c in header.strip("|").split("|")]
+    assert cells == ["Agent", "NE", "TL", "SR", "OR", "SPL", "nDTW", "SDTW", "Steps"]
+    row = next(line for line in text.splitlines() if line.startswith("| oracle"))
+    values = [c.strip() for c in row.strip("|").split("|")]
+    assert values[3] == "100.0" and values[4] == "100.0"  # SR and OR in percent
+
+
+def test_oracle_succeeds_everywhere_and_random_does_not(tmp_path, serial_random):
+    summary = run_evaluation(EPISODES, PlaneEnv, ORACLE, tmp_path, progress=False)
+    assert summary.metrics["sr"] == 1.0 and summary.metrics["osr"] == 1.0
+    assert summary.metrics["ne"] < 0.5
+    assert 0.8 < summary.metrics["spl"] <= 1.0
+    assert summary.metrics["ndtw"] > 0.8
+    random_sr = np.mean([r["metrics"]["sr"] for r in serial_random.values()])
+    assert random_sr < 0.5
+
+
+def test_truncated_last_line_is_dropped_and_redone(tmp_path, serial_random):
+    run_evaluation(EPISODES, PlaneEnv, RANDOM, tmp_path, progress=False)
+    path = tmp_path / "episodes.jsonl"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:-2]) + lines[-1][: len(lines[-1]) // 2])
+    assert len(load_results(tmp_path)) == len(EPISODES) - 2
+    summary = run_evaluation(EPISODES, PlaneEnv, RANDOM, tmp_path, progress=False)
+    assert summary.run == 2 and summary.resumed == len(EPISODES) - 2
+    assert count_lines(path) == len(EPISODES)
+    assert without_seconds(load_results(tmp_path)) == serial_random
+
+
+def test_resume_false_starts_afresh_and_resume_true_skips(tmp_path):
+    run_evaluation(EPISODES[:4], PlaneEnv, RANDOM, tmp_path, progress=False)
+    again = run_evaluation(EPISODES[:4], PlaneEnv, RANDOM, tmp_path, progress=False)
+    assert again.run == 0 and again.resumed == 4 and again.count == 4
+    fresh = run_evaluation(EPISODES[:2], PlaneEnv, RANDOM, tmp_path, resume=False, progress=False)
+    assert fresh.run == 2 and len(load_results(tmp_path)) == 2
+
+
+def test_max_episodes_and_config_entry_point(tmp_path):
+    config = EvalConfig(split="plane", agent="random", output_dir=str(tmp_path), max_episodes=3)
+    summary = run_from_config(config, EPISODES, PlaneEnv, RANDOM, progress=False)
+    assert summary.count == 3
+    assert [r["episode_id"] for r in load_results(tmp_path)] == [100, 101, 102]
+
+
+def test_resuming_a_folder_of_another_agent_is_refused(tmp_path):
+    run_evaluation(EPISODES[:2], PlaneEnv, RANDOM, tmp_path, progress=False, agent="random")
+    with pytest.raises(EvaluationError, match="agent"):
+        run_evaluation(EPISODES[:2], PlaneEnv, ORACLE, tmp_path, progress=False, agent="oracle")
+
+
+def process_ended(pid: int) -> bool:
+    """Whether ``pid`` has exited (a zombie waiting to be reaped counts as ended)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+    return "State:\tZ" in status
+
+
+def test_killed_run_resumes_without_loss_or_repeat(tmp_path, serial_random):
+    pid_dir = tmp_path / "pids"
+    pid_dir.mkdir()
+    out = tmp_path / "out"
+    child = start_child(out, workers=2, delay=0.002, pid_dir=str(pid_dir))
+    path = out / "episodes.jsonl"
+    try:
+        wait_for(lambda: count_lines(path) >= 3 or child.poll() is not None)
+        os.kill(child.pid, signal.SIGKILL)  # the parent, the only writer, dies
+        child.wait(timeout=30)
+        workers = [int(f.stem) for f in pid_dir.iterdir()]
+        if sys.platform.startswith("linux"):  # orphaned workers stop by themselves
+            wait_for(lambda: all(process_ended(pid) for pid in workers), timeout_s=20)
+    finally:
+        kill_group(child)
+    assert 3 <= count_lines(path) < len(EPISODES), "the kill came too late to test anything"
+    summary = run_evaluation(EPISODES, PlaneEnv, RANDOM, out, workers=2, progress=False)
+    assert summary.resumed + summary.run == len(EPISODES)
+    assert without_seconds(load_results(out)) == serial_random
+
+
+def test_killed_worker_fails_the_run_and_resume_completes_it(tmp_path, serial_random):
+    pid_dir = tmp_path / "pids"
+    pid_dir.mkdir()
+    out = tmp_path / "out"
+    child = start_child(out, workers=2, delay=0.002, pid_dir=str(pid_dir))
+    path = out / "episodes.jsonl"
+    try:
+        wait_for(lambda: count_lines(path) >= 2 and len(list(pid_dir.iterdir())) == 2)
+        os.kill(int(sorted(pid_dir.iterdir())[0].stem), signal.SIGKILL)
+        child.wait(timeout=30)
+        error = child.stderr.read().decode()
+    finally:
+        kill_group(child)
+    assert child.returncode != 0 and "died" in error
+    assert count_lines(path) < len(EPISODES)
+    run_evaluation(EPISODES, PlaneEnv, RANDOM, out, workers=2, progress=False)
+    assert without_seconds(load_results(out)) == serial_random
+
+
+def test_ground_truth_locations_are_the_ndtw_reference(tmp_path):
+    episode = EPISODES[0]
+    far = tuple((x + 50.0, y, z) for x, y, z in episode.reference_path)
+    truth = {str(episode.episode_id): GroundTruth(locations=far, actions=(1, 0), forward_steps=1)}
+    plain = run_evaluation([episode], PlaneEnv, ORACLE, tmp_path / "a", progress=False)
+    with_gt = run_evaluation(
+        [episode], PlaneEnv, ORACLE, tmp_path / "b", progress=False, ground_truth=truth
+    )
+    assert plain.metrics["ndtw"] > 0.8 and with_gt.metrics["ndtw"] < 0.01
+    assert plain.metrics["sr"] == with_gt.metrics["sr"] == 1.0
+
+
+def test_episodes_without_goals_are_run_but_not_scored(tmp_path):
+    goalless = [dataclasses.replace(e, goals=None, reference_path=None) for e in EPISODES[:3]]
+    summary = run_evaluation(goalless, PlaneEnv, RANDOM, tmp_path, progress=False)
+    records = load_results(tmp_path)
+    assert len(records) == 3 and all(r["metrics"] is None for r in records)
+    assert summary.count == 0 and math.isnan(summary.metrics["sr"])
+
+
+def test_multi_agent_table_keeps_row_order_and_marks_missing_values():
+    rows = {
+        "oracle": {"ne": 0.31, "tl": 7.0, "sr": 1.0, "osr": 1.0, "spl": 0.955},
+        "random": {"ne": 6.2, "tl": 12.5, "sr": 0.125, "osr": 0.25, "spl": 0.1, "ndtw": math.nan},
+    }
+    lines = results_table_markdown(rows).splitlines()
+    assert lines[2].split("|")[1:7] == [
+        " oracle ",
+        " 0.31 ",
+        " 7.00 ",
+        " 100.0 ",
+        " 100.0 ",
+        " 95.5 ",
+    ]
+    assert lines[3].startswith("| random | 6.20 | 12.50 | 12.5 | 25.0 | 10.0 | – |")
+    custom = results_table_markdown(rows, columns=[Column("sr", "SR", percent=True, digits=0)])
+    assert custom.splitlines()[2] == "| oracle | 100 |"
