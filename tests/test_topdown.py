@@ -1,0 +1,151 @@
+"""Top-down maps: room colours, walls, doors, furniture, navigable overlay, paths, no-layout scenes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from dreamwalker.world.grid import NavGrid
+from dreamwalker.world.layout import Box, Door, Furniture, HouseLayout, Room, Window
+from dreamwalker.world.semantics import (
+    ROOM_TYPE_BY_NAME,
+    SEMANTIC_CLASSES,
+    FloorKind,
+    Material,
+    class_id,
+)
+from dreamwalker.world.topdown import (
+    EXTRA_PATH_COLORS,
+    GOAL_COLOR,
+    NAV_ALPHA,
+    NAV_COLOR,
+    PATH_COLOR,
+    START_COLOR,
+    WALL_COLOR,
+    map_frame,
+    save_png,
+    topdown_map,
+)
+
+PPM = 40
+
+
+def _room(index: int, name: str, x0: float, x1: float) -> Room:
+    rt = ROOM_TYPE_BY_NAME[name]
+    return Room(index, rt.id, x0, 0.0, x1, 3.0, (220, 220, 220), rt.floor)
+
+
+@pytest.fixture(scope="module")
+def layout() -> HouseLayout:
+    sofa = class_id("sofa")
+    sofa_box = Box((0.5, 0.0, 2.2), (2.0, 0.8, 2.8), (200, 40, 40), Material.STRIPES)
+    return HouseLayout(
+        seed=0,
+        rooms=(_room(0, "living room", 0.0, 4.0), _room(1, "kitchen", 4.0, 7.0)),
+        doors=(Door((4.0, 1.0), "z", 0.9, 2.1, (0, 1)),),
+        windows=(Window((5.5, 0.0), "x", 1.0, 0.9, 2.0, 1),),
+        furniture=(Furniture(sofa, 0, (0.5, 2.2, 2.0, 2.8), 0.8, (sofa_box,)),),
+        wall_height_m=2.6,
+        wall_thickness_m=0.1,
+    )
+
+
+@pytest.fixture(scope="module")
+def grid() -> NavGrid:
+    cell = 0.05
+    xs = np.arange(0, 7, cell) + cell / 2
+    zs = np.arange(0, 3, cell) + cell / 2
+    x, z = np.meshgrid(xs, zs)
+    nav = (z > 0.15) & (z < 2.85) & (x > 0.15) & (x < 6.85) & (np.abs(x - 4.0) > 0.15)
+    nav |= (np.abs(z - 1.0) < 0.3) & (x > 3.0) & (x < 5.0)  # through the door
+    nav &= ~((x > 0.4) & (x < 2.1) & (z > 2.1))  # the sofa
+    return NavGrid(nav, (0.0, 0.0), cell, 0.0)
+
+
+def pixel(image: np.ndarray, frame, x: float, z: float) -> np.ndarray:
+    col, row = np.floor(frame.to_px(np.array([x, z]))).astype(int)
+    return image[row, col].astype(int)
+
+
+def test_rooms_have_their_colours_at_their_centres(layout):
+    image = topdown_map(layout, None, None, px_per_m=PPM)
+    frame = map_frame(layout, None, None, PPM)
+    assert image.shape == (frame.height, frame.width, 3) == (4 * PPM, 8 * PPM, 3)
+    for room in layout.rooms:
+        assert pixel(image, frame, *room.center_xz).tolist() == list(room.room_type.color)
+
+
+def test_walls_doors_and_furniture(layout):
+    image = topdown_map(layout, None, None, px_per_m=PPM)
+    frame = map_frame(layout, None, None, PPM)
+    assert pixel(image, frame, 4.0, 2.5).tolist() == list(WALL_COLOR)  # the shared wall
+    assert pixel(image, frame, 0.0, 1.5).tolist() == list(WALL_COLOR)  # an outer wall
+    assert pixel(image, frame, 4.0, 1.0).tolist() != list(WALL_COLOR)  # the door: a gap
+    assert pixel(image, frame, 1.25, 2.5).tolist() == list(SEMANTIC_CLASSES[class_id("sofa")].color)
+    assert pixel(image, frame, 5.5, 0.0).tolist() != list(WALL_COLOR)  # the window
+
+
+def test_navigable_overlay_is_translucent(layout, grid):
+    plain = topdown_map(layout, None, None, px_per_m=PPM)
+    image = topdown_map(layout, grid, None, px_per_m=PPM)
+    frame = map_frame(layout, grid, None, PPM)
+    on = pixel(image, frame, 2.0, 1.5)  # navigable floor of the living room
+    base = np.array(ROOM_TYPE_BY_NAME["living room"].color)
+    expected = np.round(base * (1 - NAV_ALPHA) + np.array(NAV_COLOR) * NAV_ALPHA)
+    assert np.abs(on - expected).max() <= 1
+    off = pixel(image, frame, 2.0, 0.1)  # too near the wall to stand
+    assert off.tolist() == pixel(plain, frame, 2.0, 0.1).tolist()
+
+
+def test_paths_and_markers_are_drawn(layout, grid):
+    path = np.array([[1.0, 1.0], [3.0, 1.0], [5.0, 1.0], [6.0, 2.0]])
+    other = np.array([[1.0, 2.0], [3.0, 2.0]])
+    image = topdown_map(
+        layout, grid, None, path_xz=path, extra_paths={"agent": other}, px_per_m=PPM
+    )
+    frame = map_frame(layout, grid, None, PPM)
+    assert pixel(image, frame, 2.0, 1.0).tolist() == list(PATH_COLOR)
+    assert pixel(image, frame, 4.5, 1.0).tolist() == list(PATH_COLOR)
+    assert pixel(image, frame, 2.5, 2.0).tolist() == list(EXTRA_PATH_COLORS[0])
+    assert pixel(image, frame, 1.0, 1.0).tolist() == list(START_COLOR)
+    assert pixel(image, frame, 6.0, 2.0).tolist() == list(GOAL_COLOR)
+    assert image.shape[0] > frame.height and image.shape[1] == frame.width
+    legend = image[frame.height :].reshape(-1, 3)  # a band below the map
+    assert (legend == EXTRA_PATH_COLORS[0]).all(axis=1).any()
+    assert (legend == PATH_COLOR).all(axis=1).any()
+
+
+def test_without_layout_projects_the_mesh(grid):
+    import trimesh
+
+    from dreamwalker.world.mesh import SceneMesh
+
+    box = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    box.apply_translation((2.0, 0.5, 1.5))
+    n = len(box.faces)
+    mesh = SceneMesh(
+        vertices=np.asarray(box.vertices),
+        faces=np.asarray(box.faces, dtype=np.int32),
+        face_semantic=np.full(n, class_id("bed"), np.int16),
+        face_color=np.tile(np.array([1, 2, 3], np.uint8), (n, 1)),
+        face_material=np.zeros(n, np.uint8),
+    )
+    image = topdown_map(None, None, mesh, px_per_m=PPM)
+    frame = map_frame(None, None, mesh, PPM)
+    assert image.shape[:2] == (2 * PPM, 2 * PPM)
+    assert pixel(image, frame, 2.0, 1.5).tolist() == list(SEMANTIC_CLASSES[class_id("bed")].color)
+    assert pixel(image, frame, 1.6, 1.1).tolist() == list(SEMANTIC_CLASSES[class_id("bed")].color)
+    assert pixel(image, frame, 1.4, 1.5).tolist() != list(SEMANTIC_CLASSES[class_id("bed")].color)
+    with_grid = topdown_map(None, grid, mesh, px_per_m=PPM)
+    assert with_grid.shape[0] > 0 and with_grid.dtype == np.uint8
+    with pytest.raises(ValueError):
+        topdown_map(None, None, None)
+
+
+def test_save_png(tmp_path, layout):
+    path = save_png(
+        topdown_map(layout, None, None, points={"here": (1.0, 1.0)}), tmp_path / "m.png"
+    )
+    assert Image.open(path).size == (8 * PPM, 4 * PPM)
+    assert FloorKind.WOOD is not None
