@@ -1,0 +1,323 @@
+"""Tests of the path description and the instruction generator (data/path_description.py,
+data/instructions.py) on a small hand-made house."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from dreamwalker.data.instructions import (
+    InstructionConfig,
+    generate_instruction,
+    landmark_names,
+    room_names,
+)
+from dreamwalker.data.path_description import (
+    AHEAD,
+    AROUND,
+    FOOT_OF,
+    IN_FRONT_OF,
+    LEFT,
+    RIGHT,
+    STRAIGHT,
+    PathDescription,
+    StopEvent,
+    TurnEvent,
+    WalkEvent,
+    describe_path,
+    describe_path_without_layout,
+)
+from dreamwalker.world.layout import Door, Furniture, HouseLayout, Room
+from dreamwalker.world.semantics import ROOM_TYPE_BY_NAME, SEMANTIC_CLASSES, FloorKind, class_id
+
+# Facing +x in the Habitat frame (forward = (-sin h, -cos h) in x, z).
+FACING_PLUS_X = -math.pi / 2
+
+
+def _room(index: int, type_name: str, x0: float, z0: float, x1: float, z1: float) -> Room:
+    return Room(
+        index, ROOM_TYPE_BY_NAME[type_name].id, x0, z0, x1, z1, (200, 200, 200), FloorKind.WOOD
+    )
+
+
+def _furniture(name: str, room: int, footprint: tuple[float, float, float, float]) -> Furniture:
+    return Furniture(class_id(name), room, footprint, 0.8, ())
+
+
+@pytest.fixture(scope="module")
+def layout() -> HouseLayout:
+    """Bedroom (west) -> hallway (running along +x) -> kitchen (north of the hallway's east end),
+    with a bathroom door on the hallway's north wall before the kitchen door."""
+    rooms = (
+        _room(0, "bedroom", 0.0, 0.0, 4.0, 4.0),
+        _room(1, "hallway", 4.0, 1.5, 11.0, 3.5),
+        _room(2, "kitchen", 7.0, -2.5, 11.0, 1.5),
+        _room(3, "bathroom", 4.5, -1.0, 7.0, 1.5),
+    )
+    doors = (
+        Door((4.0, 2.5), "z", 0.9, 2.0, (0, 1)),
+        Door((9.0, 1.5), "x", 0.9, 2.0, (1, 2)),
+        Door((5.5, 1.5), "x", 0.9, 2.0, (1, 3)),
+    )
+    furniture = (
+        _furniture("bed", 0, (0.2, 1.0, 2.2, 3.0)),
+        _furniture("nightstand", 0, (0.2, 0.3, 0.6, 0.8)),
+        _furniture("plant", 1, (6.0, 3.0, 6.4, 3.4)),
+        _furniture("fridge", 2, (8.5, -2.5, 9.5, -1.8)),
+        _furniture("chair", 2, (10.0, 0.0, 10.5, 0.5)),
+        _furniture("chair", 2, (10.0, -1.0, 10.5, -0.5)),
+        _furniture("toilet", 3, (5.0, -1.0, 5.5, -0.4)),
+    )
+    return HouseLayout(0, rooms, doors, (), furniture, 2.5, 0.1)
+
+
+def dense(corners: list[tuple[float, float]], step: float = 0.25) -> np.ndarray:
+    """A polyline through ``corners`` sampled every ``step`` metres."""
+    out = [np.asarray(corners[0], dtype=float)]
+    for a, b in zip(corners[:-1], corners[1:], strict=True):
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        out.extend(a + (b - a) * k / n for k in range(1, n + 1))
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def forward_path() -> np.ndarray:
+    """Bedroom -> east along the hallway -> left (north) into the kitchen, to the fridge."""
+    return dense([(2.5, 2.5), (9.0, 2.5), (9.0, -1.0)])
+
+
+@pytest.fixture(scope="module")
+def forward(layout: HouseLayout, forward_path: np.ndarray) -> PathDescription:
+    return describe_path(layout, forward_path, start_heading_rad=0.0)
+
+
+@pytest.fixture(scope="module")
+def backward(layout: HouseLayout) -> PathDescription:
+    """Kitchen (facing the fridge) -> hallway -> west into the bedroom, to the foot of the bed."""
+    return describe_path(layout, dense([(9.0, -1.0), (9.0, 2.5), (3.0, 2.5)]), 0.0)
+
+
+# ------------------------------------------------------------------------------------------
+# Path description
+# ------------------------------------------------------------------------------------------
+
+
+def test_room_sequence(forward: PathDescription, backward: PathDescription) -> None:
+    assert forward.rooms == ("bedroom", "hallway", "kitchen")
+    assert backward.rooms == ("kitchen", "hallway", "bedroom")
+    assert forward.length_m == pytest.approx(10.0)
+
+
+def test_initial_turn_follows_the_heading_convention(
+    layout: HouseLayout, forward_path: np.ndarray
+) -> None:
+    # The path first goes along +x. Facing -z (heading 0), +x is to the right.
+    assert describe_path(layout, forward_path, 0.0).start.turn == RIGHT
+    assert describe_path(layout, forward_path, FACING_PLUS_X).start.turn == STRAIGHT
+    assert describe_path(layout, forward_path, math.pi).start.turn == LEFT
+    assert describe_path(layout, forward_path, math.pi / 2).start.turn == AROUND
+
+
+def test_left_turn_before_the_kitchen_door(forward: PathDescription) -> None:
+    turns = forward.turns
+    assert [t.direction for t in turns] == [LEFT]
+    assert turns[0].room == "hallway"
+    exit_bedroom, enter_kitchen = forward.transitions
+    assert (exit_bedroom.from_room, exit_bedroom.to_room) == ("bedroom", "hallway")
+    assert exit_bedroom.turn_before == RIGHT  # the start turn
+    assert (enter_kitchen.from_room, enter_kitchen.to_room) == ("hallway", "kitchen")
+    assert enter_kitchen.turn_before == LEFT
+    assert enter_kitchen.side == LEFT
+    # The bathroom door on the same (left) side comes first.
+    assert enter_kitchen.ordinal == 2
+
+
+def test_right_turn_on_the_way_back(backward: PathDescription) -> None:
+    assert backward.start.turn == AROUND
+    assert [t.direction for t in backward.turns] == [RIGHT]
+    leave_kitchen, enter_bedroom = backward.transitions
+    assert leave_kitchen.turn_before == AROUND  # the start turn
+    assert enter_bedroom.turn_before == RIGHT
+    # The bedroom door is at the far end of the hallway: ahead once turned, not "on your right".
+    assert enter_bedroom.side == AHEAD
+
+
+def test_landmarks_and_their_side(forward: PathDescription, backward: PathDescription) -> None:
+    plant = [e for e in forward.landmarks if e.name == "plant"]
+    assert len(plant) == 1 and plant[0].side == RIGHT and plant[0].room == "hallway"
+    plant_back = [e for e in backward.landmarks if e.name == "plant"]
+    assert len(plant_back) == 1 and plant_back[0].side == LEFT
+    # The two chairs are one landmark at most and marked as not distinctive.
+    chairs = [e for e in forward.landmarks if e.name == "chair"]
+    assert len(chairs) <= 1 and all(c.count_in_room == 2 for c in chairs)
+    # The toilet is in a room the path never enters.
+    assert all(e.name != "toilet" for e in forward.landmarks)
+
+
+def test_stop_landmark_and_relation(forward: PathDescription, backward: PathDescription) -> None:
+    assert forward.stop == StopEvent("kitchen", "fridge", IN_FRONT_OF, False, forward.length_m)
+    assert backward.stop.room == "bedroom"
+    assert backward.stop.landmark == "bed"
+    assert backward.stop.relation == FOOT_OF
+    # The stop landmark is not also listed as passed.
+    assert all(e.name != "fridge" for e in forward.landmarks)
+
+
+def test_stop_just_inside_without_a_distinctive_landmark(layout: HouseLayout) -> None:
+    description = describe_path(layout, dense([(5.0, 2.5), (9.0, 2.5), (9.0, 1.0)]), 0.0)
+    assert description.rooms == ("hallway", "kitchen")
+    assert description.stop.landmark is None
+    assert description.stop.just_inside
+
+
+def test_short_blips_are_ignored(layout: HouseLayout) -> None:
+    # Dips 0.25 m into the bathroom doorway while walking down the hallway.
+    path = dense([(4.5, 2.5), (5.5, 2.5), (5.5, 1.25), (5.5, 2.5), (8.0, 2.5)])
+    assert describe_path(layout, path, FACING_PLUS_X).rooms == ("hallway",)
+
+
+def test_intermediate_room_is_a_walk(forward: PathDescription) -> None:
+    walks = [e for e in forward.events if isinstance(e, WalkEvent)]
+    assert [w.room for w in walks] == ["hallway"]
+    assert walks[0].length_m > 4.0
+
+
+def test_describe_path_without_layout(forward_path: np.ndarray) -> None:
+    description = describe_path_without_layout(forward_path, 0.0)
+    assert not description.has_layout and description.rooms == ()
+    kinds = [type(e).__name__ for e in description.events]
+    assert kinds == ["StartEvent", "WalkEvent", "TurnEvent", "WalkEvent", "StopEvent"]
+    walks = [e.length_m for e in description.events if isinstance(e, WalkEvent)]
+    assert walks == pytest.approx([6.5, 3.5])
+    assert [e.direction for e in description.events if isinstance(e, TurnEvent)] == [LEFT]
+    assert description.start.turn == RIGHT
+
+
+def test_jittery_path_has_no_spurious_turns(layout: HouseLayout) -> None:
+    rng = np.random.default_rng(0)
+    path = dense([(4.5, 2.5), (10.5, 2.5)]) + rng.normal(0.0, 0.05, size=(25, 2))
+    description = describe_path(layout, path, FACING_PLUS_X)
+    assert description.turns == () and description.start.turn == STRAIGHT
+
+
+# ------------------------------------------------------------------------------------------
+# Instructions
+# ------------------------------------------------------------------------------------------
+
+
+def _words(text: str) -> list[str]:
+    return re.findall(r"[a-z\-]+", text.lower())
+
+
+def _mentions(text: str, names: tuple[str, ...]) -> bool:
+    lower = text.lower()
+    return any(re.search(rf"\b{re.escape(n)}\b", lower) for n in names)
+
+
+def _texts(description: PathDescription, n: int = 200) -> list[str]:
+    return [generate_instruction(description, np.random.default_rng(s)) for s in range(n)]
+
+
+@pytest.mark.parametrize("which", ["forward", "backward"])
+def test_instructions_over_many_seeds(which: str, request: pytest.FixtureRequest) -> None:
+    description: PathDescription = request.getfixturevalue(which)
+    texts = _texts(description)
+    counts = [len(t.split()) for t in texts]
+    assert min(counts) >= 15 and max(counts) <= 60
+    goal = room_names(description.stop.room) + landmark_names(description.stop.landmark)
+    assert sum(_mentions(t, goal) for t in texts) >= 0.9 * len(texts)
+    assert len(set(texts)) >= 150
+    assert len({t.split()[0].lower() for t in texts}) >= 8
+
+
+def test_instructions_are_grounded(forward: PathDescription) -> None:
+    on_path = set(forward.rooms)
+    seen = {e.name for e in forward.landmarks} | {forward.stop.landmark}
+    for text in _texts(forward):
+        for room in ROOM_TYPE_BY_NAME:
+            if room not in on_path:
+                assert not _mentions(text, (room,)), (room, text)
+        for cls in SEMANTIC_CLASSES:
+            if cls.landmark and cls.name not in seen:
+                assert not _mentions(text, (cls.name,)), (cls.name, text)
+        assert not re.search(r"\d", text), text
+
+
+def test_instructions_are_deterministic(forward: PathDescription) -> None:
+    a = generate_instruction(forward, np.random.default_rng(7))
+    b = generate_instruction(forward, np.random.default_rng(7))
+    assert a == b
+
+
+def test_phrasing_varies(forward: PathDescription) -> None:
+    joined = " ".join(_texts(forward)).lower()
+    for phrase in ("make a left", "walk down the", "second door", "on your right", ", then "):
+        assert phrase in joined, phrase
+    assert "exit the bedroom" in joined and "leave the bedroom" in joined
+
+
+def test_word_limits_hold_for_long_and_short_walks(layout: HouseLayout) -> None:
+    short = describe_path(layout, dense([(5.0, 2.5), (6.0, 2.5)]), FACING_PLUS_X)
+    long_walk = describe_path(
+        layout,
+        dense([(2.5, 2.5), (9.0, 2.5), (9.0, -1.0), (9.0, 2.5), (3.0, 2.5), (9.0, 2.5), (9, -1)]),
+        0.0,
+    )
+    config = InstructionConfig(min_words=15, max_words=40)
+    for seed in range(100):
+        for description in (short, long_walk):
+            text = generate_instruction(description, np.random.default_rng(seed), config)
+            assert 15 <= len(text.split()) <= 40, text
+
+
+def test_instructions_without_layout(forward_path: np.ndarray) -> None:
+    description = describe_path_without_layout(forward_path, 0.0)
+    texts = _texts(description, 100)
+    rooms = tuple(name for r in ROOM_TYPE_BY_NAME for name in room_names(r))
+    for text in texts:
+        assert 15 <= len(text.split()) <= 60, text
+        assert not _mentions(text, rooms), text
+        assert "meter" in text and re.search(r"\bleft\b", text), text
+    assert len(set(texts)) >= 50
+
+
+def test_procedural_houses() -> None:
+    house = pytest.importorskip("dreamwalker.world.house")
+    build_house = getattr(house, "build_house", None)
+    if build_house is None:
+        pytest.skip("world.house has no build_house yet")
+    for seed in range(5):
+        layout: HouseLayout = build_house(seed)
+        centres = [np.asarray(r.center_xz) for r in layout.rooms[:4]]
+        path = dense([tuple(c) for c in centres])
+        try:
+            description = describe_path(layout, path, 0.0)
+        except ValueError:
+            continue
+        assert description.rooms[0] == layout.room_at(*centres[0]).name
+        for s in range(20):
+            text = generate_instruction(description, np.random.default_rng(s))
+            assert 15 <= len(text.split()) <= 60, text
+
+
+def test_degenerate_paths(layout: HouseLayout) -> None:
+    still = np.array([[2.5, 2.5]])
+    description = describe_path(layout, still, 0.0)
+    assert description.rooms == ("bedroom",) and description.length_m == 0.0
+    assert description.stop.landmark == "bed"
+    text = generate_instruction(description, np.random.default_rng(0))
+    assert 15 <= len(text.split()) <= 60
+    assert (
+        len(
+            generate_instruction(
+                describe_path_without_layout(still, 0.0), np.random.default_rng(0)
+            ).split()
+        )
+        >= 15
+    )
+    with pytest.raises(ValueError):
+        describe_path(layout, np.array([[50.0, 50.0]]), 0.0)
