@@ -1,4 +1,4 @@
-"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, bench.
+"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, bench, docs.
 
 Every command takes ``--preset`` (paper, cpu, test). Errors a user can fix are printed as one
 line (``error: ...``) with exit code 2, never as a traceback.
@@ -138,6 +138,19 @@ def bench(
     from .commands.bench import run_bench
 
     run_bench(quick=quick, out=out, only=only)
+
+
+@app.command()
+@friendly_errors
+def docs(
+    out: Path = typer.Option(Path("docs"), help="Docs folder."),
+    data: Path | None = typer.Option(None, help="A benchmark folder to write statistics of."),
+):
+    """Regenerate the generated tables in docs/ (world tables, benchmark statistics)."""
+    from .commands.docs import run_docs
+
+    for path in run_docs(out=out, data=data):
+        console.print(f"wrote {path}")
 
 
 def main() -> None:  # pragma: no cover - console entry point

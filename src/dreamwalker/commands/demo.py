@@ -17,11 +17,11 @@ from rich.console import Console
 
 from ..config import preset as get_preset
 from ..data.generate import house_jobs, write_benchmark
-from ..data.io import read_episodes
+from ..data.io import read_episodes, read_ground_truth
 from ..evaluation.agents import agent_factory
-from ..geometry import quaternion_to_heading
 from ..evaluation.runner import load_results, run_evaluation
 from ..evaluation.tables import results_table_markdown
+from ..geometry import quaternion_to_heading
 from ..paths import ensure_output_dir
 from ..world.env import VLNCEEnv
 from ..world.render import RenderConfig, save_panorama_png
@@ -43,6 +43,7 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
         write_benchmark(data, config.benchmark, world, workers=workers, on_house=advance)
     episodes = list(read_episodes(data / "val_unseen" / "val_unseen.json.gz").episodes)
     episodes = episodes[:num_episodes]
+    truth = read_ground_truth(data / "val_unseen" / "val_unseen_gt.json.gz")
     rows = {}
     for agent in DEMO_AGENTS:
         summary = run_evaluation(
@@ -55,6 +56,7 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
             progress=True,
             split="val_unseen",
             agent=agent,
+            ground_truth=truth,
         )
         rows[agent] = summary.metrics
     table = results_table_markdown(rows)
@@ -77,8 +79,9 @@ def _episode_pictures(folder: Path, episode, world) -> None:
             if row["episode_id"] == episode.episode_id:
                 paths[agent] = np.asarray(row["trajectory"])[:, [0, 2]]
     reference = np.asarray(episode.reference_path)[:, [0, 2]]
-    image = topdown_map(scene.layout, scene.navigator.grid, scene.mesh, path_xz=reference,
-                        extra_paths=paths)
+    image = topdown_map(
+        scene.layout, scene.navigator.grid, scene.mesh, path_xz=reference, extra_paths=paths
+    )
     save_png(image, folder / "episode_map.png")
     panorama = scene.renderer.render(
         np.asarray(episode.start_position), quaternion_to_heading(episode.start_rotation)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..config import Config, from_dict
 from ..config import preset as get_preset
-from ..data.io import read_episodes
+from ..data.io import read_episodes, read_ground_truth
 from ..data.schema import Episode
 from ..evaluation.agents import agent_factory
 from ..evaluation.runner import run_evaluation
@@ -43,6 +43,12 @@ def split_episodes(data: Path, split: str) -> list[Episode]:
     return list(read_episodes(path).episodes)
 
 
+def split_ground_truth(data: Path, split: str) -> dict | None:
+    """The split's ground truth (dense reference locations for nDTW), if the folder has it."""
+    path = Path(data) / split / f"{split}_gt.json.gz"
+    return read_ground_truth(path) if path.is_file() else None
+
+
 def run_eval(
     *,
     data: Path,
@@ -71,5 +77,6 @@ def run_eval(
         progress=True,
         split=split,
         agent=agent,
+        ground_truth=split_ground_truth(data, split),
     )
     return results_table_markdown({agent: summary.metrics})

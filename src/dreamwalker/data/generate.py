@@ -32,7 +32,7 @@ from ..world.follower import follow_path
 from ..world.scene import Scene, WorldConfig, house_scene_id, load_scene
 from .instructions import InstructionConfig, generate_instruction
 from .io import write_episodes, write_ground_truth
-from .path_description import describe_path
+from .path_description import describe_path, describe_path_without_layout
 from .schema import Episode, EpisodeSet, Goal, GroundTruth, Instruction
 from .vocab import build_vocabulary, encode
 
@@ -45,14 +45,14 @@ class BenchmarkConfig:
 
     seed: int = 0
     """Seeds house choice and every episode draw."""
-    train_houses: int = 16
+    train_houses: int = 40
     """Houses in train (and val_seen)."""
-    val_unseen_houses: int = 4
+    val_unseen_houses: int = 6
     """Houses only in val_unseen."""
-    test_houses: int = 4
+    test_houses: int = 6
     """Houses only in test."""
     paths_per_house: dict[str, int] = field(
-        default_factory=lambda: {"train": 24, "val_seen": 3, "val_unseen": 12, "test": 12}
+        default_factory=lambda: {"train": 24, "val_seen": 2, "val_unseen": 16, "test": 16}
     )
     """Reference paths drawn per house, by split."""
     instructions_per_path: int = 3
@@ -152,11 +152,19 @@ def _as_vec3(point) -> tuple[float, float, float]:
 def house_paths(
     house_seed: int, counts: dict[str, int], config: BenchmarkConfig, world: WorldConfig
 ) -> list[PathRecord]:
-    """Draw the paths of one house for every split in ``counts`` (never the same start-goal
-    pair twice across splits), with ground truth and instructions."""
+    """Draw the paths of one procedural house (see ``scene_paths``)."""
     scene = load_scene(house_scene_id(house_seed), world)
+    return scene_paths(scene, counts, config, rng_key=house_seed)
+
+
+def scene_paths(
+    scene: Scene, counts: dict[str, int], config: BenchmarkConfig, rng_key: int = 0
+) -> list[PathRecord]:
+    """Draw the paths of one scene for every split in ``counts`` (never the same start-goal
+    pair twice across splits), with ground truth and instructions. Scenes without a layout
+    (meshes made elsewhere) get instructions of turns and distances."""
     predecessors = _graph_predecessors(scene)
-    rng = np.random.default_rng([config.seed, house_seed])
+    rng = np.random.default_rng([config.seed, rng_key])
     used: set[tuple[int, int]] = set()
     records = []
     for split, count in counts.items():
@@ -181,7 +189,10 @@ def _make_record(scene, predecessors, rng, config, used, split) -> PathRecord | 
             continue
         used.add((route[0], route[-1]))
         dense = np.asarray(walk.locations)[:, [0, 2]]
-        description = describe_path(scene.layout, dense, heading)
+        if scene.layout is None:
+            description = describe_path_without_layout(dense, heading)
+        else:
+            description = describe_path(scene.layout, dense, heading)
         texts = tuple(
             generate_instruction(description, rng, config.instruction)
             for _ in range(config.instructions_per_path)

@@ -53,4 +53,3 @@ def agent_factory(name: str, seed: int = 0, **options):
     if name not in AGENT_NAMES:
         raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
     return partial(build_agent, name, seed=seed, **options)
-

@@ -16,7 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from ..actions import FORWARD_STEP_M, MAX_EPISODE_ACTIONS, SUCCESS_DISTANCE_M, TURN_ANGLE_RAD, Action
+from ..actions import (
+    FORWARD_STEP_M,
+    MAX_EPISODE_ACTIONS,
+    SUCCESS_DISTANCE_M,
+    TURN_ANGLE_RAD,
+    Action,
+)
 from ..data.schema import Episode
 from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading, wrap_angle
@@ -101,7 +107,7 @@ class VLNCEEnv:
         self.episode: Episode | None = None
         self.renders = 0
         self._goal: np.ndarray | None = None
-        self._positions: list[np.ndarray] = []
+        self._positions: list[np.ndarray] = [np.zeros(3)]
         self._heading = 0.0
         self._actions: list[int] = []
         self._over = True

@@ -92,8 +92,12 @@ class VLNCEGymEnv(gym.Env):
         self._last_distance = distance
         terminated = self.env.stopped
         truncated = result.done and not terminated
-        return self._arrays(result.observations), float(reward), terminated, truncated, dict(
-            result.measures
+        return (
+            self._arrays(result.observations),
+            float(reward),
+            terminated,
+            truncated,
+            dict(result.measures),
         )
 
     def _arrays(self, observations) -> dict[str, Any]:

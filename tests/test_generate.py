@@ -1,0 +1,128 @@
+"""Benchmark generation: determinism, the episode rules, splits, ground truth, oracle success."""
+
+from __future__ import annotations
+
+import gzip
+import json
+from functools import partial
+
+import numpy as np
+import pytest
+
+from dreamwalker.actions import Action
+from dreamwalker.data.generate import house_seeds, write_benchmark
+from dreamwalker.data.io import read_episodes, read_ground_truth
+from dreamwalker.evaluation.agents import agent_factory
+from dreamwalker.evaluation.runner import run_evaluation
+from dreamwalker.world.env import VLNCEEnv
+from dreamwalker.world.scene import house_seed
+
+
+def _split(folder, split, name=None):
+    return read_episodes(folder / split / f"{name or split}.json.gz").episodes
+
+
+def test_same_seed_gives_identical_files(tiny_benchmark, test_config, tmp_path):
+    write_benchmark(tmp_path, test_config.benchmark, test_config.world, workers=2)
+    for split in ("train", "val_seen", "val_unseen", "test"):
+        for suffix in ("", "_gt"):
+            name = f"{split}/{split}{suffix}.json.gz"
+            ours = json.loads(gzip.decompress((tmp_path / name).read_bytes()))
+            theirs = json.loads(gzip.decompress((tiny_benchmark / name).read_bytes()))
+            assert ours == theirs, name
+
+
+def test_episodes_follow_the_rules(tiny_benchmark, test_config):
+    rules = test_config.benchmark
+    for split in ("train", "val_seen", "val_unseen"):
+        for episode in _split(tiny_benchmark, split):
+            assert rules.min_viewpoints <= len(episode.reference_path) <= rules.max_viewpoints
+            assert rules.min_geodesic_m <= episode.geodesic_distance <= rules.max_geodesic_m
+            assert episode.reference_path[0] == episode.start_position
+            assert episode.reference_path[-1] == episode.goal_position
+            tokens = episode.instruction.instruction_tokens
+            assert len(tokens) == 200 and tokens[0] != 0
+            words = episode.instruction.instruction_text.split()
+            assert 15 <= len(words) <= 60
+
+
+def test_splits_use_the_right_houses(tiny_benchmark, test_config):
+    seeds = house_seeds(test_config.benchmark)
+    scenes = {
+        split: {house_seed(e.scene_id) for e in _split(tiny_benchmark, split)}
+        for split in ("train", "val_seen", "val_unseen")
+    }
+    scenes["test"] = {house_seed(e.scene_id) for e in _split(tiny_benchmark, "test")}
+    assert scenes["val_seen"] <= scenes["train"] == set(seeds["train"])
+    assert scenes["val_unseen"].isdisjoint(scenes["train"])
+    assert scenes["test"].isdisjoint(scenes["train"] | scenes["val_unseen"])
+    pairs = lambda split: {  # noqa: E731
+        (e.start_position, e.goal_position) for e in _split(tiny_benchmark, split)
+    }
+    assert pairs("val_seen").isdisjoint(pairs("train"))
+
+
+def test_test_split_hides_goals_in_a_separate_file(tiny_benchmark):
+    public = _split(tiny_benchmark, "test")
+    scoring = _split(tiny_benchmark, "test", "test_goals")
+    assert all(e.goals is None and e.reference_path is None and e.info is None for e in public)
+    assert [e.episode_id for e in public] == [e.episode_id for e in scoring]
+    assert all(e.goals for e in scoring)
+    raw = json.loads(gzip.decompress((tiny_benchmark / "test" / "test.json.gz").read_bytes()))
+    assert not any("goals" in e or "reference_path" in e for e in raw["episodes"])
+
+
+def test_ground_truth_replays_to_the_goal(tiny_benchmark, test_config):
+    """The gt actions, replayed in the environment, walk through the gt locations and stop
+    at the goal."""
+    env = VLNCEEnv(test_config.world, test_config.env)
+    truth = read_ground_truth(tiny_benchmark / "val_unseen" / "val_unseen_gt.json.gz")
+    for episode in _split(tiny_benchmark, "val_unseen"):
+        gt = truth[str(episode.episode_id)]
+        assert gt.actions[-1] == Action.STOP
+        assert len(gt.locations) == gt.forward_steps + 1 == gt.actions.count(1) + 1
+        env.reset(episode)
+        visited = [env.position]
+        for action in gt.actions:
+            result = env.step(action)
+            if action == Action.MOVE_FORWARD:
+                visited.append(env.position)
+        np.testing.assert_allclose(np.asarray(visited), np.asarray(gt.locations), atol=2e-3)
+        assert result.measures["success"] == 1.0
+        assert result.measures["distance_to_goal"] < 0.5
+
+
+def test_oracle_succeeds_on_a_generated_split(tiny_benchmark, test_config, tmp_path):
+    episodes = list(_split(tiny_benchmark, "val_unseen")) + list(
+        _split(tiny_benchmark, "test", "test_goals")
+    )
+    summary = run_evaluation(
+        episodes,
+        partial(VLNCEEnv, test_config.world, test_config.env),
+        agent_factory("oracle"),
+        tmp_path,
+        workers=1,
+        progress=False,
+        agent="oracle",
+    )
+    assert summary.count == len(episodes)
+    assert summary.metrics["sr"] >= 0.99
+
+
+@pytest.mark.slow
+def test_oracle_succeeds_on_cpu_preset_val_unseen(tmp_path):
+    from dreamwalker.config import preset
+
+    config = preset("cpu")
+    write_benchmark(tmp_path / "b", config.benchmark, config.world, workers=2)
+    episodes = list(_split(tmp_path / "b", "val_unseen"))
+    summary = run_evaluation(
+        episodes,
+        partial(VLNCEEnv, config.world, config.env),
+        agent_factory("oracle"),
+        tmp_path / "run",
+        workers=2,
+        progress=False,
+        agent="oracle",
+    )
+    assert summary.metrics["sr"] >= 0.99
