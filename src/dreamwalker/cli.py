@@ -118,10 +118,11 @@ def evaluate(
 @friendly_errors
 def demo(
     out: Path = typer.Option(Path("out/demo"), help="Folder for the benchmark, runs, pictures."),
-    episodes: int = typer.Option(6, help="Episodes per agent."),
+    episodes: int = typer.Option(10, help="Episodes per agent."),
     workers: int = typer.Option(2, help="Worker processes."),
 ):
-    """From nothing: build a tiny benchmark, run the oracle and random agents, write pictures."""
+    """From nothing: build a tiny benchmark, run the oracle, forward and random agents, write
+    pictures."""
     from .commands.demo import run_demo
 
     run_demo(out=out, num_episodes=episodes, workers=workers)

@@ -1,8 +1,9 @@
 """``dreamwalker demo``: from nothing to a results table and pictures in a couple of minutes.
 
-Builds a tiny benchmark (the ``test`` preset's sizes, 64-pixel views), runs the oracle and the
-random agent on the first val_unseen episodes, prints the table and writes a top-down map of
-one episode with both agents' paths and the panorama at its start.
+Builds a tiny benchmark (full-size ``cpu`` houses, but only a handful: the ``test`` preset's
+counts), runs the oracle, forward and random agents on the first val_unseen episodes, prints
+the table and writes a top-down map of one episode with every agent's path and the panorama
+at its start.
 """
 
 from __future__ import annotations
@@ -24,23 +25,24 @@ from ..evaluation.tables import results_table_markdown
 from ..geometry import quaternion_to_heading
 from ..paths import ensure_output_dir
 from ..world.env import VLNCEEnv
-from ..world.render import RenderConfig, save_panorama_png
+from ..world.render import save_panorama_png
 from ..world.scene import load_scene
 from ..world.topdown import save_png, topdown_map
 from .progress import progress_bar
 
-DEMO_AGENTS = ("oracle", "random")
+DEMO_AGENTS = ("oracle", "forward", "random")
 
 
 def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
     console = Console()
     started = time.perf_counter()
     folder = ensure_output_dir(out)
-    config = get_preset("test")
-    world = replace(config.world, render=RenderConfig(view_size_px=64))
+    config = get_preset("cpu")
+    world = config.world
+    benchmark = replace(get_preset("test").benchmark, val_unseen_houses=2)
     data = folder / "benchmark"
-    with progress_bar("building houses", len(house_jobs(config.benchmark))) as advance:
-        write_benchmark(data, config.benchmark, world, workers=workers, on_house=advance)
+    with progress_bar("building houses", len(house_jobs(benchmark))) as advance:
+        write_benchmark(data, benchmark, world, workers=workers, on_house=advance)
     episodes = list(read_episodes(data / "val_unseen" / "val_unseen.json.gz").episodes)
     episodes = episodes[:num_episodes]
     truth = read_ground_truth(data / "val_unseen" / "val_unseen_gt.json.gz")

@@ -99,7 +99,8 @@ def load_scene(scene_id: str, config: WorldConfig, scene_dir: str | Path | None 
             f"unknown scene id {scene_id!r}: expected 'house/<seed>' or a .glb/.gltf file"
         )
     if not path.is_file():
-        hint = "" if scene_dir is not None else " (pass --scene-dir for relative scene ids)"
+        relative = not Path(scene_id).is_absolute() and scene_dir is None
+        hint = " (relative scene ids need --scene-dir)" if relative else ""
         raise UnknownSceneError(f"scene {scene_id!r}: no mesh file at {path}{hint}")
     mesh = load_scene_file(path, up_axis=config.up_axis, name=scene_id)
     return Scene(scene_id, mesh, None, config)

@@ -1,0 +1,131 @@
+"""The `dreamwalker` command end to end, with the tiny `test` preset; and its one-line errors."""
+
+from __future__ import annotations
+
+import gzip
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from dreamwalker.cli import app
+from dreamwalker.evaluation.runner import load_results
+
+runner = CliRunner()
+
+
+def invoke(*args: str):
+    return runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
+
+
+def one_line_error(result, *fragments: str) -> None:
+    assert result.exit_code == 2, result.output
+    text = " ".join(result.output.split())
+    assert text.startswith("error:"), result.output
+    assert "Traceback" not in result.output
+    for fragment in fragments:
+        assert fragment in text, (fragment, text)
+
+
+def test_world_writes_pictures_and_reloads_its_glb(tmp_path):
+    result = invoke(
+        "world", "--seed", 5, "--out", tmp_path / "w", "--preset", "test", "--export-glb"
+    )
+    assert result.exit_code == 0, result.output
+    for name in ("topdown.png", "panorama.png", "scene.glb"):
+        assert (tmp_path / "w" / name).stat().st_size > 1000
+    again = invoke(
+        "world", "--glb", tmp_path / "w" / "scene.glb", "--out", tmp_path / "g", "--preset", "test"
+    )
+    assert again.exit_code == 0, again.output
+    assert (tmp_path / "g" / "topdown.png").is_file()
+
+
+def test_episodes_then_check_then_eval_with_resume(tmp_path):
+    data = tmp_path / "bench"
+    assert invoke("episodes", data, "--preset", "test", "--workers", 1).exit_code == 0
+    check = invoke("data", "check", data / "val_unseen" / "val_unseen.json.gz")
+    assert check.exit_code == 0 and "OK" in check.output
+    check_gt = invoke("data", "check", data / "val_unseen" / "val_unseen_gt.json.gz")
+    assert check_gt.exit_code == 0
+    out = tmp_path / "run"
+    args = (
+        "eval",
+        "--data",
+        data,
+        "--split",
+        "val_unseen",
+        "--agent",
+        "oracle",
+        "--out",
+        out,
+        "--workers",
+        1,
+        "--preset",
+        "test",
+    )
+    first = invoke(*args, "--max-episodes", 2)
+    assert first.exit_code == 0, first.output
+    assert len(load_results(out)) == 2
+    second = invoke(*args)
+    assert second.exit_code == 0 and "oracle" in second.output
+    ids = [row["episode_id"] for row in load_results(out)]
+    assert len(ids) == len(set(ids)) == 6
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["metrics"]["sr"] >= 0.99
+
+
+def test_data_check_reports_the_file_episode_and_field(tmp_path, tiny_benchmark):
+    raw = json.loads(gzip.decompress((tiny_benchmark / "train" / "train.json.gz").read_bytes()))
+    del raw["episodes"][1]["scene_id"]
+    bad = tmp_path / "bad.json.gz"
+    bad.write_bytes(gzip.compress(json.dumps(raw).encode()))
+    result = invoke("data", "check", bad)
+    assert result.exit_code == 1
+    episode_id = str(raw["episodes"][1]["episode_id"])
+    text = " ".join(result.output.split())
+    assert "bad.json.gz" in text and episode_id in text and "scene_id" in text
+
+
+def test_eval_on_a_malformed_episode_file_is_one_line(tmp_path, tiny_benchmark):
+    raw = json.loads(gzip.decompress((tiny_benchmark / "train" / "train.json.gz").read_bytes()))
+    raw["episodes"][0]["start_position"] = [1.0, 2.0]
+    (tmp_path / "val_unseen").mkdir()
+    (tmp_path / "val_unseen" / "val_unseen.json.gz").write_bytes(
+        gzip.compress(json.dumps(raw).encode())
+    )
+    result = invoke("eval", "--data", tmp_path, "--split", "val_unseen", "--out", tmp_path / "r")
+    one_line_error(
+        result, "val_unseen.json.gz", str(raw["episodes"][0]["episode_id"]), "start_position"
+    )
+
+
+def test_unknown_scene_and_corrupt_glb_are_one_line(tmp_path):
+    one_line_error(
+        invoke("world", "--glb", tmp_path / "missing.glb", "--out", tmp_path / "o"), "missing.glb"
+    )
+    corrupt = tmp_path / "corrupt.glb"
+    corrupt.write_bytes(b"glTF" + bytes(range(200)))
+    one_line_error(invoke("world", "--glb", corrupt, "--out", tmp_path / "o"), "corrupt.glb")
+
+
+def test_unwritable_output_folder_is_one_line(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    one_line_error(invoke("world", "--out", blocker / "sub", "--preset", "test"), "sub")
+    one_line_error(invoke("episodes", blocker, "--preset", "test"), str(blocker))
+
+
+def test_unknown_preset_and_agent_are_one_line(tmp_path, tiny_benchmark):
+    one_line_error(invoke("world", "--preset", "huge", "--out", tmp_path), "huge", "cpu")
+    result = invoke("eval", "--data", tiny_benchmark, "--agent", "genius", "--out", tmp_path)
+    one_line_error(result, "genius", "oracle")
+
+
+@pytest.mark.slow
+def test_demo_runs_from_nothing(tmp_path):
+    result = invoke("demo", "--out", tmp_path, "--episodes", 3, "--workers", 1)
+    assert result.exit_code == 0, result.output
+    assert "oracle" in result.output and "random" in result.output
+    for name in ("results.md", "episode_map.png", "panorama.png"):
+        assert (tmp_path / name).is_file()
