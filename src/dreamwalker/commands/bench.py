@@ -58,6 +58,23 @@ def results_markdown(results: dict[str, dict], machine: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+START, END = "<!-- bench:start -->", "<!-- bench:end -->"
+
+
+def write_results(path: Path, markdown: str) -> None:
+    """Write ``markdown`` between the bench markers of ``path`` (keeping the prose around
+    them), or as the whole file when it has no markers."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = path.read_text() if path.is_file() else ""
+    if START in text and END in text:
+        head, rest = text.split(START, 1)
+        tail = rest.split(END, 1)[1]
+        text = f"{head}{START}\n{markdown}{END}{tail}"
+    else:
+        text = markdown
+    path.write_text(text)
+
+
 def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, dict]:
     console = Console()
     folder = find_benchmarks()
@@ -76,7 +93,6 @@ def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, d
             table.add_row(name, key, f"{value:.4g}" if isinstance(value, float) else str(value))
     console.print(table)
     if out is not None:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(results_markdown(results, machine_description()))
+        write_results(out, results_markdown(results, machine_description()))
         console.print(f"wrote {out}")
     return results
