@@ -146,11 +146,12 @@ def bench(
 def docs(
     out: Path = typer.Option(Path("docs"), help="Docs folder."),
     data: Path | None = typer.Option(None, help="A benchmark folder to write statistics of."),
+    real: Path | None = typer.Option(None, help="A real R2R-CE split to compare with."),
 ):
     """Regenerate the generated tables in docs/ (world tables, benchmark statistics)."""
     from .commands.docs import run_docs
 
-    for path in run_docs(out=out, data=data):
+    for path in run_docs(out=out, data=data, real=real):
         console.print(f"wrote {path}")
 
 

@@ -35,8 +35,20 @@ def world_tables_markdown() -> str:
     )
 
 
-def benchmark_markdown(data: Path) -> str:
-    """Statistics of every split found under ``data``."""
+def _split_row(name: str, path: Path) -> str:
+    stats = check_file(path).episode_stats
+    return (
+        f"| {name} | {stats.episodes} | {stats.scenes} "
+        f"| {_summary_cell(stats.path_viewpoints)} | {_summary_cell(stats.path_length)} "
+        f"| {_summary_cell(stats.geodesic_distance)} "
+        f"| {_summary_cell(stats.instruction_words)} | {stats.distinct_words} "
+        f"| {stats.unknown_tokens} |"
+    )
+
+
+def benchmark_markdown(data: Path, real: Path | None = None) -> str:
+    """Statistics of every split found under ``data``, and of a real R2R-CE split beside them
+    when ``real`` is given."""
     manifest_path = data / "benchmark.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
     lines = [GENERATED, "# Benchmark statistics\n"]
@@ -59,23 +71,18 @@ def benchmark_markdown(data: Path) -> str:
         path = data / split / f"{name}.json.gz"
         if not path.is_file():
             continue
-        stats = check_file(path).episode_stats
-        lines.append(
-            f"| {split} | {stats.episodes} | {stats.scenes} "
-            f"| {_summary_cell(stats.path_viewpoints)} | {_summary_cell(stats.path_length)} "
-            f"| {_summary_cell(stats.geodesic_distance)} "
-            f"| {_summary_cell(stats.instruction_words)} | {stats.distinct_words} "
-            f"| {stats.unknown_tokens} |"
-        )
+        lines.append(_split_row(split, path))
+    if real is not None:
+        lines.append(_split_row(f"R2R-CE {Path(real).name} (real, for comparison)", Path(real)))
     return "\n".join(lines) + "\n"
 
 
-def run_docs(*, out: Path, data: Path | None) -> list[Path]:
+def run_docs(*, out: Path, data: Path | None, real: Path | None = None) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "world_tables.md"]
     written[0].write_text(world_tables_markdown())
     if data is not None:
         target = out / "benchmark.md"
-        target.write_text(benchmark_markdown(Path(data)))
+        target.write_text(benchmark_markdown(Path(data), real))
         written.append(target)
     return written
