@@ -1,6 +1,6 @@
 """Typed configuration and its presets: ``paper``, ``cpu`` (the default) and ``test`` (tiny).
 
-Each part owns its config dataclass next to its code (``HouseConfig`` in ``world/house.py`` and
+Each part owns its config dataclass next to its code (``HouseConfig`` in ``world/house_config.py`` and
 so on); a ``Config`` bundles them. Presets differ in sizes, never in rules: the ``paper`` preset
 renders 224-pixel views as the paper does, ``cpu`` 64-pixel views that a laptop CPU handles, and
 ``test`` the smallest settings that still exercise every code path.
