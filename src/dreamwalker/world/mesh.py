@@ -1,25 +1,31 @@
-"""Triangle meshes of scenes: the ``SceneMesh`` every other part reads, and .glb/.gltf I/O.
+"""Triangle meshes of scenes: the ``SceneMesh`` every other part reads, and merging them.
 
 A ``SceneMesh`` is plain arrays in the Habitat frame (metres, y up). Each face carries a semantic
 id (0 = unknown), a base colour and a procedural material (``semantics.Material``) that the
 renderer evaluates at the hit point.
+
+Scene files live in ``gltf_export`` (``export_glb``) and ``gltf_import`` (``load_scene_file``),
+colour spaces in ``colors``; their public names stay importable from here for older callers.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import importlib.util
-import json
-import os
-import struct
-import tempfile
+import importlib
 from dataclasses import dataclass
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dreamwalker.errors import OutputFolderError, SceneFormatError, UnknownSceneError
-from dreamwalker.world.semantics import Material
+if TYPE_CHECKING:
+    from dreamwalker.world.colors import linear_to_srgb_u8 as linear_to_srgb_u8
+    from dreamwalker.world.colors import srgb_to_linear as srgb_to_linear
+    from dreamwalker.world.gltf_export import export_glb as export_glb
+    from dreamwalker.world.gltf_format import FORMAT_NAME as FORMAT_NAME
+    from dreamwalker.world.gltf_format import FORMAT_VERSION as FORMAT_VERSION
+    from dreamwalker.world.gltf_import import MISSING_COLOR as MISSING_COLOR
+    from dreamwalker.world.gltf_import import UP_AXES as UP_AXES
+    from dreamwalker.world.gltf_import import load_scene_file as load_scene_file
+    from dreamwalker.world.gltf_import import z_up_to_y_up as z_up_to_y_up
 
 
 @dataclass(frozen=True)
@@ -58,77 +64,6 @@ class SceneMesh:
         return n / np.maximum(length, 1e-12)
 
 
-# --------------------------------------------------------------------------------------------
-# Scene files: .glb export of a SceneMesh, and import of any .glb/.gltf scene.
-#
-# What ``export_glb`` writes (format version 1), one node, one mesh, one non-indexed primitive:
-#   POSITION    FLOAT VEC3, 3 unshared vertices per face, float32 metres, Habitat frame (y up).
-#   COLOR_0     UNSIGNED_BYTE normalized VEC4, the face colour in *linear* RGB (what glTF viewers
-#               expect), alpha 255.
-#   _SEMANTIC   SHORT SCALAR, the face's semantic id on each of its 3 vertices.
-#   _MATERIAL   UNSIGNED_BYTE SCALAR, the face's Material id; interleaved with _SEMANTIC in one
-#               4-byte-stride buffer view (glTF wants vertex attributes 4-byte aligned).
-# and, named from ``asset.extras["dreamwalker"]`` (the marker telling our loader the file is
-# ours), accessors that make the round trip exact:
-#   face_color      UNSIGNED_BYTE VEC3 per face, the sRGB colour (linear bytes do not invert).
-#   faces           UNSIGNED_INT SCALAR, 3 per face, the original vertex index of each POSITION;
-#                   left out when the mesh's vertices are already unshared and in face order.
-#   loose_vertices  FLOAT VEC3, vertices no face uses, in index order; left out when none.
-# --------------------------------------------------------------------------------------------
-
-FORMAT_NAME = "dreamwalker-scene-mesh"
-FORMAT_VERSION = 1
-UP_AXES = ("y", "z")
-MISSING_COLOR = (128, 128, 128)
-"""Face colour (sRGB) of faces of a foreign file that carry no colour at all."""
-
-_GLB_MAGIC = b"glTF"
-_CHUNK_JSON = 0x4E4F534A
-_CHUNK_BIN = 0x004E4942
-_ARRAY_BUFFER = 34962
-_UBYTE, _SHORT, _UINT, _FLOAT = 5121, 5122, 5125, 5126
-_COMPONENT_DTYPES = {
-    5120: np.dtype("<i1"),
-    5121: np.dtype("<u1"),
-    5122: np.dtype("<i2"),
-    5123: np.dtype("<u2"),
-    5125: np.dtype("<u4"),
-    5126: np.dtype("<f4"),
-}
-_TYPE_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
-_UNDECODABLE_EXTENSIONS = ("EXT_meshopt_compression", "KHR_draco_mesh_compression")
-# Barycentric points (inside every triangle) at which a face's texture is sampled.
-_TEXTURE_SAMPLE_WEIGHTS = (
-    (1 / 3, 1 / 3, 1 / 3),
-    (2 / 3, 1 / 6, 1 / 6),
-    (1 / 6, 2 / 3, 1 / 6),
-    (1 / 6, 1 / 6, 2 / 3),
-)
-# Rotation taking z-up coordinates (x, y, z) to y-up (x, z, -y): -90 degrees about +x, det +1.
-_Z_UP_TO_Y_UP = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0))
-
-
-# ---- colour spaces ------------------------------------------------------------------------
-
-
-def srgb_to_linear(srgb: np.ndarray) -> np.ndarray:
-    """Linear RGB in [0, 1] (float64, same shape) of sRGB-encoded values in [0, 1]."""
-    c = np.asarray(srgb, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
-def linear_to_srgb_u8(linear: np.ndarray) -> np.ndarray:
-    """sRGB uint8 (same shape) of linear RGB values in [0, 1] (clipped)."""
-    c = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    srgb = np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055)
-    return np.round(srgb * 255.0).astype(np.uint8)
-
-
-def _u8_srgb_to_linear_table() -> np.ndarray:
-    """``[256]`` float32: linear value of each sRGB byte."""
-    return srgb_to_linear(np.arange(256) / 255.0).astype(np.float32)
-
-
 # ---- merging ------------------------------------------------------------------------------
 
 
@@ -157,551 +92,30 @@ def merge_meshes(meshes: list[SceneMesh], name: str = "") -> SceneMesh:
     )
 
 
-# ---- export -------------------------------------------------------------------------------
-
-
-def export_glb(mesh: SceneMesh, path: str | os.PathLike) -> None:
-    """Write ``mesh`` to ``path`` as a binary glTF 2.0 file (layout at the top of this section).
-
-    Viewers show the face colours (COLOR_0); ``load_scene_file`` restores the mesh exactly,
-    except that vertices pass through float32. The parent folder is created if missing; the file
-    is written to a temporary name and renamed, so readers never see half a file. Raises
-    ``ValueError`` for an inconsistent or empty mesh and ``OutputFolderError`` when the folder
-    cannot be created or written.
-    """
-    _check_exportable(mesh)
-    _write_atomic(Path(path), _encode_glb(mesh))
-
-
-def _check_exportable(mesh: SceneMesh) -> None:
-    """Raise ``ValueError`` naming the first array whose shape or values break the contract."""
-    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    n = f.shape[0] if f.ndim == 2 else -1
-    if v.ndim != 2 or v.shape[1] != 3 or not np.isfinite(v).all():
-        raise ValueError(f"vertices must be a finite [V, 3] array, got shape {v.shape}")
-    if f.ndim != 2 or f.shape[1] != 3 or n == 0:
-        raise ValueError(f"faces must be a non-empty [F, 3] array, got shape {f.shape}")
-    if f.min() < 0 or f.max() >= len(v):
-        raise ValueError(f"faces index vertices outside [0, {len(v)})")
-    expected = {
-        "face_semantic": (n,),
-        "face_color": (n, 3),
-        "face_material": (n,),
-    }
-    for field, shape in expected.items():
-        got = np.shape(getattr(mesh, field))
-        if got != shape:
-            raise ValueError(f"{field} must have shape {shape}, got {got}")
-
-
-def _encode_glb(mesh: SceneMesh) -> bytes:
-    """The .glb bytes of a checked mesh."""
-    builder = _GlbBuilder()
-    faces = np.asarray(mesh.faces, dtype=np.int64)
-    num_faces, num_vertices = len(faces), len(mesh.vertices)
-    corner = faces.reshape(-1)
-    positions = np.asarray(mesh.vertices, dtype=np.float32)[corner]
-    face_color = np.asarray(mesh.face_color, dtype=np.uint8)
-    attributes = {
-        "POSITION": builder.add_vertex_positions(positions),
-        "COLOR_0": builder.add_vertex_colors(np.repeat(face_color, 3, axis=0)),
-    }
-    attributes.update(builder.add_face_labels(mesh.face_semantic, mesh.face_material))
-    extras: dict = {
-        "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
-        "name": mesh.name,
-        "num_vertices": num_vertices,
-        "num_faces": num_faces,
-        "face_color": builder.add_accessor(face_color, _UBYTE, "VEC3"),
-    }
-    if num_vertices != 3 * num_faces or not np.array_equal(corner, np.arange(3 * num_faces)):
-        extras["faces"] = builder.add_accessor(corner.astype(np.uint32), _UINT, "SCALAR")
-    loose = np.ones(num_vertices, dtype=bool)
-    loose[corner] = False
-    if loose.any():
-        loose_xyz = np.asarray(mesh.vertices, dtype=np.float32)[loose]
-        extras["loose_vertices"] = builder.add_accessor(loose_xyz, _FLOAT, "VEC3")
-    return builder.finish(attributes, extras)
-
-
-class _GlbBuilder:
-    """Collects buffer views and accessors of one binary chunk, then writes the .glb bytes."""
-
-    def __init__(self) -> None:
-        self._blobs: list[bytes] = []
-        self._size = 0
-        self.buffer_views: list[dict] = []
-        self.accessors: list[dict] = []
-
-    def add_view(self, data: bytes, stride: int | None = None, vertex: bool = False) -> int:
-        """Append ``data`` (padded to 4 bytes) as a buffer view; returns its index."""
-        view = {"buffer": 0, "byteOffset": self._size, "byteLength": len(data)}
-        if stride is not None:
-            view["byteStride"] = stride
-        if vertex:
-            view["target"] = _ARRAY_BUFFER
-        padded = data + b"\x00" * (-len(data) % 4)
-        self._blobs.append(padded)
-        self._size += len(padded)
-        self.buffer_views.append(view)
-        return len(self.buffer_views) - 1
-
-    def add_accessor(
-        self,
-        values: np.ndarray,
-        component: int,
-        kind: str,
-        view: int | None = None,
-        offset: int = 0,
-        normalized: bool = False,
-    ) -> int:
-        """Add an accessor over ``values`` ``[N]`` or ``[N, k]``; a new tight view unless
-        ``view`` is given. Returns the accessor index."""
-        if view is None:
-            data = np.ascontiguousarray(values, dtype=_COMPONENT_DTYPES[component])
-            view = self.add_view(data.tobytes())
-        accessor = {"bufferView": view, "componentType": component, "count": len(values)}
-        accessor["type"] = kind
-        if offset:
-            accessor["byteOffset"] = offset
-        if normalized:
-            accessor["normalized"] = True
-        self.accessors.append(accessor)
-        return len(self.accessors) - 1
-
-    def add_vertex_positions(self, positions: np.ndarray) -> int:
-        """POSITION accessor (with the min/max glTF requires) of ``[N, 3]`` float32 metres."""
-        view = self.add_view(np.ascontiguousarray(positions).tobytes(), vertex=True)
-        index = self.add_accessor(positions, _FLOAT, "VEC3", view=view)
-        self.accessors[index]["min"] = [float(x) for x in positions.min(axis=0)]
-        self.accessors[index]["max"] = [float(x) for x in positions.max(axis=0)]
-        return index
-
-    def add_vertex_colors(self, srgb: np.ndarray) -> int:
-        """COLOR_0 accessor of ``[N, 3]`` sRGB uint8 colours, stored linear RGBA8."""
-        rgba = np.full((len(srgb), 4), 255, dtype=np.uint8)
-        rgba[:, :3] = np.round(_u8_srgb_to_linear_table()[srgb] * 255.0).astype(np.uint8)
-        view = self.add_view(rgba.tobytes(), vertex=True)
-        return self.add_accessor(rgba, _UBYTE, "VEC4", view=view, normalized=True)
-
-    def add_face_labels(self, semantic: np.ndarray, material: np.ndarray) -> dict[str, int]:
-        """_SEMANTIC and _MATERIAL accessors, 3 per face, interleaved at a 4-byte stride."""
-        layout = np.dtype([("semantic", "<i2"), ("material", "u1"), ("pad", "u1")])
-        labels = np.zeros(3 * len(semantic), dtype=layout)
-        labels["semantic"] = np.repeat(np.asarray(semantic, dtype=np.int16), 3)
-        labels["material"] = np.repeat(np.asarray(material, dtype=np.uint8), 3)
-        view = self.add_view(labels.tobytes(), stride=4, vertex=True)
-        return {
-            "_SEMANTIC": self.add_accessor(labels, _SHORT, "SCALAR", view=view),
-            "_MATERIAL": self.add_accessor(labels, _UBYTE, "SCALAR", view=view, offset=2),
-        }
-
-    def finish(self, attributes: dict[str, int], extras: dict) -> bytes:
-        """The whole .glb: header, JSON chunk (space padded), BIN chunk (zero padded)."""
-        document = {
-            "asset": {
-                "version": "2.0",
-                "generator": f"dreamwalker {FORMAT_NAME} v{FORMAT_VERSION}",
-                "extras": {"dreamwalker": extras},
-            },
-            "scene": 0,
-            "scenes": [{"nodes": [0]}],
-            "nodes": [{"mesh": 0, "name": extras["name"] or "scene"}],
-            "meshes": [{"primitives": [{"attributes": attributes, "mode": 4, "material": 0}]}],
-            "materials": [
-                {
-                    "pbrMetallicRoughness": {
-                        "baseColorFactor": [1.0, 1.0, 1.0, 1.0],
-                        "metallicFactor": 0.0,
-                        "roughnessFactor": 1.0,
-                    },
-                    "doubleSided": True,
-                }
-            ],
-            "accessors": self.accessors,
-            "bufferViews": self.buffer_views,
-            "buffers": [{"byteLength": self._size}],
-        }
-        text = json.dumps(document, separators=(",", ":")).encode("utf-8")
-        text += b" " * (-len(text) % 4)
-        binary = b"".join(self._blobs)
-        total = 12 + 8 + len(text) + 8 + len(binary)
-        return b"".join(
-            [
-                struct.pack("<4sII", _GLB_MAGIC, 2, total),
-                struct.pack("<II", len(text), _CHUNK_JSON),
-                text,
-                struct.pack("<II", len(binary), _CHUNK_BIN),
-                binary,
-            ]
-        )
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
-
-    Raises ``OutputFolderError`` (one line, naming the folder or file) on any OS failure.
-    """
-    folder = path.parent
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        handle, temp_name = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as error:
-        raise OutputFolderError(
-            f"{folder}: cannot write to this output folder ({error.strerror or error})"
-        ) from error
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.chmod(temp_name, 0o644)
-        os.replace(temp_name, path)
-    except OSError as error:
-        Path(temp_name).unlink(missing_ok=True)
-        raise OutputFolderError(f"{path}: cannot write ({error.strerror or error})") from error
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise
-
-
-# ---- import -------------------------------------------------------------------------------
-
-
-def load_scene_file(
-    path: str | os.PathLike, up_axis: str = "y", name: str | None = None
-) -> SceneMesh:
-    """Load a .glb or .gltf scene as one ``SceneMesh`` in the Habitat frame (metres, y up).
-
-    Files written by ``export_glb`` come back exactly (vertices at float32 precision). Any other
-    glTF file is flattened: every mesh instance of the default scene is moved by its node's world
-    transform (winding flipped under mirroring transforms, so normals stay outward) and gets
-    semantic 0 (unknown) and material PLAIN; each face's colour is the glTF base colour at the
-    face: base-colour texture (sampled inside the face, REPEAT wrapping) x baseColorFactor x
-    mean COLOR_0, multiplied in linear RGB and stored as sRGB; mid grey when the file gives none.
-
-    up_axis: the file's up axis; ``"z"`` maps (x, y, z) to (x, z, -y), a proper rotation.
-    name: the mesh's name; default the name stored by ``export_glb``, else the file's stem.
-    Raises ``UnknownSceneError`` if there is no such file, ``SceneFormatError`` (one line,
-    naming the file) if it is corrupt, truncated or holds no triangles, and ``ValueError`` for
-    an unknown ``up_axis``.
-    """
-    if up_axis not in UP_AXES:
-        raise ValueError(f"up_axis must be one of {UP_AXES}, got {up_axis!r}")
-    file = Path(path)
-    if not file.is_file():
-        raise UnknownSceneError(f"{file}: no such scene file")
-    is_glb, document, binary_at = _read_gltf_document(file)
-    _check_decodable(file, document)
-    marker = (document.get("asset") or {}).get("extras") or {}
-    ours = marker.get("dreamwalker") if isinstance(marker, dict) else None
-    if is_glb and isinstance(ours, dict) and ours.get("format") == FORMAT_NAME:
-        mesh = _decode_ours(file, document, ours, binary_at)
-    else:
-        mesh = _load_foreign(file, is_glb)
-    if up_axis == "z":
-        mesh = dataclasses.replace(mesh, vertices=z_up_to_y_up(mesh.vertices))
-    return mesh if name is None else dataclasses.replace(mesh, name=name)
-
-
-def z_up_to_y_up(points: np.ndarray) -> np.ndarray:
-    """``[N, 3]`` points (x, y, z) of a z-up frame as (x, z, -y) in the y-up Habitat frame.
-
-    A proper rotation (-90 degrees about +x, determinant +1): handedness and winding are kept.
-    """
-    return np.asarray(points, dtype=np.float64) @ np.array(_Z_UP_TO_Y_UP).T
-
-
-def _format_error(file: Path, problem: str) -> SceneFormatError:
-    """A one-line ``SceneFormatError`` naming ``file``."""
-    line = " ".join(str(problem).split())
-    return SceneFormatError(f"{file}: {line[:300]}")
-
-
-def _read_gltf_document(file: Path) -> tuple[bool, dict, tuple[int, int] | None]:
-    """Parse the JSON of a .glb (by its magic) or .gltf file.
-
-    Returns ``(is_glb, document, binary_at)`` where ``binary_at`` is ``(offset, length)`` of a
-    .glb's BIN chunk (None if absent). Raises ``SceneFormatError`` for anything malformed.
-    """
-    with open(file, "rb") as stream:
-        head = stream.read(12)
-        if head[:4] == _GLB_MAGIC:
-            return (True, *_read_glb_chunks(file, stream, head))
-        text = head + stream.read()
-    if not text.strip():
-        raise _format_error(file, "empty file")
-    if file.suffix.lower() == ".glb":
-        raise _format_error(file, "not a binary glTF file (no 'glTF' magic at the start)")
-    try:
-        document = json.loads(text.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise _format_error(file, f"not a glTF file: invalid JSON ({error})") from error
-    if not isinstance(document, dict):
-        raise _format_error(file, "not a glTF file: JSON is not an object")
-    return False, document, None
-
-
-def _read_glb_chunks(file: Path, stream, head: bytes) -> tuple[dict, tuple[int, int] | None]:
-    """Check a .glb's header and read its JSON chunk (the stream is just past the header)."""
-    size = os.fstat(stream.fileno()).st_size
-    if len(head) < 12:
-        raise _format_error(file, f"truncated glb: {size} bytes, shorter than its header")
-    _, version, declared = struct.unpack("<4sII", head)
-    if version != 2:
-        raise _format_error(file, f"glTF version {version} is not supported (only 2)")
-    if declared > size:
-        raise _format_error(file, f"truncated glb: header says {declared} bytes, file has {size}")
-    chunk = stream.read(8)
-    if len(chunk) < 8:
-        raise _format_error(file, "truncated glb: no JSON chunk")
-    length, kind = struct.unpack("<II", chunk)
-    if kind != _CHUNK_JSON or 20 + length > declared:
-        raise _format_error(file, "corrupt glb: the first chunk is not a complete JSON chunk")
-    try:
-        document = json.loads(stream.read(length).decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise _format_error(file, f"corrupt glb: invalid JSON chunk ({error})") from error
-    if not isinstance(document, dict):
-        raise _format_error(file, "corrupt glb: JSON chunk is not an object")
-    binary_at = None
-    chunk = stream.read(8)
-    if len(chunk) == 8:
-        length, kind = struct.unpack("<II", chunk)
-        if kind == _CHUNK_BIN:
-            if stream.tell() + length > declared:
-                raise _format_error(file, "truncated glb: BIN chunk runs past the end")
-            binary_at = (stream.tell(), length)
-    return document, binary_at
-
-
-def _check_decodable(file: Path, document: dict) -> None:
-    """Raise ``SceneFormatError`` if the file needs a compression extension we cannot decode."""
-    required = document.get("extensionsRequired") or []
-    for extension in _UNDECODABLE_EXTENSIONS:
-        if extension not in required:
-            continue
-        if extension == "KHR_draco_mesh_compression" and _has_module("DracoPy"):
-            continue
-        raise _format_error(
-            file, f"geometry uses {extension}, which cannot be decoded here (decompress it first)"
-        )
-
-
-def _has_module(module: str) -> bool:
-    """Whether ``module`` can be imported."""
-    return importlib.util.find_spec(module) is not None
-
-
-# ---- import: our own files ----------------------------------------------------------------
-
-
-def _decode_ours(
-    file: Path, document: dict, marker: dict, binary_at: tuple[int, int] | None
-) -> SceneMesh:
-    """Rebuild the exact ``SceneMesh`` from a file written by ``export_glb``."""
-    if marker.get("version") != FORMAT_VERSION:
-        raise _format_error(file, f"unknown {FORMAT_NAME} version {marker.get('version')!r}")
-    if binary_at is None:
-        raise _format_error(file, "corrupt dreamwalker glb: no BIN chunk")
-    with open(file, "rb") as stream:
-        stream.seek(binary_at[0])
-        binary = stream.read(binary_at[1])
-    try:
-        return _arrays_from_ours(document, marker, binary)
-    except (KeyError, IndexError, TypeError, ValueError) as error:
-        raise _format_error(
-            file, f"corrupt dreamwalker glb: {type(error).__name__}: {error}"
-        ) from error
-
-
-def _arrays_from_ours(document: dict, marker: dict, binary: bytes) -> SceneMesh:
-    """The ``SceneMesh`` held by our document and BIN chunk; raises on any inconsistency."""
-    num_faces, num_vertices = int(marker["num_faces"]), int(marker["num_vertices"])
-    attributes = document["meshes"][0]["primitives"][0]["attributes"]
-
-    def read(index: int, rows: int) -> np.ndarray:
-        values = _read_accessor(document, binary, index)
-        if len(values) != rows:
-            raise ValueError(f"accessor {index} has {len(values)} rows, expected {rows}")
-        return values
-
-    positions = read(attributes["POSITION"], 3 * num_faces).astype(np.float64)
-    if "faces" in marker:
-        corner = read(marker["faces"], 3 * num_faces).reshape(-1).astype(np.int64)
-    else:
-        corner = np.arange(3 * num_faces)
-    if corner.size and (corner.min() < 0 or corner.max() >= num_vertices):
-        raise ValueError("face indices out of range")
-    vertices = np.zeros((num_vertices, 3))
-    vertices[corner] = positions
-    loose = np.ones(num_vertices, dtype=bool)
-    loose[corner] = False
-    if loose.any():
-        vertices[loose] = read(marker["loose_vertices"], int(loose.sum()))
-    return SceneMesh(
-        vertices=vertices,
-        faces=corner.reshape(-1, 3).astype(np.int32),
-        face_semantic=read(attributes["_SEMANTIC"], 3 * num_faces)
-        .reshape(-1)[::3]
-        .astype(np.int16),
-        face_color=read(marker["face_color"], num_faces).astype(np.uint8),
-        face_material=read(attributes["_MATERIAL"], 3 * num_faces)
-        .reshape(-1)[::3]
-        .astype(np.uint8),
-        name=str(marker.get("name", "")),
-    )
-
-
-def _read_accessor(document: dict, binary: bytes, index: int) -> np.ndarray:
-    """Values ``[count, width]`` (raw component dtype) of a non-sparse accessor in ``binary``."""
-    accessor = document["accessors"][index]
-    view = document["bufferViews"][accessor["bufferView"]]
-    if view.get("buffer", 0) != 0:
-        raise ValueError(f"accessor {index} is not in the BIN chunk")
-    dtype = _COMPONENT_DTYPES[accessor["componentType"]]
-    width = _TYPE_WIDTH[accessor["type"]]
-    count = int(accessor["count"])
-    stride = int(view.get("byteStride", dtype.itemsize * width))
-    start = int(view.get("byteOffset", 0)) + int(accessor.get("byteOffset", 0))
-    end = start + (count - 1) * stride + dtype.itemsize * width if count else start
-    view_end = int(view.get("byteOffset", 0)) + int(view["byteLength"])
-    if end > view_end or view_end > len(binary):
-        raise ValueError(f"accessor {index} runs past its buffer view")
-    values = np.ndarray(
-        (count, width), dtype=dtype, buffer=binary, offset=start, strides=(stride, dtype.itemsize)
-    )
-    return values.copy()
-
-
-# ---- import: any other glTF file ----------------------------------------------------------
-
-
-def _load_foreign(file: Path, is_glb: bool) -> SceneMesh:
-    """Flatten a glTF file made elsewhere with trimesh (see ``load_scene_file``)."""
-    import trimesh
-
-    try:
-        scene = trimesh.load(str(file), file_type="glb" if is_glb else "gltf", force="scene")
-        parts = _flatten_scene(scene)
-    except Exception as error:  # trimesh raises many kinds on broken files
-        raise _format_error(file, f"cannot read glTF: {type(error).__name__}: {error}") from error
-    if not parts:
-        raise _format_error(file, "no triangles (the scene holds no triangle meshes)")
-    return merge_meshes(parts, name=file.stem)
-
-
-def _flatten_scene(scene) -> list[SceneMesh]:
-    """One ``SceneMesh`` per mesh instance of a trimesh ``Scene``, in world coordinates."""
-    import trimesh
-
-    parts = []
-    for node in scene.graph.nodes_geometry:
-        transform, geometry_name = scene.graph[node]
-        geometry = scene.geometry[geometry_name]
-        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
-            continue
-        parts.append(_instance_mesh(geometry, np.asarray(transform, dtype=np.float64)))
-    return parts
-
-
-def _instance_mesh(geometry, transform: np.ndarray) -> SceneMesh:
-    """A trimesh ``Trimesh`` placed by a ``[4, 4]`` world transform, as a PLAIN/unknown mesh."""
-    vertices = np.asarray(geometry.vertices, dtype=np.float64)
-    faces = np.asarray(geometry.faces, dtype=np.int64)
-    world = vertices @ transform[:3, :3].T + transform[:3, 3]
-    if np.linalg.det(transform[:3, :3]) < 0:
-        faces = faces[:, [0, 2, 1]]
-    num_faces = len(faces)
-    return SceneMesh(
-        vertices=world,
-        faces=faces.astype(np.int32),
-        face_semantic=np.zeros(num_faces, dtype=np.int16),
-        face_color=_face_colors(geometry, np.asarray(geometry.faces, dtype=np.int64)),
-        face_material=np.full(num_faces, int(Material.PLAIN), dtype=np.uint8),
-    )
-
-
-def _face_colors(geometry, faces: np.ndarray) -> np.ndarray:
-    """``[F, 3]`` sRGB uint8 base colour of each face of a trimesh geometry.
-
-    The product, in linear RGB, of whatever the file gives: texture, baseColorFactor, vertex
-    colours (COLOR_0, mean of the face's corners). ``MISSING_COLOR`` when it gives none.
-    """
-    linear = np.ones((len(faces), 3), dtype=np.float64)
-    known = False
-    visual = geometry.visual
-    material = getattr(visual, "material", None)
-    factor = _material_factor(material)
-    if factor is not None:
-        linear *= factor
-        known = True
-    texels = _material_texels(material)
-    uv = getattr(visual, "uv", None)
-    if texels is not None and uv is not None and len(uv) == len(geometry.vertices):
-        linear *= _sample_texture(texels, np.asarray(uv, dtype=np.float64), faces)
-        known = True
-    corner_colors = _vertex_colors(visual, len(geometry.vertices))
-    if corner_colors is not None:
-        linear *= corner_colors[faces].mean(axis=1)
-        known = True
-    elif getattr(visual, "kind", None) == "face":
-        linear *= np.asarray(visual.face_colors, dtype=np.float64)[:, :3] / 255.0
-        known = True
-    if not known:
-        return np.tile(np.array(MISSING_COLOR, dtype=np.uint8), (len(faces), 1))
-    return linear_to_srgb_u8(linear)
-
-
-def _material_factor(material) -> np.ndarray | None:
-    """``[3]`` linear RGB baseColorFactor of a trimesh material, or None if it has none."""
-    factor = getattr(material, "baseColorFactor", None)
-    if factor is None:
-        return None
-    values = np.asarray(factor, dtype=np.float64).reshape(-1)[:3]
-    return values / 255.0 if np.issubdtype(np.asarray(factor).dtype, np.integer) else values
-
-
-def _material_texels(material) -> np.ndarray | None:
-    """``[H, W, 3]`` uint8 sRGB base-colour texture of a trimesh material; None if it has none
-    or the image cannot be decoded."""
-    image = getattr(material, "baseColorTexture", None)
-    if image is None:
-        return None
-    try:
-        texels = np.asarray(image.convert("RGB"), dtype=np.uint8)
-    except Exception:  # a missing or undecodable image: fall back to the other colour sources
-        return None
-    return texels if texels.ndim == 3 and texels.size else None
-
-
-def _vertex_colors(visual, num_vertices: int) -> np.ndarray | None:
-    """``[V, 3]`` linear vertex colours (COLOR_0) of a trimesh visual, or None."""
-    colors = None
-    if getattr(visual, "kind", None) == "vertex":
-        colors = visual.vertex_colors
-    elif hasattr(visual, "vertex_attributes") and "color" in visual.vertex_attributes:
-        colors = visual.vertex_attributes["color"]
-    if colors is None or len(colors) != num_vertices:
-        return None
-    colors = np.asarray(colors)
-    scale = 255.0 if np.issubdtype(colors.dtype, np.integer) else 1.0
-    return colors[:, :3].astype(np.float64) / scale
-
-
-def _sample_texture(texels: np.ndarray, uv: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """``[F, 3]`` mean linear colour of ``texels`` at fixed points inside each face.
-
-    texels: ``[H, W, 3]`` uint8 sRGB. uv: ``[V, 2]`` in trimesh's convention (v up, i.e. glTF's
-    v flipped); wrapped with REPEAT. Nearest-texel sampling.
-    """
-    height, width = texels.shape[:2]
-    weights = np.asarray(_TEXTURE_SAMPLE_WEIGHTS)
-    points = np.einsum("sk,fkc->fsc", weights, np.nan_to_num(uv)[faces])
-    u = points[..., 0] % 1.0
-    v_down = (1.0 - points[..., 1]) % 1.0
-    column = np.minimum((u * width).astype(np.int64), width - 1)
-    row = np.minimum((v_down * height).astype(np.int64), height - 1)
-    linear = _u8_srgb_to_linear_table()[texels[row, column]]
-    return linear.mean(axis=1).astype(np.float64)
+# ---- names that moved out (re-exported lazily: those modules import SceneMesh from here) ----
+
+_MOVED = {
+    "srgb_to_linear": "colors",
+    "linear_to_srgb_u8": "colors",
+    "export_glb": "gltf_export",
+    "FORMAT_NAME": "gltf_format",
+    "FORMAT_VERSION": "gltf_format",
+    "load_scene_file": "gltf_import",
+    "z_up_to_y_up": "gltf_import",
+    "UP_AXES": "gltf_import",
+    "MISSING_COLOR": "gltf_import",
+}
+
+
+def __getattr__(name: str):
+    """The moved names above, imported from their new module on first use (PEP 562)."""
+    module = _MOVED.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"dreamwalker.world.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_MOVED})

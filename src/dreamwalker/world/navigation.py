@@ -1,55 +1,34 @@
 """Navigable area, collision with sliding, and geodesic distance over a scene mesh.
 
-The navigable area is a planar grid (``NavGrid``) built by ray casting the mesh:
-
-1. **Floor height.** Vertical rays are cast down through the whole scene, peeling every layer
-   (roof, ceiling, furniture, floor), and the heights of upward-facing horizontal surfaces are
-   counted. The floor is the *lowest* height covering at least half as many columns as the most
-   common one, so ceilings, roofs and table tops above it never win, and the floor may lie at any
-   ``y`` (a .glb made elsewhere). ``NavigationConfig.floor_y`` overrides the detection.
-2. **Floor under each cell.** A short ray cast down from ``floor + max_step_height`` must hit a
-   surface within ``max_step_height`` of the floor (a 1 cm rug is floor, a missing floor is not).
-3. **Obstacles in the body's height band** ``(floor + max_step_height, floor + agent_height)``,
-   found two ways that together catch every closed solid: vertical rays (several per cell) cast up
-   from the bottom of the band hit any horizontal surface inside it (table tops, seats, the top of a
-   low cabinet), and horizontal rays swept along every row and column of a fine grid, peeling all
-   crossings, hit every vertical surface inside it (walls, legs 4 cm thin, the sides of a tall
-   wardrobe). The inside of a solid taller than the band is enclosed by its marked sides and falls
-   out with ``largest_component``.
-4. **Erosion** by the agent radius: a cell is navigable when the nearest blocked cell (obstacle or
-   no floor) is farther than ``agent_radius_m`` from it, centre to centre.
-5. **Largest component** (4-connected), so islands inside furniture and the outside are dropped.
+The navigable area is a planar grid (``NavGrid``) built by ray casting the mesh in
+``navgrid_build`` (floor detection, obstacles in the body's height band, erosion by the agent
+radius, largest component); its public builders stay importable from here.
 
 Motion (``step_forward``) checks the exact set of grid cells the agent's centre sweeps, so a thin
 wall (0.1 m + 2 x 0.1 m radius = a 0.3 m non-navigable band) can never be tunnelled through; it
 slides along obstacles like Habitat. Geodesic distances are fast-marching fields (``skfmm``,
-second order) over the grid, cached per goal cell.
+second order) over the grid, cached per goal cell (``geodesic``).
 """
 
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-import skfmm
 from scipy import ndimage
 
 from ..errors import OffNavigableError
 from ..geometry import heading_to_forward
+from .geodesic import GeodesicFields
 from .grid import NavGrid
 from .mesh import SceneMesh
+from .navgrid_build import build_nav_grid, erode, largest_component
+from .navgrid_build import detect_floor_height as detect_floor_height
 from .raycast import RayCaster
 
-_NEIGHBOURS_8 = np.array(
-    [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)], dtype=np.int64
-)
-_SOURCE_RADIUS_CELLS = 1.5  # fast marching starts from a circle this size around the source
 _CONTACT_BACKOFF_M = 5e-3  # how far before an obstacle's cell boundary a blocked move stops
 _CELL_MARGIN = 0.1  # slide ends keep this fraction of a cell from their cell's border
-_PEEL_EPS_M = 1e-4  # how far past a hit a peeling ray restarts
-_GRADIENT_CACHE_SIZE = 8  # field gradients kept for path tracing
 _MAX_SLIDE_CHECKS = 48  # candidate slide ends checked for a straight navigable segment
 
 
@@ -77,210 +56,6 @@ class NavigationConfig:
     """Geodesic fields kept per navigator (one per goal cell, ``[Nz, Nx]`` float64 each)."""
     ray_threads: int | None = None
     """Ray casting threads (``None``: one per core)."""
-
-
-# --------------------------------------------------------------------------------------------
-# Building the grid
-# --------------------------------------------------------------------------------------------
-
-
-def _peel(
-    caster: RayCaster, origins: np.ndarray, direction: np.ndarray, max_layers: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every hit along rays ``origins [N, 3]`` sharing unit ``direction [3]``, up to ``max_layers``.
-
-    Returns ``(ray [H], distance_m [H], face [H])`` for all ``H`` hits, distance from the origin.
-    """
-    rays, dists, faces = [], [], []
-    active = np.arange(origins.shape[0])
-    travelled = np.zeros(origins.shape[0])
-    current = origins.astype(np.float64).copy()
-    for _ in range(max_layers):
-        if active.size == 0:
-            break
-        hits = caster.cast(current[active], np.broadcast_to(direction, (active.size, 3)))
-        hit = hits.hit
-        active = active[hit]
-        step = hits.distance_m[hit].astype(np.float64)
-        travelled[active] += step
-        rays.append(active)
-        dists.append(travelled[active].copy())
-        faces.append(hits.face[hit])
-        travelled[active] += _PEEL_EPS_M
-        current[active] += (step + _PEEL_EPS_M)[:, None] * direction[None, :]
-    if not rays:
-        return np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    return np.concatenate(rays), np.concatenate(dists), np.concatenate(faces)
-
-
-def detect_floor_height(
-    mesh: SceneMesh, caster: RayCaster, probe_spacing_m: float = 0.2, max_layers: int = 24
-) -> float:
-    """Floor height (metres, y) of a single-storey scene.
-
-    Casts vertical rays down from above the mesh on a ``probe_spacing_m`` lattice, peeling every
-    layer, and keeps the heights (1 cm bins) of upward-facing horizontal surfaces hit. Returns the
-    lowest height covering at least half as many columns as the most covered height: a ceiling,
-    roof or table top lies above the floor and a slab's underside faces down.
-    """
-    lo, hi = mesh.bounds
-    xs = np.arange(lo[0] + 0.5 * probe_spacing_m, hi[0], probe_spacing_m)
-    zs = np.arange(lo[2] + 0.5 * probe_spacing_m, hi[2], probe_spacing_m)
-    gx, gz = np.meshgrid(xs, zs)
-    top = hi[1] + 1.0
-    origins = np.stack([gx.ravel(), np.full(gx.size, top), gz.ravel()], axis=1)
-    ray, dist, face = _peel(caster, origins, np.array([0.0, -1.0, 0.0]), max_layers)
-    if ray.size == 0:
-        raise ValueError(f"no surface below the scene {mesh.name!r}: cannot find its floor")
-    normal_y = mesh.face_normals()[face, 1]
-    upward = normal_y > 0.9
-    if not upward.any():  # normals flipped everywhere: accept either side
-        upward = np.abs(normal_y) > 0.9
-    heights = np.round((top - dist[upward]) * 100.0).astype(np.int64)
-    columns = ray[upward]
-    pairs = np.unique(np.stack([heights, columns], axis=1), axis=0)
-    levels, coverage = np.unique(pairs[:, 0], return_counts=True)
-    candidates = levels[coverage >= 0.5 * coverage.max()]
-    return float(candidates.min()) / 100.0
-
-
-def _cell_axes(mesh: SceneMesh, cell_m: float) -> tuple[tuple[float, float], int, int]:
-    """Grid origin ``(x0, z0)`` and size ``(Nz, Nx)`` covering the mesh plus a 2-cell margin."""
-    lo, hi = mesh.bounds
-    x0 = math.floor(lo[0] / cell_m) * cell_m - 2 * cell_m
-    z0 = math.floor(lo[2] / cell_m) * cell_m - 2 * cell_m
-    nx = int(math.ceil((hi[0] - x0) / cell_m)) + 2
-    nz = int(math.ceil((hi[2] - z0) / cell_m)) + 2
-    return (x0, z0), nz, nx
-
-
-def _floor_mask(
-    caster: RayCaster,
-    origin_xz: tuple[float, float],
-    shape: tuple[int, int],
-    cell_m: float,
-    floor_y: float,
-    step_m: float,
-) -> np.ndarray:
-    """``[Nz, Nx]`` bool: a surface lies within ``step_m`` of ``floor_y`` under each cell centre."""
-    nz, nx = shape
-    x = origin_xz[0] + (np.arange(nx) + 0.5) * cell_m
-    z = origin_xz[1] + (np.arange(nz) + 0.5) * cell_m
-    gx, gz = np.meshgrid(x, z)
-    start = floor_y + step_m + 1e-3
-    origins = np.stack([gx.ravel(), np.full(gx.size, start), gz.ravel()], axis=1)
-    dirs = np.broadcast_to(np.array([0.0, -1.0, 0.0]), origins.shape)
-    hits = caster.cast(origins, dirs)
-    return (hits.distance_m <= 2.0 * step_m + 1e-3).reshape(shape)
-
-
-def _vertical_obstacles(
-    caster: RayCaster,
-    origin_xz: tuple[float, float],
-    shape: tuple[int, int],
-    cell_m: float,
-    band: tuple[float, float],
-    samples: int,
-) -> np.ndarray:
-    """``[Nz, Nx]`` bool: an upward ray from ``band[0]`` at one of ``samples**2`` points of a cell
-    hits something below ``band[1]`` (horizontal surfaces inside the body's height band)."""
-    nz, nx = shape
-    offsets = (np.arange(samples) + 0.5) / samples
-    x = origin_xz[0] + (np.arange(nx)[:, None] + offsets[None, :]).ravel() * cell_m
-    z = origin_xz[1] + (np.arange(nz)[:, None] + offsets[None, :]).ravel() * cell_m
-    gx, gz = np.meshgrid(x, z)
-    origins = np.stack([gx.ravel(), np.full(gx.size, band[0]), gz.ravel()], axis=1)
-    dirs = np.broadcast_to(np.array([0.0, 1.0, 0.0]), origins.shape)
-    hits = caster.cast(origins, dirs)
-    blocked = (hits.distance_m < band[1] - band[0]).reshape(nz * samples, nx * samples)
-    return blocked.reshape(nz, samples, nx, samples).any(axis=(1, 3))
-
-
-def _horizontal_obstacles(
-    caster: RayCaster,
-    origin_xz: tuple[float, float],
-    shape: tuple[int, int],
-    cell_m: float,
-    heights: list[float],
-    samples: int,
-) -> np.ndarray:
-    """``[Nz, Nx]`` bool: cells crossed by a vertical surface at one of ``heights`` (metres).
-
-    Rays sweep along every row (+x) and column (+z) of a lattice ``samples`` times finer than the
-    grid, at each height, and every crossing they peel marks the cell it lies in.
-    """
-    nz, nx = shape
-    blocked = np.zeros(shape, bool)
-    fine = (np.arange(max(nz, nx) * samples) + 0.5) / samples * cell_m
-    extent = (nx * cell_m, nz * cell_m)
-    for axis in (0, 2):  # sweep along x, then along z
-        across = fine[: (nz if axis == 0 else nx) * samples]
-        across = across + (origin_xz[1] if axis == 0 else origin_xz[0])
-        start = (origin_xz[0] if axis == 0 else origin_xz[1]) - 0.01
-        length = (extent[0] if axis == 0 else extent[1]) + 0.02
-        for y in heights:
-            origins = np.zeros((across.size, 3))
-            origins[:, 1] = y
-            origins[:, axis] = start
-            origins[:, 2 - axis] = across
-            direction = np.zeros(3)
-            direction[axis] = 1.0
-            ray, dist, _ = _peel(caster, origins, direction, max_layers=4 * max(nz, nx))
-            keep = dist <= length
-            points = origins[ray[keep]] + dist[keep, None] * direction[None, :]
-            i = np.floor((points[:, 2] - origin_xz[1]) / cell_m).astype(np.int64)
-            j = np.floor((points[:, 0] - origin_xz[0]) / cell_m).astype(np.int64)
-            inside = (i >= 0) & (i < nz) & (j >= 0) & (j < nx)
-            blocked[i[inside], j[inside]] = True
-    return blocked
-
-
-def erode(free: np.ndarray, radius_m: float, cell_m: float) -> np.ndarray:
-    """``[Nz, Nx]`` bool: free cells whose centre is farther than ``radius_m`` from every blocked
-    cell centre (a binary dilation of the blocked cells by a disk)."""
-    if radius_m <= 0:
-        return free.copy()
-    distance = ndimage.distance_transform_edt(np.pad(free, 1, constant_values=False))[1:-1, 1:-1]
-    return distance * cell_m > radius_m
-
-
-def largest_component(mask: np.ndarray) -> np.ndarray:
-    """``[Nz, Nx]`` bool: the largest 4-connected region of ``mask`` (all False if it is empty)."""
-    labels, count = ndimage.label(mask)
-    if count == 0:
-        return np.zeros_like(mask, dtype=bool)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    return labels == int(np.argmax(sizes))
-
-
-def build_nav_grid(
-    mesh: SceneMesh, config: NavigationConfig, caster: RayCaster | None = None
-) -> NavGrid:
-    """The navigable grid of a scene (see the module docstring for the method)."""
-    caster = caster or RayCaster(mesh, config.ray_threads)
-    floor_y = (
-        float(config.floor_y) if config.floor_y is not None else detect_floor_height(mesh, caster)
-    )
-    cell, step = config.cell_m, config.max_step_height_m
-    origin, nz, nx = _cell_axes(mesh, cell)
-    shape = (nz, nx)
-    band = (floor_y + step, floor_y + config.agent_height_m)
-    floor = _floor_mask(caster, origin, shape, cell, floor_y, step)
-    blocked = _vertical_obstacles(caster, origin, shape, cell, band, config.samples_per_cell)
-    sweep_heights = [band[0] + 0.02, 0.5 * (band[0] + band[1]), band[1] - 0.02]
-    blocked |= _horizontal_obstacles(
-        caster, origin, shape, cell, sweep_heights, config.samples_per_cell
-    )
-    navigable = erode(floor & ~blocked, config.agent_radius_m, cell)
-    if config.keep_largest_component:
-        navigable = largest_component(navigable)
-    return NavGrid(navigable=navigable, origin_xz=origin, cell_m=cell, floor_y=floor_y)
-
-
-# --------------------------------------------------------------------------------------------
-# Queries
-# --------------------------------------------------------------------------------------------
 
 
 def _xz(position: np.ndarray | list[float]) -> np.ndarray:
@@ -317,8 +92,7 @@ class Navigator:
         self.grid = grid
         self.name = mesh.name if mesh is not None else ""
         self._margins: dict[float, Navigator] = {}
-        self._fields: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
-        self._gradients: OrderedDict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._geodesics = GeodesicFields(grid, self.config.field_cache_size)
         padded = np.pad(grid.navigable, 1, constant_values=False)
         self._padded = padded
         self._padded_max = np.array([padded.shape[1] - 1, padded.shape[0] - 1])
@@ -563,64 +337,13 @@ class Navigator:
         return [m for m in motions if float(np.linalg.norm(m)) > 1e-6]
 
     # --- geodesics --------------------------------------------------------------------------
-    def _field_for_cell(self, cell: tuple[int, int]) -> np.ndarray:
-        cached = self._fields.get(cell)
-        if cached is not None:
-            self._fields.move_to_end(cell)
-            return cached
-        field = self._compute_field(cell)
-        self._fields[cell] = field
-        while len(self._fields) > max(1, self.config.field_cache_size):
-            self._fields.popitem(last=False)
-        return field
-
-    def _compute_field(self, cell: tuple[int, int]) -> np.ndarray:
-        """``[Nz, Nx]`` float64 geodesic distance (metres) to the centre of ``cell``; inf where
-        unreachable. Second-order fast marching from a circle of 1.5 cells around the centre."""
-        nav = self.grid.navigable
-        nz, nx = nav.shape
-        h = self.grid.cell_m
-        ii, jj = np.ogrid[:nz, :nx]
-        phi = np.hypot(ii - cell[0], jj - cell[1]) - _SOURCE_RADIUS_CELLS
-        masked = np.ma.MaskedArray(phi * h, mask=~nav)
-        distance = skfmm.distance(masked, dx=h, order=2)
-        field = np.ma.filled(distance, np.inf).astype(np.float64) + _SOURCE_RADIUS_CELLS * h
-        field[~nav] = np.inf
-        field[cell] = 0.0
-        field.setflags(write=False)
-        return field
-
     def geodesic_field(self, goal: np.ndarray | list[float], snap: bool = False) -> np.ndarray:
         """``[Nz, Nx]`` float64 (read-only): geodesic distance in metres from every cell centre to
         the centre of the goal's cell; ``inf`` where unreachable or not navigable. Cached per goal
         cell (LRU of ``config.field_cache_size``). Raises ``OffNavigableError`` for a goal off the
         navigable area (unless ``snap`` and it is within ``config.snap_radius_m``)."""
         goal_xz = _xz(self.require_navigable(goal, "goal", snap=snap))
-        return self._field_for_cell(self._cell(goal_xz))
-
-    def _interpolate(self, field: np.ndarray, xz: np.ndarray) -> float:
-        """Bilinear interpolation of ``field`` at ``xz`` among the finite cell centres around it."""
-        cell = self.grid.cell_m
-        u = (xz[0] - self.grid.origin_xz[0]) / cell - 0.5
-        v = (xz[1] - self.grid.origin_xz[1]) / cell - 0.5
-        j0, i0 = math.floor(u), math.floor(v)
-        fu, fv = u - j0, v - i0
-        nz, nx = field.shape
-        total, weight = 0.0, 0.0
-        for di, dj, w in (
-            (0, 0, (1 - fv) * (1 - fu)),
-            (0, 1, (1 - fv) * fu),
-            (1, 0, fv * (1 - fu)),
-            (1, 1, fv * fu),
-        ):
-            i, j = i0 + di, j0 + dj
-            if 0 <= i < nz and 0 <= j < nx and math.isfinite(field[i, j]) and w > 0:
-                total += w * float(field[i, j])
-                weight += w
-        if weight <= 0.0:
-            i, j = self._cell(xz)
-            return float(field[i, j]) if self._cell_ok(i, j) else math.inf
-        return total / weight
+        return self._geodesics.field_for_cell(self._cell(goal_xz))
 
     def geodesic_distance(
         self, a: np.ndarray | list[float], b: np.ndarray | list[float], snap: bool = False
@@ -640,139 +363,8 @@ class Navigator:
         euclid = float(np.linalg.norm(a_xz - b_xz))
         if self._segment_clear_xz(a_xz, b_xz):
             return euclid
-        field = self._field_for_cell(self._cell(b_xz))
-        return max(euclid, self._interpolate(field, a_xz))
-
-    def _discrete_step(self, field: np.ndarray, i: int, j: int) -> tuple[int, int] | None:
-        """The 8-neighbour of cell ``(i, j)`` with the lowest ``field`` value below its own
-        (diagonals only where both side cells are navigable), or ``None`` at a minimum."""
-        nav = self.grid.navigable
-        nz, nx = nav.shape
-        best, best_value = None, field[i, j]
-        for di, dj in _NEIGHBOURS_8:
-            ni, nj = i + di, j + dj
-            if not (0 <= ni < nz and 0 <= nj < nx) or not nav[ni, nj]:
-                continue
-            if di != 0 and dj != 0 and not (nav[i + di, j] and nav[i, j + dj]):
-                continue
-            if field[ni, nj] < best_value:
-                best, best_value = (int(ni), int(nj)), field[ni, nj]
-        return best
-
-    def _gradient(self, cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-        """``(d/dx, d/dz)`` ``[Nz, Nx]`` float32 of the field of goal ``cell`` (one-sided next
-        to non-navigable cells, 0 where both sides are); cached in a small LRU."""
-        cached = self._gradients.get(cell)
-        if cached is not None:
-            self._gradients.move_to_end(cell)
-            return cached
-        field = self._field_for_cell(cell)
-        h = self.grid.cell_m
-        grads = []
-        for axis in (1, 0):
-            f = np.pad(
-                field, [(1, 1) if k == axis else (0, 0) for k in range(2)], constant_values=np.inf
-            )
-            lo = np.take(f, np.arange(0, f.shape[axis] - 2), axis=axis)
-            hi = np.take(f, np.arange(2, f.shape[axis]), axis=axis)
-            with np.errstate(invalid="ignore"):
-                central = (hi - lo) / (2 * h)
-                forward = (hi - field) / h
-                backward = (field - lo) / h
-                g = np.where(
-                    np.isfinite(central),
-                    central,
-                    np.where(
-                        np.isfinite(forward),
-                        forward,
-                        np.where(np.isfinite(backward), backward, 0.0),
-                    ),
-                )
-            g[~np.isfinite(g)] = 0.0
-            grads.append(g.astype(np.float32))
-        result = (grads[0], grads[1])
-        self._gradients[cell] = result
-        while len(self._gradients) > _GRADIENT_CACHE_SIZE:
-            self._gradients.popitem(last=False)
-        return result
-
-    def _trace(
-        self,
-        goal_cell: tuple[int, int],
-        start_xz: np.ndarray,
-        goal_xz: np.ndarray,
-        max_length_m: float = math.inf,
-    ) -> np.ndarray:
-        """Points ``[N, 2]`` from ``start_xz`` down the goal's geodesic field, one cell apart,
-        ending at ``goal_xz`` (or after ``max_length_m``). Continuous gradient descent; where a
-        step would leave the navigable cells it falls back to the best 8-neighbour. Consecutive
-        points are joined by navigable segments."""
-        field = self._field_for_cell(goal_cell)
-        gradient = self._gradient(goal_cell)
-        h = self.grid.cell_m
-        x, z = float(start_xz[0]), float(start_xz[1])
-        i, j = self._cell(start_xz)
-        points = [(x, z)]
-        length = 0.0
-        limit = 4 * int(field[i, j] / h) + 16
-        for _ in range(limit):
-            if (i, j) == goal_cell or length >= max_length_m:
-                break
-            step = self._gradient_step(field, gradient, x, z, i, j)
-            if step is None:
-                best = self._discrete_step(field, i, j)
-                if best is None:
-                    break
-                cx, cz = self.grid.to_xz(np.array(best))
-                step = (float(cx), float(cz), best[0], best[1])
-            x, z, i, j = step
-            length += math.hypot(x - points[-1][0], z - points[-1][1])
-            points.append((x, z))
-        if (i, j) == goal_cell:
-            points.append((float(goal_xz[0]), float(goal_xz[1])))
-        return np.array(points)
-
-    def _gradient_step(
-        self,
-        field: np.ndarray,
-        gradient: tuple[np.ndarray, np.ndarray],
-        x: float,
-        z: float,
-        i: int,
-        j: int,
-    ) -> tuple[float, float, int, int] | None:
-        """One cell-long step from ``(x, z)`` (in cell ``(i, j)``) against the bilinearly
-        interpolated ``gradient`` of ``field``: ``(x, z, i, j)`` after it, or ``None`` where the
-        gradient vanishes or the step would leave the navigable cells or climb the field."""
-        h = self.grid.cell_m
-        x0, z0 = self.grid.origin_xz
-        nz, nx = self.grid.shape
-        u, v = (x - x0) / h - 0.5, (z - z0) / h - 0.5
-        j0 = min(max(math.floor(u), 0), nx - 2)
-        i0 = min(max(math.floor(v), 0), nz - 2)
-        fu, fv = min(max(u - j0, 0.0), 1.0), min(max(v - i0, 0.0), 1.0)
-        weights = ((1 - fv) * (1 - fu), (1 - fv) * fu, fv * (1 - fu), fv * fu)
-        cells = ((i0, j0), (i0, j0 + 1), (i0 + 1, j0), (i0 + 1, j0 + 1))
-        gx, gz = gradient
-        ax = sum(w * float(gx[c]) for w, c in zip(weights, cells, strict=True))
-        az = sum(w * float(gz[c]) for w, c in zip(weights, cells, strict=True))
-        norm = math.hypot(ax, az)
-        if norm <= 1e-9:
-            return None
-        nxp, nzp = x - h * ax / norm, z - h * az / norm
-        ni, nj = math.floor((nzp - z0) / h), math.floor((nxp - x0) / h)
-        if not self._step_ok(i, j, ni, nj) or field[ni, nj] > field[i, j]:
-            return None
-        return nxp, nzp, ni, nj
-
-    def _step_ok(self, i: int, j: int, ni: int, nj: int) -> bool:
-        """Whether a move of at most one cell from cell ``(i, j)`` into ``(ni, nj)`` surely stays
-        on navigable cells (a diagonal move needs both side cells)."""
-        if not self._cell_ok(ni, nj):
-            return False
-        if ni != i and nj != j:
-            return self._cell_ok(ni, j) and self._cell_ok(i, nj)
-        return True
+        field = self._geodesics.field_for_cell(self._cell(b_xz))
+        return max(euclid, self._geodesics.interpolate(field, a_xz))
 
     def _simplify(self, points: np.ndarray) -> np.ndarray:
         """Greedy line-of-sight shortcuts of a navigable polyline ``[N, 2]`` (keeps the ends)."""
@@ -802,10 +394,10 @@ class Navigator:
         if self._segment_clear_xz(a_xz, b_xz):
             return np.stack([self._position(a_xz), self._position(b_xz)])
         goal_cell = self._cell(b_xz)
-        field = self._field_for_cell(goal_cell)
+        field = self._geodesics.field_for_cell(goal_cell)
         if not math.isfinite(field[self._cell(a_xz)]):
             return np.zeros((0, 3))
-        points = self._simplify(self._trace(goal_cell, a_xz, b_xz))
+        points = self._simplify(self._geodesics.trace(goal_cell, a_xz, b_xz))
         return np.stack([self._position(p) for p in points])
 
     def lookahead_point(
@@ -828,7 +420,9 @@ class Navigator:
         if np.linalg.norm(g_xz - p_xz) <= distance_m and self._segment_clear_xz(p_xz, g_xz):
             return self._position(g_xz)
         goal_cell = self._cell(g_xz)
-        points = self._trace(goal_cell, p_xz, g_xz, max_length_m=distance_m + self.grid.cell_m)
+        points = self._geodesics.trace(
+            goal_cell, p_xz, g_xz, max_length_m=distance_m + self.grid.cell_m
+        )
         along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         within = np.flatnonzero(along <= distance_m + 1e-9)
         for k in within[::-1]:

@@ -15,10 +15,11 @@ from functools import cached_property
 from pathlib import Path
 
 from ..errors import UnknownSceneError
+from .gltf_import import load_scene_file
 from .house import HouseConfig, build_house
 from .house_mesh import house_to_mesh
 from .layout import HouseLayout
-from .mesh import SceneMesh, load_scene_file
+from .mesh import SceneMesh
 from .navigation import NavigationConfig, Navigator
 from .render import PanoramaRenderer, RenderConfig
 from .viewpoints import ViewpointGraph, ViewpointGraphConfig, build_viewpoint_graph
