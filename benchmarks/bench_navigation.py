@@ -1,9 +1,10 @@
 """Speed of the navigation layer: grid build, geodesic fields, motion, viewpoint graph, follower.
 
 ``run(quick)`` uses a procedural house (``world.house`` + ``world.house_mesh``) when importable,
-otherwise a closed 20 x 20 m scene of 5 x 5 rooms with doorways and tables built here, and
-reports medians in seconds (or calls per second). Run as
-``python benchmarks/bench_navigation.py [--quick]``.
+otherwise a closed 20 x 20 m scene of 5 x 5 rooms with doorways and tables
+(``world.toy_scenes.grid_house_mesh``, whose grid build is timed either way), and reports
+medians in seconds (or calls per second). Run as ``python benchmarks/bench_navigation.py
+[--quick]``.
 """
 
 from __future__ import annotations
@@ -16,68 +17,12 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-import trimesh
 
 from dreamwalker.world.follower import follow_path
 from dreamwalker.world.mesh import SceneMesh
 from dreamwalker.world.navigation import NavigationConfig, Navigator
+from dreamwalker.world.toy_scenes import grid_house_mesh
 from dreamwalker.world.viewpoints import build_viewpoint_graph
-
-_H, _T = 2.5, 0.1
-
-
-def _boxes_mesh(boxes: list[tuple[tuple, tuple]], name: str) -> SceneMesh:
-    """A ``SceneMesh`` of axis-aligned boxes ``(lo, hi)`` in metres."""
-    vertices, faces, count = [], [], 0
-    for lo, hi in boxes:
-        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        box = trimesh.creation.box(extents=hi - lo)
-        box.apply_translation(0.5 * (lo + hi))
-        vertices.append(box.vertices)
-        faces.append(box.faces + count)
-        count += len(box.vertices)
-    f = np.vstack(faces).astype(np.int32)
-    return SceneMesh(
-        np.vstack(vertices),
-        f,
-        np.zeros(len(f), np.int16),
-        np.full((len(f), 3), 128, np.uint8),
-        np.zeros(len(f), np.uint8),
-        name,
-    )
-
-
-def grid_house(rooms: int = 5, size: float = 4.0) -> SceneMesh:
-    """A closed ``rooms x rooms`` grid of ``size`` m rooms joined by 0.9 m doorways, a table with
-    legs in every other room (20 x 20 m by default)."""
-    t, extent = _T / 2, rooms * size
-    boxes = [((0, -0.1, 0), (extent, 0, extent)), ((0, _H, 0), (extent, _H + 0.1, extent))]
-    boxes += [((-t, 0, 0), (t, _H, extent)), ((extent - t, 0, 0), (extent + t, _H, extent))]
-    boxes += [((0, 0, -t), (extent, _H, t)), ((0, 0, extent - t), (extent, _H, extent + t))]
-    for k in range(1, rooms):
-        c = k * size
-        for r in range(rooms):
-            a, b = r * size, (r + 1) * size
-            m = 0.5 * (a + b)
-            boxes += [
-                ((c - t, 0, a), (c + t, _H, m - 0.45)),
-                ((c - t, 0, m + 0.45), (c + t, _H, b)),
-            ]
-            boxes += [
-                ((a, 0, c - t), (m - 0.45, _H, c + t)),
-                ((m + 0.45, 0, c - t), (b, _H, c + t)),
-            ]
-    for r in range(rooms):
-        for q in range(rooms):
-            if (r + q) % 2 == 0:
-                x, z = r * size + 1.0, q * size + 1.0
-                boxes.append(((x, 0.70, z), (x + 1.2, 0.74, z + 0.8)))
-                boxes += [
-                    ((lx, 0, lz), (lx + 0.04, 0.70, lz + 0.04))
-                    for lx in (x, x + 1.16)
-                    for lz in (z, z + 0.76)
-                ]
-    return _boxes_mesh(boxes, "grid_house")
 
 
 def scene() -> tuple[SceneMesh, object | None, str]:
@@ -86,7 +31,7 @@ def scene() -> tuple[SceneMesh, object | None, str]:
         from dreamwalker.world.house import build_house
         from dreamwalker.world.house_mesh import house_to_mesh
     except ImportError:
-        return grid_house(), None, "box scene: 5 x 5 rooms, 20 x 20 m"
+        return grid_house_mesh(), None, "box scene: 5 x 5 rooms, 20 x 20 m"
     layout = build_house(0)
     x0, z0, x1, z1 = layout.bounds_xz
     return house_to_mesh(layout), layout, f"house/00000: {x1 - x0:.1f} x {z1 - z0:.1f} m"
@@ -110,7 +55,7 @@ def run(quick: bool = False) -> dict:
     build = _median_time(lambda: Navigator(mesh, config), repeats)
     nav = Navigator(mesh, config)
     results["grid_build_s"] = build
-    box = grid_house()
+    box = grid_house_mesh()
     results["grid_build_20x20m_box_s"] = _median_time(lambda: Navigator(box, config), repeats)
     results["grid_shape"] = list(nav.grid.shape)
     results["navigable_area_m2"] = round(nav.navigable_area_m2, 2)

@@ -1,13 +1,18 @@
-"""Shared fixtures: a tiny generated benchmark built once per test session."""
+"""Shared fixtures: a tiny generated benchmark built once per test session, and the shared
+R2R-CE sample data (tests that need it are skipped when it is absent)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
+from data_helpers import read_raw
 from dreamwalker.config import preset
 from dreamwalker.data.generate import write_benchmark
+
+SAMPLE_SPLIT = Path("r2r_ce_sample") / "val_seen"
 
 
 @pytest.fixture(scope="session")
@@ -21,3 +26,29 @@ def tiny_benchmark(tmp_path_factory, test_config) -> Path:
     folder = tmp_path_factory.mktemp("benchmark")
     write_benchmark(folder, test_config.benchmark, test_config.world, workers=1)
     return folder
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """The shared data folder (``../shared/data`` beside the repo, or $DREAMWALKER_SHARED_DATA)
+    holding the R2R-CE sample; the test is skipped when neither has it."""
+    candidates = [Path(__file__).parents[1].parent / "shared" / "data"]
+    if os.environ.get("DREAMWALKER_SHARED_DATA"):
+        candidates.append(Path(os.environ["DREAMWALKER_SHARED_DATA"]))
+    for folder in candidates:
+        if (folder / SAMPLE_SPLIT / "val_seen.json.gz").is_file():
+            return folder
+    pytest.skip("shared R2R-CE data not found (set DREAMWALKER_SHARED_DATA)")
+
+
+@pytest.fixture(scope="session")
+def sample_dir(shared_data: Path) -> Path:
+    """The R2R-CE sample's ``val_seen`` folder (episodes and ground truth)."""
+    return shared_data / SAMPLE_SPLIT
+
+
+@pytest.fixture(scope="module")
+def sample_json(sample_dir: Path) -> dict:
+    """The raw JSON of the sample's ``val_seen.json.gz`` (one copy per module: deep-copy it
+    before changing it)."""
+    return read_raw(sample_dir / "val_seen.json.gz")

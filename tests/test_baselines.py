@@ -19,7 +19,7 @@ from dreamwalker.evaluation.baselines import (
     random_agent_factory,
 )
 from dreamwalker.evaluation.runner import run_episode
-from test_runner import PlaneEnv, PlaneFollower, make_plane_follower, plane_episodes
+from plane_world import PlaneEnv, PlaneFollower, make_plane_follower, plane_episodes
 
 EPISODES = plane_episodes(40, seed=5)
 

@@ -3,43 +3,12 @@
 from __future__ import annotations
 
 import copy
-import gzip
-import json
-import os
 from pathlib import Path
 
 import pytest
 
+from data_helpers import read_raw, write_raw
 from dreamwalker.data.check import check_file, format_report, polyline_length, summarize
-
-
-def shared_data() -> Path:
-    """The shared data folder (sibling of the repo, or $DREAMWALKER_SHARED_DATA), else skip."""
-    candidates = [Path(__file__).parents[1].parent / "shared" / "data"]
-    if os.environ.get("DREAMWALKER_SHARED_DATA"):
-        candidates.append(Path(os.environ["DREAMWALKER_SHARED_DATA"]))
-    for folder in candidates:
-        if (folder / "r2r_ce_sample" / "val_seen" / "val_seen.json.gz").is_file():
-            return folder
-    pytest.skip("shared R2R-CE data not found (set DREAMWALKER_SHARED_DATA)")
-
-
-@pytest.fixture(scope="module")
-def sample_dir() -> Path:
-    return shared_data() / "r2r_ce_sample" / "val_seen"
-
-
-@pytest.fixture(scope="module")
-def sample_json(sample_dir: Path) -> dict:
-    with gzip.open(sample_dir / "val_seen.json.gz", "rt") as handle:
-        return json.load(handle)
-
-
-def write_raw(path: Path, data: object) -> Path:
-    """Write ``data`` as gzip JSON without validation."""
-    with gzip.open(path, "wt") as handle:
-        json.dump(data, handle)
-    return path
 
 
 def test_real_sample_counts(sample_dir: Path) -> None:
@@ -126,8 +95,7 @@ def test_test_split_has_no_goals(sample_json: dict, tmp_path: Path) -> None:
 
 
 def test_malformed_ground_truth_lists_errors(sample_dir: Path, tmp_path: Path) -> None:
-    with gzip.open(sample_dir / "val_seen_gt.json.gz", "rt") as handle:
-        data = json.load(handle)
+    data = read_raw(sample_dir / "val_seen_gt.json.gz")
     data["2"]["forward_steps"] = 3
     data["5"]["actions"][-1] = 1
     report = check_file(write_raw(tmp_path / "gt.json.gz", data))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import gzip
 import json
 import os
 from dataclasses import replace
@@ -11,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from data_helpers import read_raw, write_raw
 from dreamwalker.data.io import (
     episode_from_dict,
     episode_to_dict,
@@ -24,39 +24,9 @@ from dreamwalker.data.schema import EpisodeSet, GroundTruth
 from dreamwalker.errors import EpisodeFormatError, OutputFolderError
 
 
-def shared_data() -> Path:
-    """The shared data folder (sibling of the repo, or $DREAMWALKER_SHARED_DATA), else skip."""
-    candidates = [Path(__file__).parents[1].parent / "shared" / "data"]
-    if os.environ.get("DREAMWALKER_SHARED_DATA"):
-        candidates.append(Path(os.environ["DREAMWALKER_SHARED_DATA"]))
-    for folder in candidates:
-        if (folder / "r2r_ce_sample" / "val_seen" / "val_seen.json.gz").is_file():
-            return folder
-    pytest.skip("shared R2R-CE data not found (set DREAMWALKER_SHARED_DATA)")
-
-
-@pytest.fixture(scope="module")
-def sample_dir() -> Path:
-    return shared_data() / "r2r_ce_sample" / "val_seen"
-
-
-@pytest.fixture(scope="module")
-def sample_json(sample_dir: Path) -> dict:
-    with gzip.open(sample_dir / "val_seen.json.gz", "rt") as handle:
-        return json.load(handle)
-
-
 @pytest.fixture(scope="module")
 def gt_json(sample_dir: Path) -> dict:
-    with gzip.open(sample_dir / "val_seen_gt.json.gz", "rt") as handle:
-        return json.load(handle)
-
-
-def write_raw(path: Path, data: object) -> Path:
-    """Write ``data`` as gzip JSON without validation (to build malformed files)."""
-    with gzip.open(path, "wt") as handle:
-        json.dump(data, handle)
-    return path
+    return read_raw(sample_dir / "val_seen_gt.json.gz")
 
 
 # ----------------------------------------------------------------------------- real files
@@ -345,8 +315,8 @@ def test_write_refuses_duplicate_ids(sample_dir: Path, tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_train_split_round_trip(tmp_path: Path) -> None:
-    src = shared_data() / "r2r_ce_train" / "train.json.gz"
+def test_train_split_round_trip(shared_data: Path, tmp_path: Path) -> None:
+    src = shared_data / "r2r_ce_train" / "train.json.gz"
     if not src.is_file():
         pytest.skip(f"{src} not found")
     episodes = read_episodes(src)

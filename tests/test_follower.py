@@ -11,12 +11,8 @@ from dreamwalker.actions import Action
 from dreamwalker.geometry import wrap_angle
 from dreamwalker.world.follower import FollowResult, ShortestPathFollower, follow_path
 from dreamwalker.world.navigation import Navigator
-from test_navigation import (
-    grid_house_mesh,
-    l_room_mesh,
-    procedural_houses,
-    two_room_mesh,
-)
+from dreamwalker.world.toy_scenes import grid_house_mesh, l_room_mesh, two_room_mesh
+from nav_helpers import procedural_houses
 
 STEP = 0.25
 TURN = math.radians(15)

@@ -1,196 +1,39 @@
 """Navigable grid, collision with sliding, and geodesics (world/navigation.py).
 
-The hand-made scenes here (trimesh boxes) are also used by test_viewpoints and test_follower.
+The hand-made scenes (trimesh boxes) come from ``dreamwalker.world.toy_scenes``.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
-import time
 
 import numpy as np
 import pytest
-import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from dreamwalker.errors import OffNavigableError
-from dreamwalker.world.layout import Door, HouseLayout, Room
-from dreamwalker.world.mesh import SceneMesh
 from dreamwalker.world.navigation import (
     NavigationConfig,
     Navigator,
     build_nav_grid,
     largest_component,
 )
-from dreamwalker.world.semantics import FloorKind
-
-WALL_H = 2.5
-WALL_T = 0.1
-DOOR_Z = (1.5, 2.4)  # the doorway in the two-room scene's wall at x = 4
-
+from dreamwalker.world.toy_scenes import (
+    DOOR_Z,
+    WALL_H,
+    WALL_T,
+    boxes_to_mesh,
+    grid_house_mesh,
+    l_room_mesh,
+    shell,
+    two_room_mesh,
+)
+from nav_helpers import procedural_houses, segment_on_grid
 
 # --------------------------------------------------------------------------------------------
 # Scenes
 # --------------------------------------------------------------------------------------------
-
-
-def boxes_to_mesh(boxes: list[tuple[tuple, tuple]], name: str, dy: float = 0.0) -> SceneMesh:
-    """A SceneMesh of axis-aligned boxes ``(lo, hi)`` (metres), shifted up by ``dy``."""
-    vertices, faces, count = [], [], 0
-    for lo, hi in boxes:
-        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        box = trimesh.creation.box(extents=hi - lo)
-        box.apply_translation(0.5 * (lo + hi) + np.array([0.0, dy, 0.0]))
-        vertices.append(box.vertices)
-        faces.append(box.faces + count)
-        count += len(box.vertices)
-    f = np.vstack(faces).astype(np.int32)
-    n = len(f)
-    return SceneMesh(
-        vertices=np.vstack(vertices),
-        faces=f,
-        face_semantic=np.zeros(n, np.int16),
-        face_color=np.full((n, 3), 128, np.uint8),
-        face_material=np.zeros(n, np.uint8),
-        name=name,
-    )
-
-
-def shell(x1: float, z1: float) -> list[tuple[tuple, tuple]]:
-    """Floor slab, ceiling slab and four exterior walls of a ``[0, x1] x [0, z1]`` house."""
-    t = WALL_T / 2
-    return [
-        ((0, -0.1, 0), (x1, 0, z1)),
-        ((0, WALL_H, 0), (x1, WALL_H + 0.1, z1)),
-        ((-t, 0, 0), (t, WALL_H, z1)),
-        ((x1 - t, 0, 0), (x1 + t, WALL_H, z1)),
-        ((0, 0, -t), (x1, WALL_H, t)),
-        ((0, 0, z1 - t), (x1, WALL_H, z1 + t)),
-    ]
-
-
-def table(x0: float, z0: float, x1: float, z1: float, top: float = 0.74) -> list:
-    """A table top 4 cm thick on four 4 cm legs."""
-    legs = [
-        ((x, 0, z), (x + 0.04, top - 0.04, z + 0.04))
-        for x in (x0, x1 - 0.04)
-        for z in (z0, z1 - 0.04)
-    ]
-    return [((x0, top - 0.04, z0), (x1, top, z1))] + legs
-
-
-def two_room_mesh(dy: float = 0.0) -> SceneMesh:
-    """Two 4 x 4 m rooms side by side (x in [0, 4] and [4, 8]); the wall at x = 4 has one
-    0.9 m doorway (z in DOOR_Z) with a lintel; a thin 8 cm pillar, a table with legs, a rug."""
-    t = WALL_T / 2
-    boxes = shell(8.0, 4.0)
-    boxes += [
-        ((4 - t, 0, 0), (4 + t, WALL_H, DOOR_Z[0])),
-        ((4 - t, 0, DOOR_Z[1]), (4 + t, WALL_H, 4)),
-        ((4 - t, 2.1, DOOR_Z[0]), (4 + t, WALL_H, DOOR_Z[1])),
-        ((2.0, 0, 2.0), (2.08, WALL_H, 2.08)),  # pillar
-        ((1.0, 0.0, 0.5), (2.0, 0.01, 1.2)),  # rug, walked over
-    ]
-    boxes += table(5.5, 2.5, 6.5, 3.2)
-    return boxes_to_mesh(boxes, "two_room", dy)
-
-
-def two_room_layout() -> HouseLayout:
-    rooms = (
-        Room(0, 0, 0.0, 0.0, 4.0, 4.0, (200, 200, 200), FloorKind.WOOD),
-        Room(1, 1, 4.0, 0.0, 8.0, 4.0, (200, 200, 200), FloorKind.TILE),
-    )
-    door = Door((4.0, 0.5 * sum(DOOR_Z)), "z", DOOR_Z[1] - DOOR_Z[0], 2.1, (0, 1))
-    return HouseLayout(0, rooms, (door,), (), (), WALL_H, WALL_T)
-
-
-def l_room_mesh() -> SceneMesh:
-    """An L-shaped room: ``[0, 6] x [0, 6]`` minus ``[3, 6] x [3, 6]`` (the reflex corner at
-    (3, 3)), walls along its outline."""
-    t = WALL_T / 2
-    boxes = [
-        ((0, -0.1, 0), (6, 0, 3)),
-        ((0, -0.1, 3), (3, 0, 6)),
-        ((0, WALL_H, 0), (6, WALL_H + 0.1, 6)),
-        ((-t, 0, 0), (t, WALL_H, 6)),
-        ((0, 0, -t), (6, WALL_H, t)),
-        ((6 - t, 0, 0), (6 + t, WALL_H, 3)),
-        ((0, 0, 6 - t), (3, WALL_H, 6 + t)),
-        ((3 - t, 0, 3), (3 + t, WALL_H, 6)),
-        ((3, 0, 3 - t), (6, WALL_H, 3 + t)),
-    ]
-    return boxes_to_mesh(boxes, "l_room")
-
-
-def grid_house_mesh(rooms: int = 5, size: float = 4.0) -> SceneMesh:
-    """A ``rooms x rooms`` grid of ``size`` m rooms (20 x 20 m by default), every interior wall
-    with a 0.9 m doorway in its middle, a table in every other room: a stand-in for a large
-    house."""
-    t = WALL_T / 2
-    extent = rooms * size
-    boxes = shell(extent, extent)
-    for k in range(1, rooms):
-        c = k * size
-        for r in range(rooms):
-            a, b = r * size, (r + 1) * size
-            m = 0.5 * (a + b)
-            boxes += [
-                ((c - t, 0, a), (c + t, WALL_H, m - 0.45)),
-                ((c - t, 0, m + 0.45), (c + t, WALL_H, b)),
-            ]
-            boxes += [
-                ((a, 0, c - t), (m - 0.45, WALL_H, c + t)),
-                ((m + 0.45, 0, c - t), (b, WALL_H, c + t)),
-            ]
-    for r in range(rooms):
-        for q in range(rooms):
-            if (r + q) % 2 == 0:
-                x, z = r * size + 1.0, q * size + 1.0
-                boxes += table(x, z, x + 1.2, z + 0.8)
-    return boxes_to_mesh(boxes, "grid_house")
-
-
-def grid_house_layout(rooms: int = 5, size: float = 4.0) -> HouseLayout:
-    """The layout of ``grid_house_mesh``: its rooms and the doorways between them."""
-    cells = [(r, q) for r in range(rooms) for q in range(rooms)]
-    room_list = tuple(
-        Room(
-            k,
-            0,
-            r * size,
-            q * size,
-            (r + 1) * size,
-            (q + 1) * size,
-            (200, 200, 200),
-            FloorKind.WOOD,
-        )
-        for k, (r, q) in enumerate(cells)
-    )
-    doors = []
-    for k in range(1, rooms):
-        for r in range(rooms):
-            m = (r + 0.5) * size
-            a, b = (k - 1) * rooms + r, k * rooms + r  # rooms across the wall x = k * size
-            doors.append(Door((k * size, m), "z", 0.9, 2.1, (a, b)))
-            a, b = r * rooms + k - 1, r * rooms + k  # rooms across the wall z = k * size
-            doors.append(Door((m, k * size), "x", 0.9, 2.1, (a, b)))
-    return HouseLayout(0, room_list, tuple(doors), (), (), WALL_H, WALL_T)
-
-
-def procedural_houses(seeds: tuple[int, ...] = (0, 1)) -> list[tuple[SceneMesh, object]]:
-    """``(mesh, layout)`` of procedural houses when world.house and world.house_mesh exist."""
-    try:
-        house = importlib.import_module("dreamwalker.world.house")
-        house_mesh = importlib.import_module("dreamwalker.world.house_mesh")
-    except ImportError:
-        return []
-    out = []
-    for seed in seeds:
-        layout = house.build_house(seed)
-        out.append((house_mesh.house_to_mesh(layout), layout))
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -215,14 +58,6 @@ def houses() -> list[tuple[Navigator, object]]:
 
 def all_navigators(two_room, l_room, grid_house, houses) -> list[Navigator]:
     return [two_room, l_room, grid_house] + [nav for nav, _ in houses]
-
-
-def segment_on_grid(nav: Navigator, a: np.ndarray, b: np.ndarray, step_m: float = 0.002) -> bool:
-    """Independent check: every point of a -> b sampled every ``step_m`` is on a navigable cell."""
-    n = max(2, int(math.ceil(np.linalg.norm(b[[0, 2]] - a[[0, 2]]) / step_m)) + 1)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    pts = a[[0, 2]][None, :] * (1 - t) + b[[0, 2]][None, :] * t
-    return bool(nav.grid.is_navigable_xz(pts).all())
 
 
 def at(nav: Navigator, x: float, z: float) -> np.ndarray:
@@ -293,12 +128,9 @@ def test_largest_component_keeps_biggest_region():
     assert not largest_component(np.zeros((3, 3), bool)).any()
 
 
-def test_grid_build_time_large_house(grid_house):
-    t0 = time.perf_counter()
+def test_large_house_grid_is_one_connected_region(grid_house):
     nav = Navigator(grid_house_mesh())
-    elapsed = time.perf_counter() - t0
     assert nav.grid.shape[0] >= 400 and nav.grid.shape[1] >= 400
-    assert elapsed < 5.0
     # all 25 rooms are one connected region through their doorways
     field = nav.geodesic_field(at(nav, 2.0, 2.0))
     for r in range(5):

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-import trimesh
 from PIL import Image
 
 from dreamwalker.world.materials import texture_colors
@@ -20,6 +19,7 @@ from dreamwalker.world.render import (
     strip_order,
 )
 from dreamwalker.world.semantics import CEILING, FLOOR, WALL, Material, class_id
+from dreamwalker.world.toy_scenes import box_part, parts_to_mesh
 
 RED = class_id("bed")
 BLUE = class_id("sofa")
@@ -28,43 +28,15 @@ RED_FRONT_Z = -2.0  # the red box's face toward the agent at the origin
 BLUE_FRONT_X = 2.0
 
 
-def box_parts(lo, hi, color, semantic, material=Material.PLAIN):
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    box = trimesh.creation.box(extents=hi - lo)
-    box.apply_translation((lo + hi) / 2)
-    n = len(box.faces)
-    return (
-        np.asarray(box.vertices),
-        np.asarray(box.faces),
-        np.full(n, semantic, np.int16),
-        np.tile(np.asarray(color, np.uint8), (n, 1)),
-        np.full(n, int(material), np.uint8),
-    )
-
-
-def make_mesh(parts, name="test") -> SceneMesh:
-    offsets = np.cumsum([0] + [len(p[0]) for p in parts[:-1]])
-    return SceneMesh(
-        vertices=np.concatenate([p[0] for p in parts]),
-        faces=np.concatenate([p[1] + o for p, o in zip(parts, offsets, strict=True)]).astype(
-            np.int32
-        ),
-        face_semantic=np.concatenate([p[2] for p in parts]),
-        face_color=np.concatenate([p[3] for p in parts]),
-        face_material=np.concatenate([p[4] for p in parts]),
-        name=name,
-    )
-
-
 def room_parts(wall_color=(200, 200, 200)):
     t, h = 0.2, 3.0
     return [
-        box_parts((-HALF, -t, -HALF), (HALF, 0, HALF), (120, 120, 120), FLOOR),
-        box_parts((-HALF, h, -HALF), (HALF, h + t, HALF), (230, 230, 230), CEILING),
-        box_parts((-HALF - t, 0, -HALF), (-HALF, h, HALF), wall_color, WALL),
-        box_parts((HALF, 0, -HALF), (HALF + t, h, HALF), wall_color, WALL),
-        box_parts((-HALF, 0, -HALF - t), (HALF, h, -HALF), wall_color, WALL),
-        box_parts((-HALF, 0, HALF), (HALF, h, HALF + t), wall_color, WALL),
+        box_part((-HALF, -t, -HALF), (HALF, 0, HALF), (120, 120, 120), FLOOR),
+        box_part((-HALF, h, -HALF), (HALF, h + t, HALF), (230, 230, 230), CEILING),
+        box_part((-HALF - t, 0, -HALF), (-HALF, h, HALF), wall_color, WALL),
+        box_part((HALF, 0, -HALF), (HALF + t, h, HALF), wall_color, WALL),
+        box_part((-HALF, 0, -HALF - t), (HALF, h, -HALF), wall_color, WALL),
+        box_part((-HALF, 0, HALF), (HALF, h, HALF + t), wall_color, WALL),
     ]
 
 
@@ -72,10 +44,10 @@ def room_parts(wall_color=(200, 200, 200)):
 def room() -> SceneMesh:
     """A closed room with a red box on the -z side and a blue box on the +x side."""
     parts = room_parts() + [
-        box_parts((-0.5, 0, -2.5), (0.5, 2.5, RED_FRONT_Z), (220, 30, 30), RED),
-        box_parts((BLUE_FRONT_X, 0, -0.5), (2.5, 2.5, 0.5), (30, 30, 220), BLUE),
+        box_part((-0.5, 0, -2.5), (0.5, 2.5, RED_FRONT_Z), (220, 30, 30), RED),
+        box_part((BLUE_FRONT_X, 0, -0.5), (2.5, 2.5, 0.5), (30, 30, 220), BLUE),
     ]
-    return make_mesh(parts, "room")
+    return parts_to_mesh(parts, "room")
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +115,7 @@ def test_depth_beyond_range_is_zero_but_still_seen(room):
 
 
 def test_open_scene_misses_are_black_zero_and_unknown():
-    mesh = make_mesh([box_parts((-0.5, 0.5, -3.0), (0.5, 2.0, -2.0), (200, 200, 0), RED)])
+    mesh = parts_to_mesh([box_part((-0.5, 0.5, -3.0), (0.5, 2.0, -2.0), (200, 200, 0), RED)])
     pano = PanoramaRenderer(mesh, RenderConfig(view_size_px=16, threads=1)).render(ORIGIN, 0.0)
     assert pano.semantic[0, 8, 8] == RED
     miss = pano.semantic[6] == 0
@@ -153,7 +125,7 @@ def test_open_scene_misses_are_black_zero_and_unknown():
 
 
 def test_shading_differs_between_face_orientations():
-    mesh = make_mesh(room_parts(wall_color=(180, 180, 180)))
+    mesh = parts_to_mesh(room_parts(wall_color=(180, 180, 180)))
     config = RenderConfig(view_size_px=16, fog=0.0, threads=1)
     pano = PanoramaRenderer(mesh, config).render(ORIGIN, 0.0)
     facing_z = pano.rgb[0, 8, 8].astype(int)  # the -z wall, normal along z
@@ -161,7 +133,9 @@ def test_shading_differs_between_face_orientations():
     floor = pano.rgb[0, 15, 8].astype(int)
     assert pano.semantic[0, 8, 8] == WALL and pano.semantic[3, 8, 8] == WALL
     assert abs(facing_z[0] - facing_x[0]) >= 3
-    ceiling_like_floor = make_mesh([box_parts((-3, -0.2, -3), (3, 0, 3), (180, 180, 180), FLOOR)])
+    ceiling_like_floor = parts_to_mesh(
+        [box_part((-3, -0.2, -3), (3, 0, 3), (180, 180, 180), FLOOR)]
+    )
     top = PanoramaRenderer(ceiling_like_floor, config).render(ORIGIN, 0.0).rgb[0, 15, 8].astype(int)
     assert abs(top[0] - facing_z[0]) >= 20
     assert floor[0] != facing_z[0]
@@ -204,13 +178,13 @@ def test_tile_grout_is_darker_than_tiles():
 
 def test_mixed_materials_in_one_view(room):
     parts = room_parts()
-    parts[0] = box_parts(
+    parts[0] = box_part(
         (-HALF, -0.2, -HALF), (HALF, 0, HALF), (120, 120, 120), FLOOR, Material.TILE
     )
-    parts[4] = box_parts(
+    parts[4] = box_part(
         (-HALF, 0, -HALF - 0.2), (HALF, 3, -HALF), (200, 200, 200), WALL, Material.WOOD
     )
-    pano = PanoramaRenderer(make_mesh(parts), RenderConfig(view_size_px=32, threads=1)).render(
+    pano = PanoramaRenderer(parts_to_mesh(parts), RenderConfig(view_size_px=32, threads=1)).render(
         ORIGIN, 0.0
     )
     plain_wall = pano.rgb[6][pano.semantic[6] == WALL]

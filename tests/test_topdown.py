@@ -27,6 +27,7 @@ from dreamwalker.world.topdown import (
     save_png,
     topdown_map,
 )
+from dreamwalker.world.toy_scenes import box_part, parts_to_mesh
 
 PPM = 40
 
@@ -117,20 +118,7 @@ def test_paths_and_markers_are_drawn(layout, grid):
 
 
 def test_without_layout_projects_the_mesh(grid):
-    import trimesh
-
-    from dreamwalker.world.mesh import SceneMesh
-
-    box = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
-    box.apply_translation((2.0, 0.5, 1.5))
-    n = len(box.faces)
-    mesh = SceneMesh(
-        vertices=np.asarray(box.vertices),
-        faces=np.asarray(box.faces, dtype=np.int32),
-        face_semantic=np.full(n, class_id("bed"), np.int16),
-        face_color=np.tile(np.array([1, 2, 3], np.uint8), (n, 1)),
-        face_material=np.zeros(n, np.uint8),
-    )
+    mesh = parts_to_mesh([box_part((1.5, 0.0, 1.0), (2.5, 1.0, 2.0), (1, 2, 3), class_id("bed"))])
     image = topdown_map(None, None, mesh, px_per_m=PPM)
     frame = map_frame(None, None, mesh, PPM)
     assert image.shape[:2] == (2 * PPM, 2 * PPM)

@@ -10,19 +10,18 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from dreamwalker.world.navigation import Navigator
+from dreamwalker.world.toy_scenes import (
+    grid_house_layout,
+    grid_house_mesh,
+    two_room_layout,
+    two_room_mesh,
+)
 from dreamwalker.world.viewpoints import (
     ViewpointGraph,
     ViewpointGraphConfig,
     build_viewpoint_graph,
 )
-from test_navigation import (
-    grid_house_layout,
-    grid_house_mesh,
-    procedural_houses,
-    segment_on_grid,
-    two_room_layout,
-    two_room_mesh,
-)
+from nav_helpers import procedural_houses, segment_on_grid
 
 
 @pytest.fixture(scope="module")

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import gzip
-import json
-import os
 from pathlib import Path
 
 import pytest
 
+from data_helpers import read_raw
 from dreamwalker.data.io import read_episodes
 from dreamwalker.data.schema import Vocabulary
 from dreamwalker.data.vocab import (
@@ -23,26 +21,14 @@ from dreamwalker.data.vocab import (
 from dreamwalker.errors import EpisodeFormatError
 
 
-def shared_data() -> Path:
-    """The shared data folder (sibling of the repo, or $DREAMWALKER_SHARED_DATA), else skip."""
-    candidates = [Path(__file__).parents[1].parent / "shared" / "data"]
-    if os.environ.get("DREAMWALKER_SHARED_DATA"):
-        candidates.append(Path(os.environ["DREAMWALKER_SHARED_DATA"]))
-    for folder in candidates:
-        if (folder / "r2r_ce_sample" / "val_seen" / "val_seen.json.gz").is_file():
-            return folder
-    pytest.skip("shared R2R-CE data not found (set DREAMWALKER_SHARED_DATA)")
-
-
 @pytest.fixture(scope="module")
-def sample_file() -> Path:
-    return shared_data() / "r2r_ce_sample" / "val_seen" / "val_seen.json.gz"
+def sample_file(sample_dir: Path) -> Path:
+    return sample_dir / "val_seen.json.gz"
 
 
 @pytest.fixture(scope="module")
 def raw_vocab(sample_file: Path) -> dict:
-    with gzip.open(sample_file, "rt") as handle:
-        return json.load(handle)["instruction_vocab"]
+    return read_raw(sample_file)["instruction_vocab"]
 
 
 def test_tokenize_rules() -> None:
@@ -66,9 +52,9 @@ def test_tokenize_matches_real_tokens(sample_file: Path) -> None:
         assert tokens == episode.instruction.instruction_tokens, episode.episode_id
 
 
-def test_tokenize_matches_whole_train_split() -> None:
+def test_tokenize_matches_whole_train_split(shared_data: Path) -> None:
     """The only test that loads the 10,819-episode train split (about 1.5 s)."""
-    src = shared_data() / "r2r_ce_train" / "train.json.gz"
+    src = shared_data / "r2r_ce_train" / "train.json.gz"
     if not src.is_file():
         pytest.skip(f"{src} not found")
     episodes = read_episodes(src)
