@@ -59,6 +59,9 @@ class BenchmarkConfig:
     """Instructions (episodes) per path, as R2R's three annotators."""
     min_viewpoints: int = 4
     max_viewpoints: int = 7
+    viewpoint_weights: tuple[float, ...] = (0.1, 0.25, 0.35, 0.3)
+    """Relative frequency of each route size from ``min_viewpoints`` to ``max_viewpoints``
+    (R2R-CE's paths have 5.95 viewpoints on average; these weights give 5.85)."""
     min_geodesic_m: float = 5.0
     max_geodesic_m: float = 20.0
     cross_room_fraction: float = 0.9
@@ -66,6 +69,14 @@ class BenchmarkConfig:
     attempts_per_path: int = 40
     """Draws tried before a house is declared short of paths."""
     instruction: InstructionConfig = field(default_factory=InstructionConfig)
+
+    def __post_init__(self) -> None:
+        sizes = self.max_viewpoints - self.min_viewpoints + 1
+        if len(self.viewpoint_weights) != sizes:
+            raise ValueError(
+                f"viewpoint_weights needs {sizes} entries (one per route size from "
+                f"{self.min_viewpoints} to {self.max_viewpoints}), got {len(self.viewpoint_weights)}"
+            )
 
 
 def house_seeds(config: BenchmarkConfig) -> dict[str, list[int]]:
@@ -124,24 +135,37 @@ def _draw_path(
     config: BenchmarkConfig,
     used: set[tuple[int, int]],
 ) -> tuple[list[int], float] | None:
-    """Draw a (route, geodesic) satisfying the config, or ``None`` after too many attempts."""
+    """Draw a (route, geodesic) satisfying the config, or ``None`` after too many attempts.
+
+    Each attempt draws a start, a route size (viewpoints, by ``viewpoint_weights``) and whether
+    the goal must lie in another room, then tries the goals that fit in random order.
+    """
     graph = scene.viewpoint_graph
     n = len(graph.positions)
-    navigator = scene.navigator
+    sizes = np.arange(config.min_viewpoints, config.max_viewpoints + 1)
+    weights = np.asarray(config.viewpoint_weights, dtype=np.float64)
     for _ in range(config.attempts_per_path):
-        start, goal = (int(v) for v in rng.choice(n, size=2, replace=False))
-        if (start, goal) in used:
-            continue
-        rooms = graph.room_of
+        start = int(rng.integers(n))
+        size = int(rng.choice(sizes, p=weights / weights.sum()))
         want_cross = rng.random() < config.cross_room_fraction
-        if scene.layout is not None and want_cross != (rooms[start] != rooms[goal]):
-            continue
-        route = _route(predecessors, start, goal)
-        if not config.min_viewpoints <= len(route) <= config.max_viewpoints:
-            continue
-        geodesic = navigator.geodesic_distance(graph.positions[start], graph.positions[goal])
-        if config.min_geodesic_m <= geodesic <= config.max_geodesic_m:
-            return route, float(geodesic)
+        goals = [
+            goal
+            for goal in range(n)
+            if goal != start
+            and (start, goal) not in used
+            and (
+                scene.layout is None or want_cross == (graph.room_of[start] != graph.room_of[goal])
+            )
+        ]
+        for goal in rng.permutation(goals):
+            route = _route(predecessors, start, int(goal))
+            if len(route) != size:
+                continue
+            geodesic = scene.navigator.geodesic_distance(
+                graph.positions[start], graph.positions[goal]
+            )
+            if config.min_geodesic_m <= geodesic <= config.max_geodesic_m:
+                return route, float(geodesic)
     return None
 
 
