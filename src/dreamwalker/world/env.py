@@ -112,7 +112,9 @@ class VLNCEEnv:
         self._actions: list[int] = []
         self._over = True
         self._stopped = False
+        self._distance = math.nan
         self._min_distance = math.inf
+        self._path_length = 0.0
 
     # --- protocol -------------------------------------------------------------------------
     def reset(self, episode: Episode) -> LazyObservations:
@@ -126,7 +128,8 @@ class VLNCEEnv:
         self._actions = []
         self._over = False
         self._stopped = False
-        self._min_distance = self._distance_to_goal()
+        self._path_length = 0.0
+        self._distance = self._min_distance = self._distance_to_goal()
         return self._observations()
 
     def step(self, action: int) -> StepResult:
@@ -144,10 +147,14 @@ class VLNCEEnv:
             self._heading = wrap_angle(self._heading + self.config.turn_angle_rad)
         else:
             self._heading = wrap_angle(self._heading - self.config.turn_angle_rad)
-        self._positions.append(np.asarray(position, dtype=np.float64))
+        position = np.asarray(position, dtype=np.float64)
+        self._path_length += float(np.linalg.norm(position - self._positions[-1]))
+        self._positions.append(position)
         self._actions.append(int(action))
         self._over = self._stopped or len(self._actions) >= self.config.max_actions
-        self._min_distance = min(self._min_distance, self._distance_to_goal())
+        if action == Action.MOVE_FORWARD:
+            self._distance = self._distance_to_goal()
+            self._min_distance = min(self._min_distance, self._distance)
         return StepResult(self._observations(), self._over, self.measures())
 
     @property
@@ -185,13 +192,11 @@ class VLNCEEnv:
     # --- measures -------------------------------------------------------------------------
     def measures(self) -> dict[str, float]:
         """Live measures; goal-dependent ones are NaN on a split without goals."""
-        distance = self._distance_to_goal()
-        steps = np.diff(np.stack(self._positions), axis=0) if len(self._positions) > 1 else None
-        path_length = 0.0 if steps is None else float(np.linalg.norm(steps, axis=1).sum())
+        distance = self._distance
         radius = self.config.success_distance_m
         return {
             "distance_to_goal": distance,
-            "path_length": path_length,
+            "path_length": self._path_length,
             "steps": float(len(self._actions)),
             "success": float(self._stopped and distance < radius),
             "oracle_success": float(self._min_distance < radius),
