@@ -138,4 +138,4 @@ def test_gym_wrapper_spaces_and_rewards(test_config, episodes):
     assert math.isclose(total, start - measures["distance_to_goal"], abs_tol=1e-6)
     _, reward, terminated, _, measures = gym_env.step(0)
     assert terminated
-    assert (reward > 0) == bool(measures["success"]) or abs(reward) >= 4.0
+    assert reward == (5.0 if measures["success"] else -5.0), "STOP moves nothing: only the bonus"
