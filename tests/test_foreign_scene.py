@@ -15,9 +15,10 @@ from dreamwalker.data.generate import BenchmarkConfig, records_to_splits, scene_
 from dreamwalker.evaluation.agents import agent_factory
 from dreamwalker.evaluation.runner import run_evaluation
 from dreamwalker.world.env import VLNCEEnv
+from dreamwalker.world.gltf_export import export_glb
+from dreamwalker.world.gltf_import import load_scene_file
 from dreamwalker.world.house import build_house
 from dreamwalker.world.house_mesh import house_to_mesh
-from dreamwalker.world.mesh import export_glb, load_scene_file
 from dreamwalker.world.render import PanoramaRenderer, RenderConfig
 from dreamwalker.world.scene import load_scene
 

@@ -12,14 +12,10 @@ import trimesh
 from PIL import Image
 
 from dreamwalker.errors import OutputFolderError, SceneFormatError, UnknownSceneError
-from dreamwalker.world.mesh import (
-    SceneMesh,
-    export_glb,
-    linear_to_srgb_u8,
-    load_scene_file,
-    merge_meshes,
-    srgb_to_linear,
-)
+from dreamwalker.world.colors import linear_to_srgb_u8, srgb_to_linear
+from dreamwalker.world.gltf_export import export_glb
+from dreamwalker.world.gltf_import import load_scene_file
+from dreamwalker.world.mesh import SceneMesh, merge_meshes
 from dreamwalker.world.semantics import Material
 
 RED, BLUE, GREEN, YELLOW = (255, 0, 0), (0, 0, 255), (0, 255, 0), (255, 255, 0)

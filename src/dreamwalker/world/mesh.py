@@ -4,28 +4,14 @@ A ``SceneMesh`` is plain arrays in the Habitat frame (metres, y up). Each face c
 id (0 = unknown), a base colour and a procedural material (``semantics.Material``) that the
 renderer evaluates at the hit point.
 
-Scene files live in ``gltf_export`` (``export_glb``) and ``gltf_import`` (``load_scene_file``),
-colour spaces in ``colors``; their public names stay importable from here for older callers.
+Scene files are written by ``gltf_export.export_glb`` and read by ``gltf_import.load_scene_file``.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from dreamwalker.world.colors import linear_to_srgb_u8 as linear_to_srgb_u8
-    from dreamwalker.world.colors import srgb_to_linear as srgb_to_linear
-    from dreamwalker.world.gltf_export import export_glb as export_glb
-    from dreamwalker.world.gltf_format import FORMAT_NAME as FORMAT_NAME
-    from dreamwalker.world.gltf_format import FORMAT_VERSION as FORMAT_VERSION
-    from dreamwalker.world.gltf_import import MISSING_COLOR as MISSING_COLOR
-    from dreamwalker.world.gltf_import import UP_AXES as UP_AXES
-    from dreamwalker.world.gltf_import import load_scene_file as load_scene_file
-    from dreamwalker.world.gltf_import import z_up_to_y_up as z_up_to_y_up
 
 
 @dataclass(frozen=True)
@@ -90,32 +76,3 @@ def merge_meshes(meshes: list[SceneMesh], name: str = "") -> SceneMesh:
         face_material=np.concatenate([np.asarray(m.face_material, np.uint8) for m in meshes]),
         name=name,
     )
-
-
-# ---- names that moved out (re-exported lazily: those modules import SceneMesh from here) ----
-
-_MOVED = {
-    "srgb_to_linear": "colors",
-    "linear_to_srgb_u8": "colors",
-    "export_glb": "gltf_export",
-    "FORMAT_NAME": "gltf_format",
-    "FORMAT_VERSION": "gltf_format",
-    "load_scene_file": "gltf_import",
-    "z_up_to_y_up": "gltf_import",
-    "UP_AXES": "gltf_import",
-    "MISSING_COLOR": "gltf_import",
-}
-
-
-def __getattr__(name: str):
-    """The moved names above, imported from their new module on first use (PEP 562)."""
-    module = _MOVED.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"dreamwalker.world.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_MOVED})
