@@ -1,12 +1,17 @@
-"""Output folders: create them or fail with one clear line."""
+"""Output folders and files: create them, write them atomically, or fail with one clear line."""
 
 from __future__ import annotations
 
 import os
 import tempfile
+import uuid
 from pathlib import Path
 
 from .errors import OutputFolderError
+
+
+def _reason(error: OSError) -> str:
+    return error.strerror or type(error).__name__
 
 
 def ensure_output_dir(path: str | Path) -> Path:
@@ -17,21 +22,38 @@ def ensure_output_dir(path: str | Path) -> Path:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
             pass
     except OSError as error:
-        reason = error.strerror or str(error)
-        raise OutputFolderError(f"cannot write to output folder {folder}: {reason}") from None
+        raise OutputFolderError(
+            f"cannot write to output folder {folder}: {_reason(error)}"
+        ) from None
     return folder
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename, so readers never see a
-    half-written file."""
+    """Write ``data`` to ``path`` through a temporary file in the same folder, fsync and a
+    rename, so readers never see a half-written file and an old file survives a failed write.
+
+    Raises ``OutputFolderError`` (one line, naming the folder or file) on any OS failure.
+    """
     target = Path(path)
-    ensure_output_dir(target.parent)
-    handle, temp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+    folder = target.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputFolderError(f"cannot create folder {folder}: {_reason(error)}") from None
+    temp = folder / f".{target.name}.{uuid.uuid4().hex}.tmp"
+    try:
+        handle = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    except OSError as error:
+        raise OutputFolderError(f"cannot write in folder {folder}: {_reason(error)}") from None
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data)
+            stream.flush()
+            os.fsync(stream.fileno())
         os.replace(temp, target)
+    except OSError as error:
+        temp.unlink(missing_ok=True)
+        raise OutputFolderError(f"cannot write {target}: {_reason(error)}") from None
     except BaseException:
-        Path(temp).unlink(missing_ok=True)
+        temp.unlink(missing_ok=True)
         raise

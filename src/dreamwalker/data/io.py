@@ -21,7 +21,6 @@ import gzip
 import json
 import math
 import os
-import uuid
 import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -29,7 +28,8 @@ from typing import Any
 
 from dreamwalker.data.schema import Episode, EpisodeSet, Goal, GroundTruth, Instruction
 from dreamwalker.data.vocab import vocabulary_from_dict, vocabulary_to_dict
-from dreamwalker.errors import EpisodeFormatError, OutputFolderError
+from dreamwalker.errors import EpisodeFormatError
+from dreamwalker.paths import atomic_write_bytes
 
 PathLike = str | os.PathLike
 
@@ -108,38 +108,7 @@ def write_json(data: Any, path: PathLike) -> None:
     payload = json.dumps(data, allow_nan=False, separators=(",", ":")).encode("utf-8")
     if str(path).endswith(".gz"):
         payload = gzip.compress(payload, compresslevel=6, mtime=0)
-    atomic_write_bytes(payload, Path(path))
-
-
-def atomic_write_bytes(payload: bytes, path: Path) -> None:
-    """Write ``payload`` to ``path`` through a temporary file in the same folder and os.replace.
-
-    Raises OutputFolderError (one line) when the folder cannot be created or written.
-    """
-    folder = path.parent
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputFolderError(f"cannot create folder {folder}: {_reason(exc)}") from None
-    tmp = folder / f".{path.name}.{uuid.uuid4().hex}.tmp"
-    try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    except OSError as exc:
-        raise OutputFolderError(f"cannot write in folder {folder}: {_reason(exc)}") from None
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise OutputFolderError(f"cannot write {path}: {_reason(exc)}") from None
-
-
-def _reason(exc: OSError) -> str:
-    """The short reason of an OSError."""
-    return exc.strerror or type(exc).__name__
+    atomic_write_bytes(path, payload)
 
 
 # ----------------------------------------------------------------------------- value checks

@@ -5,12 +5,10 @@ from __future__ import annotations
 import json
 import os
 import struct
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-from dreamwalker.errors import OutputFolderError
+from dreamwalker.paths import atomic_write_bytes
 from dreamwalker.world.colors import u8_srgb_to_linear_table
 from dreamwalker.world.gltf_format import (
     CHUNK_BIN,
@@ -36,7 +34,7 @@ def export_glb(mesh: SceneMesh, path: str | os.PathLike) -> None:
     cannot be created or written.
     """
     _check_exportable(mesh)
-    _write_atomic(Path(path), _encode_glb(mesh))
+    atomic_write_bytes(path, _encode_glb(mesh))
 
 
 def _check_exportable(mesh: SceneMesh) -> None:
@@ -202,31 +200,3 @@ class _GlbBuilder:
                 binary,
             ]
         )
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
-
-    Raises ``OutputFolderError`` (one line, naming the folder or file) on any OS failure.
-    """
-    folder = path.parent
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        handle, temp_name = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as error:
-        raise OutputFolderError(
-            f"{folder}: cannot write to this output folder ({error.strerror or error})"
-        ) from error
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.chmod(temp_name, 0o644)
-        os.replace(temp_name, path)
-    except OSError as error:
-        Path(temp_name).unlink(missing_ok=True)
-        raise OutputFolderError(f"{path}: cannot write ({error.strerror or error})") from error
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise
