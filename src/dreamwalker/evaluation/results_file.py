@@ -1,0 +1,133 @@
+"""The results folder on disk: the episodes JSONL, resume bookkeeping, config and summaries.
+
+``episodes.jsonl`` holds one JSON object per finished episode, appended and flushed as it
+finishes; the parent process is its only writer. On resume the lines already there are kept
+and a last line without its newline (a process killed mid-write) is cut off. ``config.json``
+holds the resolved ``EvalConfig``; ``summary.json`` and ``summary.md`` the aggregate metrics.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import asdict
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import OutputFolderError
+from .errors import EvaluationError
+from .tables import results_table_markdown
+
+if TYPE_CHECKING:
+    from .runner import EvalConfig
+
+EPISODES_FILE = "episodes.jsonl"
+SUMMARY_JSON = "summary.json"
+SUMMARY_MD = "summary.md"
+CONFIG_JSON = "config.json"
+
+
+def _cut_truncated_tail(path: Path) -> None:
+    """Cut a last line that lacks its newline (a write interrupted by a kill) off ``path``."""
+    with open(path, "rb+") as handle:
+        data = handle.read()
+        if not data or data.endswith(b"\n"):
+            return
+        handle.truncate(data.rfind(b"\n") + 1)
+
+
+def _read_records(path: Path) -> list[dict[str, Any]]:
+    """The complete records of a JSONL file (a last line without newline is not complete)."""
+    if not path.exists():
+        return []
+    text = path.read_bytes().decode("utf-8")
+    complete = text[: text.rfind("\n") + 1] if "\n" in text else ""
+    records = []
+    for number, line in enumerate(complete.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError as error:
+            raise EvaluationError(f"{path}, line {number}: not valid JSON ({error})") from None
+    return records
+
+
+def load_results(output_dir: str | Path) -> list[dict[str, Any]]:
+    """The episode records of a results folder, in file order (an unfinished last line is
+    skipped)."""
+    return _read_records(Path(output_dir) / EPISODES_FILE)
+
+
+def _prepare_results_file(path: Path, resume: bool) -> list[dict[str, Any]]:
+    """Make ``path`` ready to append to; return the records kept from an earlier run."""
+    if not resume or not path.exists():
+        path.write_text("")
+        return []
+    _cut_truncated_tail(path)
+    return _read_records(path)
+
+
+class _JsonlWriter:
+    """Appends one record per line to a file, flushing after each."""
+
+    def __init__(self, path: Path):
+        self._handle = open(path, "a", encoding="utf-8")
+
+    def write(self, record: Mapping[str, Any]) -> None:
+        self._handle.write(json.dumps(record) + "\n")
+        self._handle.flush()
+
+    def close(self) -> None:
+        self._handle.close()
+
+
+# --- config and summary files -------------------------------------------------------------
+
+
+def _write_json(path: Path, value: Any) -> None:
+    """Write ``value`` as indented JSON; values JSON cannot hold are written as their repr."""
+    path.write_text(_to_json(value, indent=2) + "\n", encoding="utf-8")
+
+
+def _to_json(value: Any, indent: int | None = None) -> str:
+    return json.dumps(value, indent=indent, default=repr)
+
+
+def _write_summary(output_dir: Path, config: EvalConfig, metrics: dict[str, float]) -> None:
+    """``summary.json`` and ``summary.md``."""
+    summary = {
+        "split": config.split,
+        "agent": config.agent,
+        "count": metrics["count"],
+        "metrics": metrics,
+        "config": asdict(config),
+    }
+    _write_json(output_dir / SUMMARY_JSON, summary)
+    title = f"# {config.agent} on {config.split} ({metrics['count']} episodes)\n\n"
+    table = results_table_markdown({config.agent: metrics})
+    (output_dir / SUMMARY_MD).write_text(title + table, encoding="utf-8")
+
+
+def _check_same_run(output_dir: Path, config: EvalConfig) -> None:
+    """Refuse to resume a folder written for another split, agent or agent arguments."""
+    path = output_dir / CONFIG_JSON
+    if not path.exists():
+        return
+    previous = json.loads(path.read_text(encoding="utf-8"))
+    for key in ("split", "agent", "agent_kwargs"):
+        if key in previous and previous[key] != json.loads(_to_json(getattr(config, key))):
+            raise EvaluationError(
+                f"{output_dir} holds results for {key}={previous[key]!r}, not "
+                f"{getattr(config, key)!r}: use another output folder or resume=False"
+            )
+
+
+def _make_output_dir(output_dir: Path) -> None:
+    try:
+        output_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputFolderError(f"cannot create {output_dir}: {error}") from None
+
+
+__all__ = ["CONFIG_JSON", "EPISODES_FILE", "SUMMARY_JSON", "SUMMARY_MD", "load_results"]
