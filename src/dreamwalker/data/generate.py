@@ -20,6 +20,7 @@ import json
 import math
 import multiprocessing
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -272,9 +273,11 @@ def generate_records(
             if on_house:
                 on_house(len(results), len(jobs))
     else:
+        # A process pool that fails loudly: if a worker dies, the map raises BrokenProcessPool
+        # instead of waiting forever for the lost house.
         context = multiprocessing.get_context("spawn")
-        with context.Pool(workers) as pool:
-            for records in pool.imap(_run_job, jobs):
+        with ProcessPoolExecutor(workers, mp_context=context) as pool:
+            for records in pool.map(_run_job, jobs):
                 results.append(records)
                 if on_house:
                     on_house(len(results), len(jobs))
