@@ -9,6 +9,8 @@ import re
 import numpy as np
 import pytest
 
+from dreamwalker.data.color_names import COLOR_NAMES, color_name, color_words
+from dreamwalker.data.instruction_names import landmark_color_words
 from dreamwalker.data.instructions import (
     InstructionConfig,
     generate_instruction,
@@ -24,14 +26,20 @@ from dreamwalker.data.path_description import (
     RIGHT,
     STRAIGHT,
     PathDescription,
-    StopEvent,
     TurnEvent,
     WalkEvent,
     describe_path,
     describe_path_without_layout,
 )
-from dreamwalker.world.layout import Door, Furniture, HouseLayout, Room
-from dreamwalker.world.semantics import ROOM_TYPE_BY_NAME, SEMANTIC_CLASSES, FloorKind, class_id
+from dreamwalker.data.path_events import NARROW, STRIPED, WOODEN, LandmarkDetail, RoomDetail
+from dreamwalker.world.layout import Box, Door, Furniture, HouseLayout, Room
+from dreamwalker.world.semantics import (
+    ROOM_TYPE_BY_NAME,
+    SEMANTIC_CLASSES,
+    FloorKind,
+    Material,
+    class_id,
+)
 
 # Facing +x in the Habitat frame (forward = (-sin h, -cos h) in x, z).
 FACING_PLUS_X = -math.pi / 2
@@ -159,7 +167,14 @@ def test_landmarks_and_their_side(forward: PathDescription, backward: PathDescri
 
 
 def test_stop_landmark_and_relation(forward: PathDescription, backward: PathDescription) -> None:
-    assert forward.stop == StopEvent("kitchen", "fridge", IN_FRONT_OF, False, forward.length_m)
+    stop = forward.stop
+    assert (stop.room, stop.landmark, stop.relation, stop.just_inside, stop.at_m) == (
+        "kitchen",
+        "fridge",
+        IN_FRONT_OF,
+        False,
+        forward.length_m,
+    )
     assert backward.stop.room == "bedroom"
     assert backward.stop.landmark == "bed"
     assert backward.stop.relation == FOOT_OF
@@ -321,3 +336,178 @@ def test_degenerate_paths(layout: HouseLayout) -> None:
     )
     with pytest.raises(ValueError):
         describe_path(layout, np.array([[50.0, 50.0]]), 0.0)
+
+
+# ------------------------------------------------------------------------------------------
+# Grounded detail: colours, materials, sizes, spatial phrases
+# ------------------------------------------------------------------------------------------
+
+ALL_COLOR_WORDS: set[str] = {
+    w for name in COLOR_NAMES for form in color_words(name) for w in form.split()
+} | {"silver"}
+
+
+def _colored(
+    name: str,
+    room: int,
+    footprint: tuple[float, float, float, float],
+    color: tuple[int, int, int],
+    material: Material,
+    height: float = 0.85,
+) -> Furniture:
+    """A piece with one box part of the given base colour and material."""
+    x0, z0, x1, z1 = footprint
+    return Furniture(
+        class_id(name),
+        room,
+        footprint,
+        height,
+        (Box((x0, 0.0, z0), (x1, height, z1), color, material),),
+    )
+
+
+@pytest.fixture(scope="module")
+def lounge() -> HouseLayout:
+    """Living room (west, 6 x 5 m, pale blue paint) -> a narrow hallway running east (7 x 2 m).
+    A red striped sofa and a grey armchair flank the way east; a plant stands in a corner."""
+    rooms = (
+        Room(
+            0,
+            ROOM_TYPE_BY_NAME["living room"].id,
+            0.0,
+            0.0,
+            6.0,
+            5.0,
+            (190, 212, 230),
+            FloorKind.WOOD,
+        ),
+        Room(
+            1, ROOM_TYPE_BY_NAME["hallway"].id, 6.0, 1.5, 13.0, 3.5, (200, 200, 200), FloorKind.WOOD
+        ),
+    )
+    doors = (Door((6.0, 2.5), "z", 0.9, 2.0, (0, 1)),)
+    furniture = (
+        _colored("sofa", 0, (1.0, 0.8, 3.2, 1.7), (200, 40, 40), Material.STRIPES),
+        _colored("armchair", 0, (4.0, 3.0, 4.8, 3.8), (128, 128, 131), Material.STRIPES),
+        _colored("plant", 0, (5.4, 4.4, 5.9, 4.9), (60, 130, 50), Material.PLAIN, 1.4),
+        _colored("bench", 1, (11.8, 3.0, 12.9, 3.4), (120, 80, 50), Material.WOOD, 0.45),
+    )
+    return HouseLayout(1, rooms, doors, (), furniture, 2.5, 0.1)
+
+
+def test_color_names_are_reliable_or_absent() -> None:
+    assert color_name((200, 40, 40)) == "red"
+    assert color_name((60, 130, 50)) == "green"
+    assert color_name((66, 89, 143)) == "blue"
+    assert color_name((240, 240, 238)) == "white"
+    assert color_name((30, 30, 34)) == "black"
+    assert color_name((150, 105, 65)) == "brown"
+    # Greys and dull colours never get a hue name.
+    hues = {"red", "orange", "yellow", "green", "blue", "purple", "pink"}
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        v = int(rng.integers(20, 250))
+        grey = tuple(int(np.clip(v + rng.integers(-8, 9), 0, 255)) for _ in range(3))
+        assert color_name(grey) not in hues, grey  # type: ignore[arg-type]
+    assert color_name((120, 130, 150)) is None  # a greyish blue: not reliable
+    assert color_name((230, 190, 60)) is None  # between orange and yellow
+
+
+def test_landmark_and_room_details(lounge: HouseLayout) -> None:
+    path = dense([(0.5, 2.5), (12.5, 2.5)])
+    description = describe_path(lounge, path, FACING_PLUS_X)
+    passed = {e.name: e.detail for e in description.landmarks}
+    assert passed["sofa"] == LandmarkDetail("red", STRIPED, None, False)
+    assert passed["armchair"].color == "grey" and passed["armchair"].material == STRIPED
+    assert description.start.room_detail is not None
+    assert description.start.room_detail.wall_color == "light blue"
+    assert description.stop.room_detail is not None
+    assert description.stop.room_detail.shape == NARROW
+    assert description.stop.at_room_end and not description.stop.in_middle
+    # The bench at the end of the hallway (the stop landmark) is wooden and brown.
+    bench = description.stop.landmark_detail
+    assert description.stop.landmark == "bench" and bench is not None
+    assert bench.material == WOODEN and bench.color in ("brown", "dark brown")
+
+
+def test_plant_in_corner_and_goal_between(lounge: HouseLayout) -> None:
+    description = describe_path(lounge, dense([(0.5, 4.3), (5.2, 4.3)]), FACING_PLUS_X)
+    assert description.stop.landmark == "plant"
+    assert description.stop.landmark_detail is not None
+    assert description.stop.landmark_detail.in_corner
+    between = describe_path(lounge, dense([(0.5, 2.3), (3.6, 2.3)]), FACING_PLUS_X).stop
+    assert between.between is not None and set(between.between) == {"sofa", "armchair"}
+
+
+def test_end_of_hallway_only_when_true(lounge: HouseLayout) -> None:
+    to_end = describe_path(lounge, dense([(0.5, 2.5), (12.5, 2.5)]), FACING_PLUS_X)
+    midway = describe_path(lounge, dense([(0.5, 2.5), (9.5, 2.5)]), FACING_PLUS_X)
+    assert to_end.stop.at_room_end
+    assert not midway.stop.at_room_end and midway.stop.in_middle
+    end_texts = _texts(to_end)
+    assert any("end of the" in t.lower() for t in end_texts)
+    for text in _texts(midway):
+        assert "end of the" not in text.lower(), text
+    assert any("halfway" in t.lower() or "middle" in t.lower() for t in _texts(midway))
+
+
+def _allowed_color_words(description: PathDescription) -> set[str]:
+    """Words of the colour names the description holds (landmarks and rooms)."""
+    allowed: set[str] = set()
+    details: list[LandmarkDetail | RoomDetail | None] = []
+    for e in description.events:
+        details += [getattr(e, a, None) for a in ("detail", "landmark_detail", "room_detail")]
+        details.append(getattr(e, "to_detail", None))
+    for d in details:
+        if isinstance(d, LandmarkDetail) and d.color:
+            allowed |= {w for f in landmark_color_words(d.color, d.material) for w in f.split()}
+        if isinstance(d, RoomDetail) and d.wall_color:
+            allowed |= {w for f in color_words(d.wall_color) for w in f.split()}
+    return allowed
+
+
+def _noun_color(text: str, nouns: tuple[str, ...]) -> set[str]:
+    """Colour words written right before one of ``nouns`` (with at most one word between)."""
+    found = set()
+    for noun in nouns:
+        for m in re.finditer(rf"\b([a-z\-]+) (?:([a-z\-]+) )?{re.escape(noun)}\b", text.lower()):
+            found |= {w for w in m.groups() if w in ALL_COLOR_WORDS}
+    return found
+
+
+def test_named_colours_are_true(lounge: HouseLayout) -> None:
+    description = describe_path(lounge, dense([(0.5, 2.5), (12.5, 2.5)]), FACING_PLUS_X)
+    allowed = _allowed_color_words(description)
+    texts = _texts(description, 300)
+    sofa_colors: set[str] = set()
+    for text in texts:
+        words = set(_words(text))
+        assert words & ALL_COLOR_WORDS <= allowed, text
+        sofa_colors |= _noun_color(text, landmark_names("sofa"))
+        assert _noun_color(text, landmark_names("armchair")) <= {"grey", "gray", "pale"}, text
+        if "striped" in words:
+            assert re.search(r"striped (sofa|couch|settee|armchair)", text.lower()), text
+    assert sofa_colors == {"red"}
+
+
+@pytest.mark.parametrize("which", ["forward", "backward"])
+def test_details_are_grounded_in_the_plain_house(
+    which: str, request: pytest.FixtureRequest
+) -> None:
+    """The hand-made house's furniture has no parts: no landmark colour or material may be
+    said (its grey walls may be)."""
+    description: PathDescription = request.getfixturevalue(which)
+    allowed = _allowed_color_words(description)
+    assert allowed <= {"light", "grey", "gray", "pale"}
+    for text in _texts(description):
+        words = set(_words(text))
+        assert words & ALL_COLOR_WORDS <= allowed, text
+        no_floor = re.sub(r"wood(en)? floors?", "", text.lower())
+        assert not set(_words(no_floor)) & {"wooden", "striped", "metal", "steel"}, text
+
+
+def test_detail_vocabulary_is_used(lounge: HouseLayout) -> None:
+    description = describe_path(lounge, dense([(0.5, 2.5), (12.5, 2.5)]), FACING_PLUS_X)
+    joined = " ".join(_texts(description, 300)).lower()
+    for word in ("red", "striped", "narrow", "end of the"):
+        assert word in joined, word

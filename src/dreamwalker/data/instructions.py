@@ -3,32 +3,64 @@
 ``generate_instruction(description, rng, config)`` turns the language-free events of
 ``data/path_description.py`` into one instruction: several phrasings per kind of step (leaving a
 room, entering one, turning, passing a landmark, stopping), optional details (which side a
-landmark or door is on, "the second door", the room being left), occasional omissions of a middle
-step, and varied sentence joins. It names only rooms and landmarks that the description holds, so
-every named thing is on the path or at the goal, and it never states coordinates. The result has
-``min_words`` to ``max_words`` words: details are dropped when it is too long, added when short.
+landmark or door is on, "the second door", the room being left), grounded descriptors drawn now
+and then (a landmark's colour, material, size or corner; a room's floor, size, shape or paint;
+"at the end of the hallway", "between the bed and the dresser", "across the room", "the door at
+the end of the hallway"), occasional omissions of a middle step, and varied sentence joins. It
+names only rooms and landmarks that the description holds, and only details it holds, so every
+named thing is on the path or at the goal and every descriptor is true; it never states
+coordinates. The result has ``min_words`` to ``max_words`` words: details are dropped when it is
+too long, added when short.
 
-All choices come from the ``numpy.random.Generator`` passed in, so a fixed seed gives a fixed text.
+Phrase tables live in ``data/instruction_phrases.py``, naming (synonyms and descriptors) in
+``data/instruction_names.py``. All choices come from the ``numpy.random.Generator`` passed in, so
+a fixed seed gives a fixed text.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .path_description import (
+from .instruction_clauses import (
+    distance_words,
+    door_choice,
+    door_transition,
+    end_door_transition,
+    immediate_turn_clause,
+    landmark_clause,
+    start_clause,
+    stop_clause,
+    transition_clause,
+    turn_clause,
+    walk_clause,
+)
+from .instruction_names import (
+    Detail,
+    Namer,
+    chance,
+    choice,
+    landmark_names,  # noqa: F401 (re-exported: part of this module's interface)
+    room_names,
+)
+from .instruction_phrases import (
+    AGAIN_SUFFIXES,
+    JOINERS,
+    PADDING_LAYOUT,
+    PADDING_NO_LAYOUT,
+    SAME_ROOM_DOOR_PHRASES,
+    SENTENCE_OPENERS,
+    SHORT_WALK_NO_LAYOUT,
+    START_PREFIXES,
+    STOP_NO_LAYOUT,
+    WALK_NO_LAYOUT,
+)
+from .path_events import (
     AHEAD,
     AROUND,
-    BEHIND,
-    BY,
-    FOOT_OF,
-    IN_FRONT_OF,
     LEFT,
-    NEXT_TO,
     ON,
-    ON_TOP,
     RIGHT,
     STRAIGHT,
     DoorEvent,
@@ -41,229 +73,6 @@ from .path_description import (
     WalkEvent,
 )
 
-# Other words people use for a room type or a landmark class (the first is the canonical name).
-ROOM_SYNONYMS: dict[str, tuple[str, ...]] = {
-    "living room": ("living room", "living room", "lounge", "family room"),
-    "kitchen": ("kitchen",),
-    "dining room": ("dining room",),
-    "bedroom": ("bedroom",),
-    "bathroom": ("bathroom", "bathroom", "restroom"),
-    "hallway": ("hallway", "hallway", "hall", "corridor"),
-    "office": ("office", "office", "study"),
-    "laundry room": ("laundry room", "laundry room", "laundry"),
-    "entryway": ("entryway", "entryway", "foyer", "entrance hall"),
-    "closet": ("closet",),
-}
-LANDMARK_SYNONYMS: dict[str, tuple[str, ...]] = {
-    "sofa": ("sofa", "couch"),
-    "tv": ("tv", "television"),
-    "fridge": ("fridge", "fridge", "refrigerator"),
-    "picture": ("picture", "painting"),
-    "plant": ("plant", "plant", "potted plant"),
-    "shelf": ("shelf", "bookshelf"),
-    "washer": ("washer", "washing machine"),
-    "stove": ("stove", "stove", "oven"),
-    "dining table": ("dining table", "table"),
-    "coffee table": ("coffee table",),
-    "wardrobe": ("wardrobe",),
-    "dresser": ("dresser",),
-}
-CORRIDOR_ROOMS: tuple[str, ...] = ("hallway", "entryway")
-
-TURN_PHRASES: dict[str, tuple[str, ...]] = {
-    LEFT: ("turn left", "turn left", "make a left", "go left", "take a left", "turn to your left"),
-    RIGHT: (
-        "turn right",
-        "turn right",
-        "make a right",
-        "go right",
-        "take a right",
-        "turn to your right",
-    ),
-    AROUND: ("turn around", "turn around", "turn all the way around", "make a u-turn"),
-}
-START_TURN_PHRASES: tuple[str, ...] = (
-    "walk to your {s}",
-    "head {s}",
-    "go to your {s}",
-    "face {s}",
-    "walk towards your {s}",
-)
-START_AROUND_PHRASES: tuple[str, ...] = (
-    "turn around",
-    "turn around",
-    "spin around",
-    "face the other way",
-    "do a u-turn",
-    "turn to face the opposite direction",
-)
-START_PREFIXES: tuple[str, ...] = ("first, ", "to start, ", "from where you stand, ", "okay, ")
-SLIGHT_TURN_PHRASES: tuple[str, ...] = ("veer {s}", "bear {s}", "turn slightly {s}")
-START_FORWARD: tuple[str, ...] = (
-    "walk forward",
-    "go straight ahead",
-    "walk straight",
-    "head forward",
-)
-EXIT_PHRASES: tuple[str, ...] = (
-    "exit the {a}",
-    "exit the {a}",
-    "leave the {a}",
-    "walk out of the {a}",
-    "go out of the {a}",
-    "step out of the {a}",
-    "head out of the {a}",
-)
-EXIT_ROOM_PHRASES: tuple[str, ...] = ("exit the room", "leave the room", "walk out of the room")
-ENTER_PHRASES: tuple[str, ...] = (
-    "enter the {b}",
-    "go into the {b}",
-    "head into the {b}",
-    "walk into the {b}",
-    "step into the {b}",
-    "continue into the {b}",
-)
-EXIT_INTO_PHRASES: tuple[str, ...] = (
-    "walk out of the {a} into the {b}",
-    "go from the {a} into the {b}",
-    "leave the {a} and enter the {b}",
-    "exit the {a} into the {b}",
-    "exit the {a} and go into the {b}",
-)
-STRAIGHT_INTO_PHRASES: tuple[str, ...] = (
-    "continue straight into the {b}",
-    "go straight into the {b}",
-    "keep going straight into the {b}",
-)
-SIDE_DOOR_PHRASES: tuple[str, ...] = (
-    "go through the door on your {s}",
-    "take the door on your {s}",
-    "walk through the doorway on the {s}",
-    "use the door to your {s}",
-)
-ORDINAL_DOOR_PHRASES: tuple[str, ...] = (
-    "take the {o} door on your {s}",
-    "go through the {o} door on the {s}",
-    "head for the {o} door on your {s} and go through it",
-)
-DOOR_INTO_SUFFIXES: tuple[str, ...] = (" into the {b}", " and enter the {b}", " to the {b}")
-SAME_ROOM_DOOR_PHRASES: tuple[str, ...] = (
-    "continue through the doorway",
-    "go through the next doorway",
-    "keep going through the doorway",
-)
-BEHIND_DOOR_PHRASES: tuple[str, ...] = (
-    "go through the door behind you",
-    "take the door behind you",
-    "turn around and go through the door",
-)
-AHEAD_DOOR_PHRASES: tuple[str, ...] = (
-    "go through the door in front of you",
-    "walk straight through the doorway",
-    "go through the door ahead",
-)
-CORRIDOR_WALK_PHRASES: tuple[str, ...] = (
-    "walk down the {r}",
-    "go down the {r}",
-    "follow the {r}",
-    "continue down the {r}",
-    "walk along the {r}",
-)
-ROOM_WALK_PHRASES: tuple[str, ...] = (
-    "walk through the {r}",
-    "cross the {r}",
-    "go through the {r}",
-    "continue through the {r}",
-    "walk across the {r}",
-)
-PASS_PHRASES: tuple[str, ...] = (
-    "walk past the {l}",
-    "walk past the {l}",
-    "pass the {l}",
-    "go by the {l}",
-    "continue past the {l}",
-    "go past the {l}",
-    "walk by the {l}",
-)
-TOWARD_PHRASES: tuple[str, ...] = (
-    "walk toward the {l}",
-    "head toward the {l}",
-    "go towards the {l}",
-)
-OVER_PHRASES: tuple[str, ...] = ("walk across the {l}", "cross the {l}", "walk over the {l}")
-SIDE_SUFFIXES: tuple[str, ...] = (" on your {s}", " on the {s}", " to your {s}")
-STOP_VERBS: tuple[str, ...] = ("stop", "stop", "stop", "wait", "wait", "stand", "stop and wait")
-RELATION_PHRASES: dict[str, tuple[str, ...]] = {
-    NEXT_TO: ("next to", "beside", "near", "by"),
-    BY: ("by", "near", "next to", "close to"),
-    IN_FRONT_OF: ("in front of", "in front of", "just in front of"),
-    FOOT_OF: ("at the foot of", "at the end of"),
-    ON_TOP: ("on",),
-}
-STOP_AT_LANDMARK: tuple[str, ...] = (
-    "{v} {rel} the {l}",
-    "{v} {rel} the {l}",
-    "{v} {rel} the {l} in the {r}",
-    "{v} in the {r} {rel} the {l}",
-    "{v} once you reach the {l}",
-    "{v} when you get to the {l}",
-)
-STOP_IN_ROOM: tuple[str, ...] = (
-    "{v} in the {r}",
-    "{v} inside the {r}",
-    "{v} once you are in the {r}",
-    "{v} when you reach the {r}",
-)
-STOP_JUST_INSIDE: tuple[str, ...] = (
-    "{v} just inside the {r}",
-    "{v} as soon as you enter the {r}",
-    "{v} once you enter the {r}",
-    "{v} just inside the door of the {r}",
-)
-STOP_VAGUE: tuple[str, ...] = ("{v} there", "{v} once you are there", "{v} inside")
-STOP_VAGUE_JUST_INSIDE: tuple[str, ...] = ("{v} just inside", "{v} as soon as you are inside")
-STOP_NO_LAYOUT: tuple[str, ...] = ("stop", "stop there", "wait there", "stop and wait")
-WALK_NO_LAYOUT: tuple[str, ...] = (
-    "walk forward about {d}",
-    "go straight for about {d}",
-    "walk straight ahead roughly {d}",
-    "move forward around {d}",
-    "walk about {d}",
-    "continue about {d} forward",
-)
-SHORT_WALK_NO_LAYOUT: tuple[str, ...] = ("walk forward a little", "take a few steps forward")
-PADDING_LAYOUT: tuple[str, ...] = (
-    "wait there",
-    "that is your goal",
-    "you should now be in the {r}",
-    "stay there",
-    "you will have reached the goal",
-)
-PADDING_NO_LAYOUT: tuple[str, ...] = (
-    "wait there",
-    "that is your goal",
-    "you are done",
-    "stay where you are",
-    "you should be at the goal now",
-)
-JOINERS: tuple[str, ...] = (", ", " and ", ", then ", " then ", " and then ", ", and ")
-ORDINALS: tuple[str, ...] = ("first", "second", "third", "fourth", "fifth")
-NUMBER_WORDS: tuple[str, ...] = (
-    "zero",
-    "one",
-    "two",
-    "three",
-    "four",
-    "five",
-    "six",
-    "seven",
-    "eight",
-    "nine",
-    "ten",
-    "eleven",
-    "twelve",
-)
-
 
 @dataclass(frozen=True)
 class InstructionConfig:
@@ -273,6 +82,8 @@ class InstructionConfig:
     """Fewest words an instruction may have (details and a closing remark are added if short)."""
     max_words: int = 60
     """Most words an instruction may have (optional parts are dropped if long)."""
+    soft_max_words: int = 35
+    """An instruction longer than this is drawn a second time and the shorter one kept."""
     p_name_start_room: float = 0.75
     """Name the room being left at the start ("exit the bedroom" rather than "exit the room")."""
     p_landmark: float = 0.5
@@ -297,7 +108,7 @@ class InstructionConfig:
     """Describe crossing an intermediate room ("walk down the hallway")."""
     p_omit_middle: float = 0.25
     """Leave out one middle step, as people often do."""
-    p_stop_room: float = 0.3
+    p_stop_room: float = 0.25
     """Name the goal room in the stop clause as well as the landmark."""
     p_start_forward: float = 0.35
     """Start with "walk forward" when no turn is needed first."""
@@ -316,247 +127,41 @@ class InstructionConfig:
     """Without a layout, write distances in words ("three meters") rather than digits."""
     joiners: tuple[str, ...] = field(default=JOINERS)
     """Ways to join clauses inside a sentence."""
-
-
-@dataclass(frozen=True)
-class _Detail:
-    """Detail switches for one rendering attempt: ``level`` 1 is verbose, 0 normal, -1 terse,
-    -2 minimal."""
-
-    level: int
-
-    def scale(self, p: float) -> float:
-        """A detail probability at this level."""
-        if self.level > 0:
-            return 1.0
-        if self.level < 0:
-            return 0.0
-        return p
-
-
-class _Namer:
-    """Chooses a synonym once per name, so one instruction keeps calling a thing the same."""
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        self._rng = rng
-        self._chosen: dict[str, str] = {}
-
-    def room(self, name: str) -> str:
-        return self._pick(name, ROOM_SYNONYMS.get(name, (name,)))
-
-    def landmark(self, name: str) -> str:
-        return self._pick(name, LANDMARK_SYNONYMS.get(name, (name,)))
-
-    def _pick(self, name: str, options: tuple[str, ...]) -> str:
-        if name not in self._chosen:
-            self._chosen[name] = _choice(self._rng, options)
-        return self._chosen[name]
-
-
-def _choice(rng: np.random.Generator, options: Sequence[str]) -> str:
-    """One of ``options``, uniformly."""
-    return options[int(rng.integers(len(options)))]
-
-
-def _chance(rng: np.random.Generator, p: float) -> bool:
-    """True with probability ``p`` (always draws, so the stream does not depend on ``p``)."""
-    return bool(rng.random() < p)
-
-
-def room_names(room: str) -> tuple[str, ...]:
-    """Every word the generator may use for a room type (canonical name first)."""
-    return tuple(dict.fromkeys(ROOM_SYNONYMS.get(room, (room,))))
-
-
-def landmark_names(name: str) -> tuple[str, ...]:
-    """Every word the generator may use for a landmark class, singular and plural."""
-    names = LANDMARK_SYNONYMS.get(name, (name,))
-    return tuple(dict.fromkeys([*names, *(_plural(n) for n in names)]))
-
-
-def _plural(noun: str) -> str:
-    """English plural of a furniture noun."""
-    if noun.endswith("shelf"):
-        return noun[:-1] + "ves"
-    if noun.endswith(("ch", "sh", "s")):
-        return noun + "es"
-    return noun + "s"
-
-
-# --------------------------------------------------------------------------------------------
-# Clauses for each kind of event
-# --------------------------------------------------------------------------------------------
-
-
-def _turn_clause(direction: str, angle_deg: float, rng: np.random.Generator) -> str:
-    """A turn in words; gentle turns sometimes become "veer left"."""
-    if direction in (LEFT, RIGHT) and abs(angle_deg) < 55.0 and _chance(rng, 0.6):
-        return _choice(rng, SLIGHT_TURN_PHRASES).format(s=direction)
-    return _choice(rng, TURN_PHRASES[direction])
-
-
-def _start_clause(
-    event: StartEvent, rng: np.random.Generator, config: InstructionConfig, detail: _Detail
-) -> str | None:
-    """The start's turn, or "walk forward" sometimes when none is needed."""
-    if event.turn == STRAIGHT:
-        p = detail.scale(config.p_start_forward) if detail.level >= 0 else 0.0
-        return _choice(rng, START_FORWARD) if _chance(rng, p) else None
-    if event.turn == AROUND:
-        return _choice(rng, START_AROUND_PHRASES)
-    if _chance(rng, 0.35):
-        return _choice(rng, START_TURN_PHRASES).format(s=event.turn)
-    return _turn_clause(event.turn, event.angle_deg, rng)
-
-
-def _door_choice(
-    event: DoorEvent, rng: np.random.Generator, config: InstructionConfig, detail: _Detail
-) -> str | None:
-    """A door phrase that replaces the preceding turn ("the second door on your left")."""
-    if event.through_door and event.side == BEHIND and event.turn_before == AROUND:
-        if _chance(rng, detail.scale(config.p_door_detail)):
-            return _choice(rng, BEHIND_DOOR_PHRASES)
-        return None
-    if not event.through_door or event.side not in (LEFT, RIGHT) or event.turn_before != event.side:
-        return None
-    if not _chance(rng, detail.scale(config.p_door_detail)):
-        return None
-    if 2 <= event.ordinal <= len(ORDINALS):
-        return _choice(rng, ORDINAL_DOOR_PHRASES).format(
-            o=ORDINALS[event.ordinal - 1], s=event.side
-        )
-    return _choice(rng, SIDE_DOOR_PHRASES).format(s=event.side)
-
-
-def _transition_clause(
-    event: DoorEvent,
-    first: bool,
-    enter_named_later: bool,
-    names: _Namer,
-    rng: np.random.Generator,
-    config: InstructionConfig,
-    detail: _Detail,
-    last: bool = False,
-) -> str:
-    """Leaving one room for the next, naming the rooms as a person would; the goal room
-    (``last``) is always named."""
-    a, b = names.room(event.from_room), names.room(event.to_room)
-    name_exit = _chance(
-        rng, detail.scale(config.p_name_start_room if first else config.p_name_exit)
-    )
-    if enter_named_later:
-        if first and not name_exit:
-            return _choice(rng, EXIT_ROOM_PHRASES)
-        return _choice(rng, EXIT_PHRASES).format(a=a)
-    if name_exit and _chance(rng, detail.scale(config.p_exit_into) if not first else 0.5):
-        return _choice(rng, EXIT_INTO_PHRASES).format(a=a, b=b)
-    if first and name_exit:
-        exit_phrase = _choice(rng, EXIT_PHRASES).format(a=a)
-        if not last and _chance(rng, 0.5 if detail.level <= 0 else 0.0):
-            return exit_phrase
-        return exit_phrase + " and " + _enter(event, b, rng)
-    if first and _chance(rng, 0.4):
-        return _choice(rng, EXIT_ROOM_PHRASES) + " and " + _enter(event, b, rng)
-    return _enter(event, b, rng)
-
-
-def _door_transition(
-    event: DoorEvent,
-    door: str,
-    first: bool,
-    enter_named_later: bool,
-    names: _Namer,
-    rng: np.random.Generator,
-    config: InstructionConfig,
-    detail: _Detail,
-) -> str:
-    """A transition told by its door ("take the second door on your left into the kitchen")."""
-    a, b = names.room(event.from_room), names.room(event.to_room)
-    if first and event.ordinal == 1 and _chance(rng, detail.scale(config.p_name_start_room) / 2):
-        exit_phrase = _choice(rng, EXIT_PHRASES).format(a=a)
-        return f"{exit_phrase} through the door on your {event.side}"
-    if enter_named_later:
-        return door
-    return door + _choice(rng, DOOR_INTO_SUFFIXES).format(b=b)
-
-
-def _enter(event: DoorEvent, b: str, rng: np.random.Generator) -> str:
-    """Going into room ``b``; straight on when no turn came before."""
-    if event.turn_before == STRAIGHT and _chance(rng, 0.35):
-        if event.through_door and event.side == AHEAD and _chance(rng, 0.5):
-            return _choice(rng, AHEAD_DOOR_PHRASES) + f" into the {b}"
-        return _choice(rng, STRAIGHT_INTO_PHRASES).format(b=b)
-    return _choice(rng, ENTER_PHRASES).format(b=b)
-
-
-def _walk_clause(event: WalkEvent, names: _Namer, rng: np.random.Generator) -> str:
-    """Crossing an intermediate room."""
-    options = CORRIDOR_WALK_PHRASES if event.room in CORRIDOR_ROOMS else ROOM_WALK_PHRASES
-    return _choice(rng, options).format(r=names.room(event.room or ""))
-
-
-def _landmark_noun(event: LandmarkEvent, names: _Namer) -> str:
-    """The landmark's noun, plural when its room holds several of its class."""
-    noun = names.landmark(event.name)
-    return noun if event.count_in_room == 1 else _plural(noun)
-
-
-def _landmark_clause(
-    events: list[LandmarkEvent],
-    names: _Namer,
-    rng: np.random.Generator,
-    config: InstructionConfig,
-    detail: _Detail,
-) -> str:
-    """Passing one landmark, or two in a row ("walk past the bed and the dresser")."""
-    first = events[0]
-    noun = _landmark_noun(first, names)
-    if first.side == ON:
-        return _choice(rng, OVER_PHRASES).format(l=noun)
-    if first.side == AHEAD:
-        return _choice(rng, TOWARD_PHRASES).format(l=noun)
-    text = _choice(rng, PASS_PHRASES).format(l=noun)
-    if len(events) > 1:
-        return text + " and the " + _landmark_noun(events[1], names)
-    if first.count_in_room == 1 and _chance(rng, detail.scale(config.p_landmark_side)):
-        text += _choice(rng, SIDE_SUFFIXES).format(s=first.side)
-    return text
-
-
-def _stop_clause(
-    event: StopEvent,
-    goal_room_named: bool,
-    names: _Namer,
-    rng: np.random.Generator,
-    config: InstructionConfig,
-    detail: _Detail,
-) -> str:
-    """The stop, naming the goal landmark and/or room so the goal can be recognised."""
-    verb = _choice(rng, STOP_VERBS)
-    if event.room is None:
-        return _choice(rng, STOP_NO_LAYOUT)
-    room = names.room(event.room)
-    if event.landmark is not None:
-        rel = _choice(rng, RELATION_PHRASES[event.relation or BY])
-        with_room = _chance(rng, detail.scale(config.p_stop_room)) and not goal_room_named
-        forms = STOP_AT_LANDMARK if with_room else None
-        form = _choice(rng, forms) if forms else "{v} {rel} the {l}"
-        return form.format(v=verb, rel=rel, l=names.landmark(event.landmark), r=room)
-    if goal_room_named and _chance(rng, config.p_vague_stop if detail.level <= 0 else 0.0):
-        vague = STOP_VAGUE_JUST_INSIDE if event.just_inside else STOP_VAGUE
-        return _choice(rng, vague).format(v=verb)
-    forms = STOP_JUST_INSIDE if event.just_inside else STOP_IN_ROOM
-    return _choice(rng, forms).format(v=verb, r=room)
-
-
-def _distance_words(length_m: float, rng: np.random.Generator, config: InstructionConfig) -> str:
-    """A rounded distance: "3 meters", "three meters", "a meter"."""
-    metres = max(1, int(round(length_m)))
-    if metres == 1:
-        return _choice(rng, ("a meter", "one meter"))
-    if metres < len(NUMBER_WORDS) and _chance(rng, config.p_number_words):
-        return f"{NUMBER_WORDS[metres]} meters"
-    return f"{metres} meters"
+    p_sentence_opener: float = 0.08
+    """Open a sentence after the first with "after that, ", "next, " or the like."""
+    immediate_turn_m: float = 1.5
+    """A turn this soon (metres of path) after going through a door is "an immediate left"."""
+    p_immediate_turn: float = 0.4
+    """Say "take an immediate left" for such a turn."""
+    sharp_turn_deg: float = 115.0
+    """Turns (left or right) of at least this many degrees are sometimes "a sharp left"."""
+    p_landmark_color: float = 0.3
+    """Give a landmark its colour ("the blue couch") when its colour name is reliable."""
+    p_landmark_material: float = 0.15
+    """Give a landmark its material ("the wooden table", "the striped rug") when true."""
+    p_landmark_size: float = 0.2
+    """Give a landmark its size ("the tall plant", "the double bed") when clearly big or small."""
+    max_landmark_adjectives: int = 2
+    """Most adjectives before one landmark noun."""
+    p_corner: float = 0.3
+    """Say that a landmark in a room corner is "in the corner"."""
+    p_room_detail: float = 0.15
+    """Describe a room at its first mention: its floor ("the tiled kitchen"), size ("the small
+    bathroom"), shape ("the long hallway") or paint ("the light blue bedroom")."""
+    p_relative_room_size: float = 0.5
+    """Call a room "the larger bedroom" (or "the smallest") at its first mention when it is
+    clearly so among the house's rooms of its type."""
+    p_room_end: float = 0.6
+    """Say the goal is "at the end of the hallway" when it is (an elongated room walked along)."""
+    p_door_at_end: float = 0.5
+    """Say "the door at the end of the hallway" when the door taken is there."""
+    p_between: float = 0.4
+    """Stop "between the bed and the dresser" when the goal lies between two landmarks."""
+    p_middle: float = 0.5
+    """Stop "in the middle of the room" ("halfway down the hallway") when the goal is there and
+    no landmark is near it."""
+    p_across: float = 0.3
+    """Add "walk across the room" when the goal is on the far side of the room entered."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -568,11 +173,13 @@ def _clauses_with_layout(
     description: PathDescription,
     rng: np.random.Generator,
     config: InstructionConfig,
-    detail: _Detail,
+    detail: Detail,
 ) -> list[str]:
     """Clauses of a walk through a known house, in order; the last one is the stop."""
-    names = _Namer(rng)
+    names = Namer(rng, config, detail)
     events = list(description.events)
+    here = description.start.room_detail  # details of the room being walked through
+    last_door_m = -1e9  # arc position of the last door gone through
     walks = _walks_to_render(events, rng, config, detail)
     mentioned = _landmarks_to_mention(events, rng, config, detail)
     clauses: list[str] = []
@@ -585,7 +192,7 @@ def _clauses_with_layout(
             skip_next = False
             continue
         if isinstance(event, StartEvent):
-            pending_turn, pending_dir = _start_clause(event, rng, config, detail), event.turn
+            pending_turn, pending_dir = start_clause(event, rng, config, detail), event.turn
             if pending_turn and _may_skip_start_turn(event, events, rng, config, detail):
                 pending_turn = None
         elif isinstance(event, TurnEvent) and _skip_gentle(event, rng, config, detail):
@@ -593,34 +200,44 @@ def _clauses_with_layout(
         elif isinstance(event, TurnEvent):
             again = pending_turn is not None and pending_dir == event.direction
             _flush(clauses, pending_turn)
-            pending_turn = _turn_clause(event.direction, event.angle_deg, rng)
-            if again and _chance(rng, 0.6):
-                pending_turn += " again"
+            pending_turn = turn_clause(event.direction, event.angle_deg, rng, config)
+            just_through = 0.0 <= event.at_m - last_door_m <= config.immediate_turn_m
+            if just_through and event.direction in (LEFT, RIGHT):
+                if chance(rng, detail.scale(config.p_immediate_turn)):
+                    pending_turn, again = immediate_turn_clause(event.direction, rng), False
+            if again and chance(rng, 0.6):
+                pending_turn += choice(rng, AGAIN_SUFFIXES)
             pending_dir = event.direction
         elif isinstance(event, DoorEvent) and event.from_room == event.to_room:
             _flush(clauses, pending_turn)
             pending_turn = None
-            if _chance(rng, 0.5):
-                clauses.append(_choice(rng, SAME_ROOM_DOOR_PHRASES))
+            if chance(rng, 0.5):
+                clauses.append(choice(rng, SAME_ROOM_DOOR_PHRASES))
         elif isinstance(event, DoorEvent):
-            door = _door_choice(event, rng, config, detail) if pending_turn else None
+            at_end = event.at_end_of_room and chance(rng, detail.boost(config.p_door_at_end))
+            door = door_choice(event, rng, config, detail) if pending_turn and not at_end else None
             if door is None:
                 _flush(clauses, pending_turn)
             later = walks.get(event.to_room) == i
-            if door:
-                text = _door_transition(event, door, first_door, later, names, rng, config, detail)
+            if at_end:
+                text = end_door_transition(event, here, later, names, rng)
+            elif door:
+                text = door_transition(
+                    event, here, door, first_door, later, names, rng, config, detail
+                )
             else:
                 last = event is description.transitions[-1]
-                text = _transition_clause(
-                    event, first_door, later, names, rng, config, detail, last
+                text = transition_clause(
+                    event, here, first_door, later, names, rng, config, detail, last
                 )
             clauses.append(text)
-            pending_turn, first_door = None, False
+            pending_turn, first_door, here = None, False, event.to_detail
+            last_door_m = event.at_m if event.through_door else -1e9
         elif isinstance(event, WalkEvent):
             if walks.get(event.room or "") is not None and _walk_wanted(events, i, walks):
                 _flush(clauses, pending_turn)
                 pending_turn = None
-                clauses.append(_walk_clause(event, names, rng))
+                clauses.append(walk_clause(event, names, rng))
         elif isinstance(event, LandmarkEvent) and i in mentioned:
             _flush(clauses, pending_turn)
             pending_turn = None
@@ -628,20 +245,20 @@ def _clauses_with_layout(
             if i + 1 in mentioned and _pairable(event, events[i + 1]):
                 group.append(events[i + 1])  # type: ignore[arg-type]
                 skip_next = True
-            clauses.append(_landmark_clause(group, names, rng, config, detail))
+            clauses.append(landmark_clause(group, names, rng, config, detail))
     _flush(clauses, pending_turn)
     goal_named = bool(clauses) and names.room(description.stop.room or "") in clauses[-1]
-    clauses.append(_stop_clause(description.stop, goal_named, names, rng, config, detail))
+    clauses.append(stop_clause(description.stop, goal_named, names, rng, config, detail))
     return clauses
 
 
 def _skip_gentle(
-    event: TurnEvent, rng: np.random.Generator, config: InstructionConfig, detail: _Detail
+    event: TurnEvent, rng: np.random.Generator, config: InstructionConfig, detail: Detail
 ) -> bool:
     """Whether to leave a gentle bend unsaid, as people mostly do."""
     if abs(event.angle_deg) >= config.gentle_turn_deg or detail.level > 0:
         return False
-    return _chance(rng, config.p_skip_gentle_turn)
+    return chance(rng, config.p_skip_gentle_turn)
 
 
 def _may_skip_start_turn(
@@ -649,7 +266,7 @@ def _may_skip_start_turn(
     events: list[Event],
     rng: np.random.Generator,
     config: InstructionConfig,
-    detail: _Detail,
+    detail: Detail,
 ) -> bool:
     """Whether to leave the start turn unsaid, as people do when the next step (leaving the
     room, or walking past a landmark) already shows the way."""
@@ -658,7 +275,7 @@ def _may_skip_start_turn(
     follows = events[1]
     if not isinstance(follows, (DoorEvent, LandmarkEvent)):
         return False
-    return _chance(rng, detail.scale(config.p_skip_start_turn))
+    return chance(rng, detail.scale(config.p_skip_start_turn))
 
 
 def _pairable(first: LandmarkEvent, second: Event) -> bool:
@@ -672,7 +289,7 @@ def _pairable(first: LandmarkEvent, second: Event) -> bool:
 
 
 def _landmarks_to_mention(
-    events: list[Event], rng: np.random.Generator, config: InstructionConfig, detail: _Detail
+    events: list[Event], rng: np.random.Generator, config: InstructionConfig, detail: Detail
 ) -> set[int]:
     """Indices of the landmark events to mention: a few, distinctive ones first."""
     usual = int(rng.integers(0, config.max_landmarks + 1)) if config.max_landmarks > 0 else 0
@@ -681,7 +298,7 @@ def _landmarks_to_mention(
         i
         for i, e in enumerate(events)
         if isinstance(e, LandmarkEvent)
-        and _chance(rng, 1.0 if detail.level > 0 else config.p_landmark)
+        and chance(rng, 1.0 if detail.level > 0 else config.p_landmark)
     ]
     order = rng.permutation(len(candidates))
     ranked = sorted(
@@ -698,7 +315,7 @@ def _flush(clauses: list[str], pending: str | None) -> None:
 
 
 def _walks_to_render(
-    events: list[Event], rng: np.random.Generator, config: InstructionConfig, detail: _Detail
+    events: list[Event], rng: np.random.Generator, config: InstructionConfig, detail: Detail
 ) -> dict[str, int]:
     """Rooms whose crossing is described, mapped to the index of the door event entering them."""
     chosen: dict[str, int] = {}
@@ -709,7 +326,7 @@ def _walks_to_render(
         if (
             isinstance(walk, WalkEvent)
             and walk.room == event.to_room
-            and _chance(rng, detail.scale(config.p_walk_through))
+            and chance(rng, detail.scale(config.p_walk_through))
         ):
             chosen[event.to_room] = i
     return chosen
@@ -739,31 +356,31 @@ def _clauses_without_layout(
     description: PathDescription,
     rng: np.random.Generator,
     config: InstructionConfig,
-    detail: _Detail,
+    detail: Detail,
 ) -> list[str]:
     """Clauses of a walk with no known rooms: turns and rounded distances."""
     clauses: list[str] = []
     last_turn = description.start.turn
     for event in description.events:
         if isinstance(event, StartEvent):
-            clause = _start_clause(event, rng, config, _Detail(-1))
+            clause = start_clause(event, rng, config, Detail(-1))
             if clause:
                 clauses.append(clause)
         elif isinstance(event, TurnEvent):
-            clause = _turn_clause(event.direction, event.angle_deg, rng)
-            again = event.direction == last_turn and _chance(rng, 0.5)
+            clause = turn_clause(event.direction, event.angle_deg, rng, config)
+            again = event.direction == last_turn and chance(rng, 0.5)
             clauses.append(clause + " again" if again else clause)
             last_turn = event.direction
         elif isinstance(event, WalkEvent):
             if event.length_m < 0.25:
                 continue
             if event.length_m < 0.75:
-                clauses.append(_choice(rng, SHORT_WALK_NO_LAYOUT))
+                clauses.append(choice(rng, SHORT_WALK_NO_LAYOUT))
             else:
-                dist = _distance_words(event.length_m, rng, config)
-                clauses.append(_choice(rng, WALK_NO_LAYOUT).format(d=dist))
+                dist = distance_words(event.length_m, rng, config)
+                clauses.append(choice(rng, WALK_NO_LAYOUT).format(d=dist))
         elif isinstance(event, StopEvent):
-            clauses.append(_choice(rng, STOP_NO_LAYOUT))
+            clauses.append(choice(rng, STOP_NO_LAYOUT))
     return clauses
 
 
@@ -789,26 +406,28 @@ def _join(clauses: list[str], rng: np.random.Generator, config: InstructionConfi
         if (
             current
             and len(current) < config.max_clauses_per_sentence
-            and _chance(rng, config.p_continue_sentence)
+            and chance(rng, config.p_continue_sentence)
         ):
-            current.append(_choice(rng, config.joiners) + clause)
+            current.append(choice(rng, config.joiners) + clause)
         else:
             if current:
                 sentences.append("".join(current))
+                if chance(rng, config.p_sentence_opener):
+                    clause = choice(rng, SENTENCE_OPENERS) + clause
             current = [clause]
     if current:
         sentences.append("".join(current))
-    if _chance(rng, config.p_start_prefix):
-        sentences[0] = _choice(rng, START_PREFIXES) + sentences[0]
+    if chance(rng, config.p_start_prefix):
+        sentences[0] = choice(rng, START_PREFIXES) + sentences[0]
     text = ". ".join(s[0].upper() + s[1:] for s in sentences) + "."
     return _sloppy(text, rng, config)
 
 
 def _sloppy(text: str, rng: np.random.Generator, config: InstructionConfig) -> str:
     """Now and then drop the final period or the first capital, as people do."""
-    if not _chance(rng, config.p_sloppy):
+    if not chance(rng, config.p_sloppy):
         return text
-    if _chance(rng, 0.5):
+    if chance(rng, 0.5):
         return text[:-1]
     return text[0].lower() + text[1:]
 
@@ -840,13 +459,13 @@ def _attempt(
     level: int,
 ) -> str:
     """One rendering of the description at a detail level."""
-    detail = _Detail(level)
+    detail = Detail(level)
     if description.has_layout:
         clauses = _clauses_with_layout(description, rng, config, detail)
     else:
         clauses = _clauses_without_layout(description, rng, config, detail)
     omit = description.has_layout and level == 0 and len(clauses) > 2
-    if omit and _chance(rng, config.p_omit_middle):
+    if omit and chance(rng, config.p_omit_middle):
         goal = description.stop.room
         clauses = _omit_middle(clauses, rng, room_names(goal) if goal else ())
     text = _join(clauses, rng, config)
@@ -864,11 +483,16 @@ def generate_instruction(
 ) -> str:
     """An English instruction for the described walk, ``min_words``..``max_words`` words."""
     config = config or InstructionConfig()
-    text = ""
-    for level in (0, 0, -1, -2):
-        text = _attempt(description, rng, config, level)
+    text = _attempt(description, rng, config, 0)
+    if _word_count(text) > min(config.soft_max_words, config.max_words):
+        # People rarely write this much: draw once more and keep the shorter one.
+        other = _attempt(description, rng, config, 0)
+        if _word_count(other) < _word_count(text):
+            text = other
+    for level in (-1, -2):
         if _word_count(text) <= config.max_words:
             break
+        text = _attempt(description, rng, config, level)
     if _word_count(text) < config.min_words:
         for _ in range(2):
             longer = _attempt(description, rng, config, 1)

@@ -17,37 +17,56 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry import relative_heading, wrap_angle
+from ..geometry import relative_heading
 from ..world.layout import Door, Furniture, HouseLayout, Room
 from ..world.semantics import SEMANTIC_CLASSES
-
-LEFT, RIGHT, STRAIGHT, AROUND = "left", "right", "straight", "around"
-AHEAD, BEHIND, ON = "ahead", "behind", "on"
-
-# Stop relations (language-free kinds; the generator words them).
-NEXT_TO, IN_FRONT_OF, FOOT_OF, ON_TOP, BY = "next_to", "in_front_of", "foot_of", "on", "by"
-
-# Furniture that stands against a wall and is used from one open side.
-WALL_FACING_CLASSES: tuple[str, ...] = (
-    "fridge",
-    "stove",
-    "counter",
-    "sink",
-    "toilet",
-    "tv",
-    "shelf",
-    "cabinet",
-    "wardrobe",
-    "dresser",
-    "desk",
-    "washer",
-    "shower",
-    "bathtub",
-    "picture",
+from .color_names import ColorNamingConfig
+from .path_details import (
+    door_at_room_end,
+    goal_across_room,
+    goal_at_room_end,
+    goal_between,
+    goal_in_middle,
+    landmark_detail,
+    room_detail,
+)
+from .path_events import (
+    AHEAD,
+    AROUND,  # noqa: F401 (re-exported: part of this module's interface)
+    BEHIND,
+    BY,
+    FOOT_OF,
+    IN_FRONT_OF,
+    LEFT,
+    NEXT_TO,
+    ON,
+    ON_TOP,
+    RIGHT,
+    STRAIGHT,
+    WALL_FACING_CLASSES,
+    DoorEvent,
+    Event,
+    LandmarkEvent,
+    PathDescription,
+    StartEvent,
+    StopEvent,
+    TurnEvent,
+    WalkEvent,
+)
+from .path_geometry import (
+    Corner,
+    arc_lengths,
+    classify_bearing,
+    classify_turn,
+    clean_path,
+    initial_turn,
+    local_heading,
+    path_corners,
+    point_box_distance,
 )
 
 
@@ -87,132 +106,43 @@ class PathDescriptionConfig:
     """A goal reached within this much path after entering its room is "just inside" it."""
     min_leg_m: float = 0.5
     """Without a layout, straight legs shorter than this are folded into the next turn."""
-
-
-@dataclass(frozen=True)
-class StartEvent:
-    """The start: the turn from the start heading to the first walking direction, and the room
-    the agent starts in (``None`` without a layout)."""
-
-    turn: str
-    angle_deg: float
-    room: str | None
-    at_m: float = 0.0
-
-
-@dataclass(frozen=True)
-class TurnEvent:
-    """A turn while walking: ``direction`` (left/right/around), its signed ``angle_deg`` (positive
-    left), the room it happens in and its arc position ``at_m``."""
-
-    direction: str
-    angle_deg: float
-    room: str | None
-    at_m: float
-
-
-@dataclass(frozen=True)
-class LandmarkEvent:
-    """A piece of furniture passed: class ``name``, ``side`` of the walking direction (left,
-    right, ahead, or on for a rug walked over), ``count_in_room`` of its class in that room
-    (1: distinctive), the room, and the arc position of the closest approach."""
-
-    name: str
-    side: str
-    count_in_room: int
-    room: str
-    at_m: float
-    distance_m: float
-
-
-@dataclass(frozen=True)
-class DoorEvent:
-    """Crossing from room ``from_room`` to ``to_room``.
-
-    ``turn_before``: the last turn made in ``from_room`` (straight if none). ``side``: where the
-    door was seen from the start of its approach (left/right/ahead/behind), measured before that
-    last turn, or from the room entry (or start heading) when there was none. ``ordinal``: the
-    door's rank among the doors on that side passed on the way (1 = first). ``through_door``:
-    whether a real door was crossed (open-plan boundaries have none).
-    """
-
-    from_room: str
-    to_room: str
-    turn_before: str
-    side: str
-    ordinal: int
-    through_door: bool
-    at_m: float
-
-
-@dataclass(frozen=True)
-class WalkEvent:
-    """A straight stretch of ``length_m`` metres (without a layout), or the crossing of a whole
-    intermediate room (with one: ``room`` named, ``length_m`` its path length)."""
-
-    length_m: float
-    room: str | None
-    at_m: float
-
-
-@dataclass(frozen=True)
-class StopEvent:
-    """The stop: its ``room`` (``None`` without layout), the nearest distinctive ``landmark``
-    within reach of the goal with its ``relation`` kind, and whether the goal is ``just_inside``
-    the room (reached right after entering)."""
-
-    room: str | None
-    landmark: str | None
-    relation: str | None
-    just_inside: bool
-    at_m: float
-
-
-Event = StartEvent | TurnEvent | LandmarkEvent | DoorEvent | WalkEvent | StopEvent
-
-
-@dataclass(frozen=True)
-class PathDescription:
-    """A walk as ordered events, from a ``StartEvent`` to a ``StopEvent``.
-
-    ``rooms`` is the sequence of room names visited (empty without a layout); ``length_m`` the
-    walked length; ``has_layout`` whether rooms and landmarks are known.
-    """
-
-    events: tuple[Event, ...]
-    rooms: tuple[str, ...]
-    length_m: float
-    has_layout: bool
-
-    @property
-    def start(self) -> StartEvent:
-        return self.events[0]  # type: ignore[return-value]
-
-    @property
-    def stop(self) -> StopEvent:
-        return self.events[-1]  # type: ignore[return-value]
-
-    @property
-    def transitions(self) -> tuple[DoorEvent, ...]:
-        return tuple(e for e in self.events if isinstance(e, DoorEvent))
-
-    @property
-    def turns(self) -> tuple[TurnEvent, ...]:
-        return tuple(e for e in self.events if isinstance(e, TurnEvent))
-
-    @property
-    def landmarks(self) -> tuple[LandmarkEvent, ...]:
-        return tuple(e for e in self.events if isinstance(e, LandmarkEvent))
-
-
-@dataclass(frozen=True)
-class _Corner:
-    """A merged turn: arc position, signed angle (rad), heading before it (rad), position."""
-
-    at_m: float
-    angle_rad: float
-    heading_before: float
-    xz: tuple[float, float]
+    colors: ColorNamingConfig = field(default_factory=ColorNamingConfig)
+    """Thresholds of the colour names given to landmarks and wall paints (none if unreliable)."""
+    corner_margin_m: float = 0.4
+    """A landmark this close to two perpendicular walls of its room stands "in the corner"."""
+    long_room_aspect: float = 2.0
+    """A room at least this many times longer than wide is long (and has no size for its type)."""
+    long_room_min_m: float = 3.5
+    """... and at least this long."""
+    narrow_room_max_width_m: float = 2.0
+    """A long room at most this wide is narrow."""
+    room_size_fractions: tuple[float, float] = (0.25, 0.7)
+    """A room is small up to the area of a square this far into its type's side range, large
+    from the second one on."""
+    large_room_min_area_m2: float = 10.0
+    """No room under this area is called large."""
+    relative_size_ratio: float = 1.3
+    """A room is "the larger bedroom" when its area is this many times every other bedroom's
+    (and "the smaller" one when each other one is this many times its area)."""
+    end_min_aspect: float = 1.8
+    """Only rooms at least this elongated have an "end" (of the hallway)."""
+    end_margin_m: float = 1.0
+    """A goal (or door) this close to an end wall of an elongated room is at its end."""
+    end_min_walk_m: float = 2.0
+    """... when the walk in that room came at least this far along it towards that end."""
+    between_max_dist_m: float = 1.2
+    """Landmarks the goal is "between" are each at most this far from it."""
+    between_min_angle_deg: float = 140.0
+    """... and at least this far apart in direction, seen from the goal."""
+    across_min_depth_m: float = 3.0
+    """The goal is "across the room" only in rooms at least this deep from the entry wall ..."""
+    across_min_fraction: float = 0.7
+    """... and at least this fraction of that depth away from the entry wall."""
+    middle_fraction: float = 0.12
+    """A goal within this fraction of its room's size from the centre (both axes; along the
+    length of an elongated room) is in its middle."""
+    middle_min_side_m: float = 3.0
+    """Only rooms at least this wide have a middle to stop in."""
 
 
 @dataclass(frozen=True)
@@ -222,134 +152,6 @@ class _Visit:
     room: Room
     first: int
     last: int
-
-
-# --------------------------------------------------------------------------------------------
-# Geometry helpers
-# --------------------------------------------------------------------------------------------
-
-
-def _arc_lengths(path: np.ndarray) -> np.ndarray:
-    """Cumulative arc length ``[N]`` of a polyline ``[N, 2]`` (0 at its first point)."""
-    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    return np.concatenate([[0.0], np.cumsum(steps)])
-
-
-def _clean_path(path_xz: np.ndarray) -> np.ndarray:
-    """The path as float ``[N, 2]`` with consecutive duplicate points removed."""
-    path = np.asarray(path_xz, dtype=np.float64).reshape(-1, 2)
-    if len(path) == 0:
-        raise ValueError("a path needs at least one point")
-    keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-9])
-    return path[keep]
-
-
-def _simplify(path: np.ndarray, tolerance_m: float) -> np.ndarray:
-    """Indices of the Ramer-Douglas-Peucker simplification of ``path`` (first and last kept)."""
-    keep = np.zeros(len(path), dtype=bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, len(path) - 1)]
-    while stack:
-        lo, hi = stack.pop()
-        if hi - lo < 2:
-            continue
-        a, b = path[lo], path[hi]
-        ab = b - a
-        norm = float(np.linalg.norm(ab))
-        pts = path[lo + 1 : hi] - a
-        if norm < 1e-9:
-            dist = np.linalg.norm(pts, axis=1)
-        else:
-            dist = np.abs(ab[0] * pts[:, 1] - ab[1] * pts[:, 0]) / norm
-        k = int(np.argmax(dist))
-        if dist[k] > tolerance_m:
-            mid = lo + 1 + k
-            keep[mid] = True
-            stack.extend([(lo, mid), (mid, hi)])
-    return np.flatnonzero(keep)
-
-
-def _classify_turn(angle_rad: float, config: PathDescriptionConfig) -> str:
-    """left / right / straight / around for a signed heading change (positive = left)."""
-    deg = abs(math.degrees(angle_rad))
-    if deg < config.turn_threshold_deg:
-        return STRAIGHT
-    if deg > config.around_threshold_deg:
-        return AROUND
-    return LEFT if angle_rad > 0 else RIGHT
-
-
-def _classify_bearing(bearing_rad: float, config: PathDescriptionConfig) -> str:
-    """ahead / left / right / behind for a bearing relative to the walking direction."""
-    deg = math.degrees(float(wrap_angle(bearing_rad)))
-    if abs(deg) <= config.ahead_half_angle_deg:
-        return AHEAD
-    if abs(deg) >= 180.0 - config.ahead_half_angle_deg:
-        return BEHIND
-    return LEFT if deg > 0 else RIGHT
-
-
-def _local_heading(path: np.ndarray, arc: np.ndarray, index: int, window_m: float) -> float:
-    """Walking heading at point ``index``: from the point ``window_m`` behind to the one ahead."""
-    lo = int(np.searchsorted(arc, arc[index] - window_m, side="left"))
-    hi = int(np.searchsorted(arc, arc[index] + window_m, side="right")) - 1
-    lo, hi = min(lo, index), max(hi, index)
-    if hi == lo:
-        hi = min(index + 1, len(path) - 1)
-        lo = max(hi - 1, 0)
-    if hi == lo:
-        return 0.0
-    return relative_heading(path[lo], path[hi])
-
-
-def _point_box_distance(points: np.ndarray, box: tuple[float, float, float, float]) -> np.ndarray:
-    """Distance ``[N]`` from planar points to an axis-aligned rectangle (0 inside it)."""
-    x0, z0, x1, z1 = box
-    dx = np.maximum(np.maximum(x0 - points[:, 0], points[:, 0] - x1), 0.0)
-    dz = np.maximum(np.maximum(z0 - points[:, 1], points[:, 1] - z1), 0.0)
-    return np.hypot(dx, dz)
-
-
-# --------------------------------------------------------------------------------------------
-# Turns
-# --------------------------------------------------------------------------------------------
-
-
-def _corners(
-    path: np.ndarray, arc: np.ndarray, start_heading_rad: float, config: PathDescriptionConfig
-) -> list[_Corner]:
-    """Merged corners of the path, the first at arc 0 being the turn from the start heading."""
-    idx = _simplify(path, config.simplify_tolerance_m)
-    headings = [start_heading_rad] + [
-        relative_heading(path[a], path[b]) for a, b in zip(idx[:-1], idx[1:], strict=True)
-    ]
-    raw = [
-        _Corner(
-            float(arc[i]),
-            float(wrap_angle(headings[k + 1] - headings[k])),
-            headings[k],
-            (float(path[i, 0]), float(path[i, 1])),
-        )
-        for k, i in enumerate(idx[:-1])
-    ]
-    merged: list[_Corner] = []
-    for corner in raw:
-        if merged and corner.at_m - merged[-1].at_m < config.turn_merge_m:
-            last = merged[-1]
-            merged[-1] = _Corner(
-                last.at_m, last.angle_rad + corner.angle_rad, last.heading_before, last.xz
-            )
-        else:
-            merged.append(corner)
-    if not merged:
-        merged.append(_Corner(0.0, 0.0, start_heading_rad, (path[0, 0], path[0, 1])))
-    return merged
-
-
-def _initial_turn(corners: list[_Corner], config: PathDescriptionConfig) -> tuple[str, float]:
-    """The start turn's kind and its angle in degrees (``corners[0]`` is at the start)."""
-    angle = corners[0].angle_rad
-    return _classify_turn(angle, config), math.degrees(angle)
 
 
 # --------------------------------------------------------------------------------------------
@@ -450,7 +252,7 @@ def _stop_landmark(
     for item in layout.furniture_in(room.index):
         if not _is_landmark(item) or counts[item.class_id] != 1:
             continue
-        d = float(_point_box_distance(goal[None], item.footprint)[0])
+        d = float(point_box_distance(goal[None], item.footprint)[0])
         if d > config.stop_landmark_max_dist_m:
             continue
         # Flat rugs are a weaker sign of the goal than furniture standing near it.
@@ -483,7 +285,7 @@ def _on_open_side(room: Room, item: Furniture, goal: np.ndarray) -> bool:
 
 def _stop_relation(room: Room, item: Furniture, goal: np.ndarray) -> str:
     """How the goal relates to the stop landmark (a relation kind)."""
-    if float(_point_box_distance(goal[None], item.footprint)[0]) == 0.0:
+    if float(point_box_distance(goal[None], item.footprint)[0]) == 0.0:
         return ON_TOP if item.name == "rug" else NEXT_TO
     if item.name == "bed":
         return FOOT_OF if _on_open_side(room, item, goal) else NEXT_TO
@@ -507,7 +309,7 @@ def _landmarks_in_visit(
     for item in layout.furniture_in(visit.room.index):
         if not _is_landmark(item) or item is exclude:
             continue
-        dist = _point_box_distance(points, item.footprint)
+        dist = point_box_distance(points, item.footprint)
         k = int(np.argmin(dist))
         if dist[k] > config.landmark_max_dist_m:
             continue
@@ -536,11 +338,17 @@ def _landmark_event(
     if distance_m == 0.0 and item.height_m < 0.05:
         side = ON
     else:
-        heading = _local_heading(path, arc, i, config.heading_window_m)
+        heading = local_heading(path, arc, i, config.heading_window_m)
         bearing = relative_heading(path[i], np.asarray(item.center_xz)) - heading
-        side = _classify_bearing(bearing, config)
+        side = classify_bearing(bearing, config)
     return LandmarkEvent(
-        item.name, side, counts[item.class_id], visit.room.name, float(arc[i]), distance_m
+        item.name,
+        side,
+        counts[item.class_id],
+        visit.room.name,
+        float(arc[i]),
+        distance_m,
+        landmark_detail(visit.room, item, config),
     )
 
 
@@ -550,14 +358,14 @@ def _landmark_event(
 
 
 def _turns_in(
-    corners: list[_Corner], start_m: float, door_m: float, config: PathDescriptionConfig
-) -> list[_Corner]:
+    corners: list[Corner], start_m: float, door_m: float, config: PathDescriptionConfig
+) -> list[Corner]:
     """Corners in ``[start_m, door_m)`` that are real turns, or the start corner."""
     return [
         c
         for c in corners
         if start_m <= c.at_m < door_m
-        and (c.at_m == 0.0 or _classify_turn(c.angle_rad, config) != STRAIGHT)
+        and (c.at_m == 0.0 or classify_turn(c.angle_rad, config) != STRAIGHT)
     ]
 
 
@@ -578,7 +386,7 @@ def _door_side_and_ordinal(
     walk that leads to the turn into the door, at heading ``from_heading``).
     """
     door = layout.doors[door_index]
-    side = _classify_bearing(
+    side = classify_bearing(
         relative_heading(from_xz, np.asarray(door.center_xz)) - from_heading, config
     )
     if side not in (LEFT, RIGHT):
@@ -597,7 +405,7 @@ def _door_side_and_ordinal(
         if not 0.3 <= dist[j] <= config.door_pass_max_dist_m:
             continue
         bearing = relative_heading(pts[j], np.asarray(other.center_xz)) - from_heading
-        if _classify_bearing(bearing, config) == side:
+        if classify_bearing(bearing, config) == side:
             passed += 1
     return side, passed + 1
 
@@ -608,7 +416,7 @@ def _door_event(
     arc: np.ndarray,
     visits: list[_Visit],
     k: int,
-    corners: list[_Corner],
+    corners: list[Corner],
     config: PathDescriptionConfig,
 ) -> DoorEvent:
     """The crossing from ``visits[k]`` to ``visits[k + 1]``."""
@@ -619,24 +427,28 @@ def _door_event(
     turns = _turns_in(corners, entry_m, door_m, config)
     if turns:
         last = turns[-1]
-        turn_before = _classify_turn(last.angle_rad, config)
+        turn_before = classify_turn(last.angle_rad, config)
         from_heading, from_xz = last.heading_before, np.asarray(last.xz)
         stretch = (turns[-2].at_m if len(turns) > 1 else entry_m, last.at_m)
     else:
         turn_before = STRAIGHT
         i = int(np.searchsorted(arc, entry_m))
-        from_heading = _local_heading(path, arc, i, config.heading_window_m)
+        from_heading = local_heading(path, arc, i, config.heading_window_m)
         from_xz, stretch = path[i], (entry_m, door_m)
     found = _door_between(layout, a.room, b.room, path[cross_i])
+    to_detail = room_detail(layout, b.room, config)
     if found is None:
-        return DoorEvent(a.room.name, b.room.name, turn_before, AHEAD, 1, False, door_m)
+        return DoorEvent(a.room.name, b.room.name, turn_before, AHEAD, 1, False, door_m, to_detail)
     if turns and np.hypot(*(np.asarray(found[1].center_xz) - from_xz)) > config.door_near_turn_m:
         # Turned, then walked on to a far door: it is ahead after the turn, not beside.
         from_heading = from_heading + turns[-1].angle_rad
     side, ordinal = _door_side_and_ordinal(
         layout, path, arc, a.room.index, found[0], stretch, from_heading, from_xz, config
     )
-    return DoorEvent(a.room.name, b.room.name, turn_before, side, ordinal, True, door_m)
+    at_end = door_at_room_end(a.room, found[1], path[a.first : a.last + 1], config)
+    return DoorEvent(
+        a.room.name, b.room.name, turn_before, side, ordinal, True, door_m, to_detail, at_end
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -657,15 +469,20 @@ def describe_path(
     ``ValueError`` when no path point lies in a room.
     """
     config = config or PathDescriptionConfig()
-    path = _clean_path(dense_path_xz)
-    arc = _arc_lengths(path)
+    path = clean_path(dense_path_xz)
+    arc = arc_lengths(path)
     margin = 0.5 * layout.wall_thickness_m if config.wall_margin_m is None else config.wall_margin_m
     visits = _visits(_room_labels(layout, path, margin), arc, config)
     if not visits:
         raise ValueError("no point of the path lies inside a room of the layout")
-    corners = _corners(path, arc, start_heading_rad, config)
-    turn_kind, turn_deg = _initial_turn(corners, config)
-    events: list[Event] = [StartEvent(turn_kind, turn_deg, visits[0].room.name)]
+    corners = path_corners(path, arc, start_heading_rad, config)
+    turn_kind, turn_deg = initial_turn(corners, config)
+    first_room = visits[0].room
+    events: list[Event] = [
+        StartEvent(
+            turn_kind, turn_deg, first_room.name, 0.0, room_detail(layout, first_room, config)
+        )
+    ]
     goal = path[-1]
     stop_item = _stop_landmark(layout, visits[-1].room, goal, config)
     crossings = [(visits[k].last + visits[k + 1].first) // 2 for k in range(len(visits) - 1)]
@@ -676,7 +493,8 @@ def describe_path(
         events.extend(_landmarks_in_visit(layout, path, arc, visit, stop_item, config))
         if 0 < k < len(visits) - 1:
             length = float(arc[visit.last] - arc[visit.first])
-            events.append(WalkEvent(length, visit.room.name, float(arc[visit.first])))
+            detail = room_detail(layout, visit.room, config)
+            events.append(WalkEvent(length, visit.room.name, float(arc[visit.first]), detail))
         if k + 1 < len(visits):
             events.append(_door_event(layout, path, arc, visits, k, corners, config))
     events = _order(events)
@@ -695,12 +513,12 @@ def _order(events: list[Event]) -> list[Event]:
 
 
 def _turns_between(
-    corners: list[_Corner], lo_m: float, hi_m: float, room: str, config: PathDescriptionConfig
+    corners: list[Corner], lo_m: float, hi_m: float, room: str, config: PathDescriptionConfig
 ) -> list[TurnEvent]:
     """Turn events of the corners in ``(lo_m, hi_m]`` (the start corner is the StartEvent)."""
     out = []
     for c in corners:
-        kind = _classify_turn(c.angle_rad, config)
+        kind = classify_turn(c.angle_rad, config)
         if c.at_m > 0.0 and lo_m <= c.at_m < hi_m and kind != STRAIGHT:
             out.append(TurnEvent(kind, math.degrees(c.angle_rad), room, c.at_m))
     return out
@@ -714,13 +532,28 @@ def _stop_event(
     item: Furniture | None,
     config: PathDescriptionConfig,
 ) -> StopEvent:
-    """The stop: final room, landmark and relation, and whether it is just past the entry."""
+    """The stop: final room, landmark and relation, whether it is just past the entry, and
+    where the goal is in its room (at its end, between two landmarks, across it)."""
     last = visits[-1]
+    room = last.room
     goal = path[-1]
     entered = len(visits) > 1 and arc[-1] - arc[last.first] < config.just_entered_m
-    relation = None if item is None else _stop_relation(last.room, item, goal)
+    relation = None if item is None else _stop_relation(room, item, goal)
     name = None if item is None else item.name
-    return StopEvent(last.room.name, name, relation, bool(entered), float(arc[-1]))
+    points = path[last.first :]
+    return StopEvent(
+        room.name,
+        name,
+        relation,
+        bool(entered),
+        float(arc[-1]),
+        landmark_detail=None if item is None else landmark_detail(room, item, config),
+        room_detail=room_detail(layout, room, config),
+        at_room_end=goal_at_room_end(room, points, config),
+        between=goal_between(layout, room, goal, config),
+        across_room=len(visits) > 1 and goal_across_room(room, path[last.first], goal, config),
+        in_middle=item is None and goal_in_middle(room, points, config),
+    )
 
 
 def describe_path_without_layout(
@@ -730,18 +563,18 @@ def describe_path_without_layout(
 ) -> PathDescription:
     """Describe a walk with no floor plan: the start turn, then straight walks and turns."""
     config = config or PathDescriptionConfig()
-    path = _clean_path(dense_path_xz)
-    arc = _arc_lengths(path)
-    corners = _corners(path, arc, start_heading_rad, config)
-    turn_kind, turn_deg = _initial_turn(corners, config)
+    path = clean_path(dense_path_xz)
+    arc = arc_lengths(path)
+    corners = path_corners(path, arc, start_heading_rad, config)
+    turn_kind, turn_deg = initial_turn(corners, config)
     events: list[Event] = [StartEvent(turn_kind, turn_deg, None)]
-    turns = [c for c in corners[1:] if _classify_turn(c.angle_rad, config) != STRAIGHT]
+    turns = [c for c in corners[1:] if classify_turn(c.angle_rad, config) != STRAIGHT]
     marks = [0.0] + [c.at_m for c in turns] + [float(arc[-1])]
     for k, c in enumerate(turns):
         length = marks[k + 1] - marks[k]
         if length >= config.min_leg_m:
             events.append(WalkEvent(length, None, marks[k]))
-        kind = _classify_turn(c.angle_rad, config)
+        kind = classify_turn(c.angle_rad, config)
         events.append(TurnEvent(kind, math.degrees(c.angle_rad), None, c.at_m))
     if marks[-1] - marks[-2] >= config.min_leg_m or len(events) == 1:
         events.append(WalkEvent(marks[-1] - marks[-2], None, marks[-2]))
