@@ -122,6 +122,31 @@ def test_unknown_preset_and_agent_are_one_line(tmp_path, tiny_benchmark):
     one_line_error(result, "genius", "oracle")
 
 
+def test_experiments_baselines_writes_a_table_per_split(tmp_path, tiny_benchmark):
+    out = tmp_path / "baselines.md"
+    args = (
+        "experiments",
+        "baselines",
+        "--data",
+        tiny_benchmark,
+        "--out",
+        out,
+        "--runs",
+        tmp_path / "runs",
+        "--workers",
+        1,
+        "--preset",
+        "test",
+    )
+    assert invoke(*args).exit_code == 0
+    text = out.read_text()
+    for split in ("val_seen", "val_unseen", "test"):
+        assert f"## {split}" in text
+    assert text.count("| oracle | ") == 3 and text.count("| random | ") == 3
+    assert invoke(*args).exit_code == 0, "a second run resumes from the saved runs"
+    assert out.read_text() == text
+
+
 @pytest.mark.slow
 def test_demo_runs_from_nothing(tmp_path):
     result = invoke("demo", "--out", tmp_path, "--episodes", 3, "--workers", 1)

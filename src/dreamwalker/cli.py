@@ -18,6 +18,8 @@ from .errors import DreamwalkerError
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 data_app = typer.Typer(no_args_is_help=True, help="Inspect and validate episode files.")
 app.add_typer(data_app, name="data")
+experiments_app = typer.Typer(no_args_is_help=True, help="Regenerate results tables.")
+app.add_typer(experiments_app, name="experiments")
 console = Console()
 
 PRESET_HELP = "Config preset: paper, cpu or test."
@@ -112,6 +114,22 @@ def evaluate(
         preset=preset,
     )
     console.print(summary, highlight=False)
+
+
+@experiments_app.command("baselines")
+@friendly_errors
+def experiments_baselines(
+    data: Path = typer.Option(..., help="Benchmark folder."),
+    out: Path = typer.Option(Path("docs/results/baselines.md"), help="Markdown to write."),
+    runs: Path = typer.Option(Path("runs/baselines"), help="Folder for the per-run results."),
+    workers: int = typer.Option(2, help="Worker processes."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+):
+    """Random, forward and oracle on val_seen, val_unseen and test (resumable)."""
+    from .commands.experiments import run_baselines
+
+    run_baselines(data=data, out=out, runs=runs, workers=workers, preset=preset)
+    console.print(f"wrote {out}")
 
 
 @app.command()

@@ -51,7 +51,12 @@ def benchmark_markdown(data: Path, real: Path | None = None) -> str:
     when ``real`` is given."""
     manifest_path = data / "benchmark.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
-    lines = [GENERATED, "# Benchmark statistics\n"]
+    lines = [
+        GENERATED,
+        "# Benchmark statistics\n",
+        "Regenerate with `dreamwalker episodes DIR --preset cpu` then `dreamwalker docs --data DIR "
+        "--real ../shared/data/r2r_ce_train/train.json.gz` (the real split is optional).\n",
+    ]
     if manifest:
         config = manifest["config"]
         lines.append(

@@ -49,7 +49,7 @@ def split_ground_truth(data: Path, split: str) -> dict | None:
     return read_ground_truth(path) if path.is_file() else None
 
 
-def run_eval(
+def run_eval_summary(
     *,
     data: Path,
     split: str,
@@ -62,7 +62,7 @@ def run_eval(
     scene_dir: Path | None,
     preset: str,
 ) -> str:
-    """Evaluate and return the summary as a markdown table."""
+    """Evaluate one agent on one split; returns the runner's summary."""
     config = benchmark_config(data, preset)
     episodes = split_episodes(data, split)[:max_episodes]
     folder = ensure_output_dir(out)
@@ -79,4 +79,10 @@ def run_eval(
         agent=agent,
         ground_truth=split_ground_truth(data, split),
     )
-    return results_table_markdown({agent: summary.metrics})
+    return summary
+
+
+def run_eval(**kwargs) -> str:
+    """Evaluate (arguments as ``run_eval_summary``) and return the summary as a markdown table."""
+    summary = run_eval_summary(**kwargs)
+    return results_table_markdown({kwargs["agent"]: summary.metrics})
