@@ -24,7 +24,9 @@ def run_baselines(*, data: Path, out: Path, runs: Path, workers: int, preset: st
     console = Console()
     sections = [GENERATED, "# Baselines on the generated benchmark\n"]
     sections.append(
-        f"Benchmark `{data}`, preset `{preset}`. NE and TL in metres; SR, OR, SPL in percent. "
+        f"Regenerate with `dreamwalker episodes DIR --preset {preset}` and `dreamwalker "
+        f"experiments baselines --data DIR --preset {preset}` (here DIR was `{data.name}`). "
+        "NE and TL in metres; SR, OR, SPL in percent. "
         "The oracle follows the shortest path with low-level actions (an upper bound that checks "
         "world, follower and metrics agree); test is scored with the held-back goals.\n"
     )
