@@ -154,3 +154,26 @@ def test_demo_runs_from_nothing(tmp_path):
     assert "oracle" in result.output and "random" in result.output
     for name in ("results.md", "episode_map.png", "panorama.png"):
         assert (tmp_path / name).is_file()
+
+
+def test_eval_on_real_r2r_ce_episodes_without_their_scenes_is_one_line(tmp_path, sample_dir):
+    """The real sample loads; its Matterport scenes are not here, and the error says so and
+    how to point at them."""
+    data = tmp_path / "r2r"
+    (data / "val_seen").mkdir(parents=True)
+    for name in ("val_seen.json.gz", "val_seen_gt.json.gz"):
+        (data / "val_seen" / name).write_bytes((sample_dir / name).read_bytes())
+    result = invoke(
+        "eval",
+        "--data",
+        data,
+        "--split",
+        "val_seen",
+        "--agent",
+        "random",
+        "--out",
+        tmp_path / "run",
+        "--workers",
+        1,
+    )
+    one_line_error(result, "mp3d/", ".glb", "--scene-dir")

@@ -16,7 +16,7 @@ from ..evaluation.runner import run_evaluation
 from ..evaluation.tables import results_table_markdown
 from ..paths import ensure_output_dir
 from ..world.env import VLNCEEnv
-from ..world.scene import WorldConfig
+from ..world.scene import WorldConfig, scene_file
 
 
 def benchmark_config(data: Path, preset: str) -> Config:
@@ -65,6 +65,8 @@ def run_eval_summary(
     """Evaluate one agent on one split; returns the runner's summary."""
     config = benchmark_config(data, preset)
     episodes = split_episodes(data, split)[:max_episodes]
+    for scene_id in sorted({episode.scene_id for episode in episodes}):
+        scene_file(scene_id, scene_dir)  # fail before any work if a scene is missing
     folder = ensure_output_dir(out)
     make_env = partial(VLNCEEnv, config.world, config.env, scene_dir)
     summary = run_evaluation(

@@ -81,17 +81,14 @@ class Scene:
         )
 
 
-def load_scene(scene_id: str, config: WorldConfig, scene_dir: str | Path | None = None) -> Scene:
-    """Build the scene an id names.
+def scene_file(scene_id: str, scene_dir: str | Path | None = None) -> Path | None:
+    """The mesh file a scene id names (``None`` for a procedural house).
 
     Raises:
-        UnknownSceneError: the id is neither ``house/<seed>`` nor an existing mesh file.
-        SceneFormatError: the mesh file is corrupt.
+        UnknownSceneError: the id is neither ``house/<seed>`` nor an existing .glb/.gltf file.
     """
-    seed = house_seed(scene_id)
-    if seed is not None:
-        layout = build_house(seed, config.house)
-        return Scene(scene_id, house_to_mesh(layout, name=scene_id), layout, config)
+    if house_seed(scene_id) is not None:
+        return None
     path = Path(scene_id)
     if not path.is_absolute() and scene_dir is not None:
         path = Path(scene_dir) / path
@@ -103,6 +100,20 @@ def load_scene(scene_id: str, config: WorldConfig, scene_dir: str | Path | None 
         relative = not Path(scene_id).is_absolute() and scene_dir is None
         hint = " (relative scene ids need --scene-dir)" if relative else ""
         raise UnknownSceneError(f"scene {scene_id!r}: no mesh file at {path}{hint}")
+    return path
+
+
+def load_scene(scene_id: str, config: WorldConfig, scene_dir: str | Path | None = None) -> Scene:
+    """Build the scene an id names.
+
+    Raises:
+        UnknownSceneError: the id is neither ``house/<seed>`` nor an existing mesh file.
+        SceneFormatError: the mesh file is corrupt.
+    """
+    path = scene_file(scene_id, scene_dir)
+    if path is None:
+        layout = build_house(house_seed(scene_id), config.house)
+        return Scene(scene_id, house_to_mesh(layout, name=scene_id), layout, config)
     mesh = load_scene_file(path, up_axis=config.up_axis, name=scene_id)
     return Scene(scene_id, mesh, None, config)
 
