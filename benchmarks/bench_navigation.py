@@ -19,19 +19,16 @@ from collections.abc import Callable
 import numpy as np
 
 from dreamwalker.world.follower import follow_path
+from dreamwalker.world.house import build_house
+from dreamwalker.world.house_mesh import house_to_mesh
 from dreamwalker.world.mesh import SceneMesh
 from dreamwalker.world.navigation import NavigationConfig, Navigator
 from dreamwalker.world.toy_scenes import grid_house_mesh
 from dreamwalker.world.viewpoints import build_viewpoint_graph
 
 
-def scene() -> tuple[SceneMesh, object | None, str]:
-    """``(mesh, layout or None, description)``: a procedural house if available."""
-    try:
-        from dreamwalker.world.house import build_house
-        from dreamwalker.world.house_mesh import house_to_mesh
-    except ImportError:
-        return grid_house_mesh(), None, "box scene: 5 x 5 rooms, 20 x 20 m"
+def scene() -> tuple[SceneMesh, object, str]:
+    """``(mesh, layout, description)`` of procedural house 0."""
     layout = build_house(0)
     x0, z0, x1, z1 = layout.bounds_xz
     return house_to_mesh(layout), layout, f"house/00000: {x1 - x0:.1f} x {z1 - z0:.1f} m"

@@ -5,27 +5,20 @@ The hand-made box scenes themselves live in ``dreamwalker.world.toy_scenes``.
 
 from __future__ import annotations
 
-import importlib
 import math
 
 import numpy as np
 
+from dreamwalker.world.house import build_house
+from dreamwalker.world.house_mesh import house_to_mesh
 from dreamwalker.world.mesh import SceneMesh
 from dreamwalker.world.navigation import Navigator
 
 
 def procedural_houses(seeds: tuple[int, ...] = (0, 1)) -> list[tuple[SceneMesh, object]]:
-    """``(mesh, layout)`` of procedural houses when world.house and world.house_mesh exist."""
-    try:
-        house = importlib.import_module("dreamwalker.world.house")
-        house_mesh = importlib.import_module("dreamwalker.world.house_mesh")
-    except ImportError:
-        return []
-    out = []
-    for seed in seeds:
-        layout = house.build_house(seed)
-        out.append((house_mesh.house_to_mesh(layout), layout))
-    return out
+    """``(mesh, layout)`` of procedural houses."""
+    layouts = [build_house(seed) for seed in seeds]
+    return [(house_to_mesh(layout), layout) for layout in layouts]
 
 
 def segment_on_grid(nav: Navigator, a: np.ndarray, b: np.ndarray, step_m: float = 0.002) -> bool:

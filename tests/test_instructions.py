@@ -32,6 +32,7 @@ from dreamwalker.data.path_description import (
     describe_path_without_layout,
 )
 from dreamwalker.data.path_events import NARROW, STRIPED, WOODEN, LandmarkDetail, RoomDetail
+from dreamwalker.world.house import build_house
 from dreamwalker.world.layout import Box, Door, Furniture, HouseLayout, Room
 from dreamwalker.world.semantics import (
     ROOM_TYPE_BY_NAME,
@@ -301,10 +302,6 @@ def test_instructions_without_layout(forward_path: np.ndarray) -> None:
 
 
 def test_procedural_houses() -> None:
-    house = pytest.importorskip("dreamwalker.world.house")
-    build_house = getattr(house, "build_house", None)
-    if build_house is None:
-        pytest.skip("world.house has no build_house yet")
     for seed in range(5):
         layout: HouseLayout = build_house(seed)
         centres = [np.asarray(r.center_xz) for r in layout.rooms[:4]]
