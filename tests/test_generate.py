@@ -126,3 +126,29 @@ def test_oracle_succeeds_on_cpu_preset_val_unseen(tmp_path):
         agent="oracle",
     )
     assert summary.metrics["sr"] >= 0.99
+
+
+def test_an_interrupted_generation_resumes_with_identical_files(
+    tiny_benchmark, test_config, tmp_path
+):
+    class Interrupted(Exception):
+        pass
+
+    def stop_after_two(done: int, total: int) -> None:
+        if done == 2:
+            raise Interrupted
+
+    with pytest.raises(Interrupted):
+        write_benchmark(tmp_path, test_config.benchmark, test_config.world, on_house=stop_after_two)
+    saved = sorted((tmp_path / ".generation").glob("*.json"))
+    assert len(saved) == 2, "each finished house is saved as soon as it is done"
+    progress = []
+    write_benchmark(
+        tmp_path, test_config.benchmark, test_config.world, on_house=lambda d, t: progress.append(d)
+    )
+    assert progress[0] == 2, "the two saved houses were loaded, not generated again"
+    assert not (tmp_path / ".generation").exists(), "the cache goes once the files are written"
+    for split in ("train", "val_seen", "val_unseen", "test"):
+        for suffix in ("", "_gt"):
+            name = f"{split}/{split}{suffix}.json.gz"
+            assert (tmp_path / name).read_bytes() == (tiny_benchmark / name).read_bytes(), name

@@ -31,6 +31,7 @@ from scipy.sparse.csgraph import shortest_path
 from ..geometry import heading_to_quaternion
 from ..world.follower import follow_path
 from ..world.scene import Scene, WorldConfig, house_scene_id, load_scene
+from .generation_cache import HouseCache, settings_key
 from .instructions import InstructionConfig, generate_instruction
 from .io import write_episodes, write_ground_truth
 from .path_description import describe_path, describe_path_without_layout
@@ -260,28 +261,48 @@ def generate_records(
     world: WorldConfig,
     workers: int = 1,
     on_house: Callable[[int, int], None] | None = None,
+    cache: HouseCache | None = None,
 ) -> list[PathRecord]:
     """All path records of the benchmark, in a deterministic order (house seed, then draw).
 
-    ``on_house(done, total)`` is called after each house (for progress bars).
+    ``on_house(done, total)`` is called after each house (for progress bars). With a ``cache``,
+    houses already saved there are loaded instead of generated, and new ones are saved as
+    they finish.
     """
     jobs = [(seed, counts, config, world) for seed, counts in house_jobs(config)]
-    results: list[list[PathRecord]] = []
+    by_seed: dict[int, list[PathRecord]] = {}
+    if cache is not None:
+        for seed, *_ in jobs:
+            saved = cache.load(seed)
+            if saved is not None:
+                by_seed[seed] = saved
+    missing = [job for job in jobs if job[0] not in by_seed]
+
+    def finished(seed: int, records: list[PathRecord]) -> None:
+        by_seed[seed] = records
+        if cache is not None:
+            cache.save(seed, records)
+        if on_house:
+            on_house(len(by_seed), len(jobs))
+
+    if on_house and by_seed:
+        on_house(len(by_seed), len(jobs))
     if workers <= 1:
-        for job in jobs:
-            results.append(_run_job(job))
-            if on_house:
-                on_house(len(results), len(jobs))
+        for job in missing:
+            finished(job[0], _run_job(job))
     else:
         # A process pool that fails loudly: if a worker dies, the map raises BrokenProcessPool
         # instead of waiting forever for the lost house.
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=context) as pool:
-            for records in pool.map(_run_job, jobs):
-                results.append(records)
-                if on_house:
-                    on_house(len(results), len(jobs))
-    return [record for house in results for record in house]
+        # On an interrupt, queued houses are cancelled rather than waited for.
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        try:
+            for job, records in zip(missing, pool.map(_run_job, missing), strict=True):
+                finished(job[0], records)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+    return [record for seed, *_ in jobs for record in by_seed[seed]]
 
 
 def records_to_splits(
@@ -318,9 +339,14 @@ def write_benchmark(
     workers: int = 1,
     on_house: Callable[[int, int], None] | None = None,
 ) -> dict:
-    """Generate and write the whole benchmark; returns the manifest (also ``benchmark.json``)."""
+    """Generate and write the whole benchmark; returns the manifest (also ``benchmark.json``).
+
+    Houses are saved as they finish (``generation_cache``), so a killed run started again with
+    the same settings generates only the houses it had not finished.
+    """
     out = Path(out_dir)
-    records = generate_records(config, world, workers, on_house)
+    cache = HouseCache(out, settings_key(config, world), PathRecord)
+    records = generate_records(config, world, workers, on_house, cache)
     splits, vocab = records_to_splits(records)
     for split, pairs in splits.items():
         folder = out / split
@@ -339,4 +365,5 @@ def write_benchmark(
         "vocabulary_size": vocab.num_vocab,
     }
     (out / "benchmark.json").write_text(json.dumps(manifest, indent=2))
+    cache.clear()
     return manifest
