@@ -8,7 +8,6 @@ about +y, counter-clockwise seen from above, so TURN_LEFT increases it. Quaterni
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,11 +24,6 @@ def wrap_angle(angle_rad):
 def heading_to_forward(heading_rad: float) -> np.ndarray:
     """Unit forward vector ``[3]`` (x, y, z) of an agent at this heading."""
     return np.array([-math.sin(heading_rad), 0.0, -math.cos(heading_rad)])
-
-
-def forward_to_heading(direction: np.ndarray) -> float:
-    """Heading (rad) whose forward vector points along ``direction`` (uses its x and z)."""
-    return math.atan2(-float(direction[0]), -float(direction[2]))
 
 
 def heading_to_quaternion(heading_rad: float) -> list[float]:
@@ -70,18 +64,3 @@ def relative_heading(from_xz: np.ndarray, to_xz: np.ndarray) -> float:
     """Heading (rad) that faces from one planar point (x, z) toward another."""
     d = np.asarray(to_xz, dtype=np.float64) - np.asarray(from_xz, dtype=np.float64)
     return math.atan2(-d[0], -d[1])
-
-
-@dataclass(frozen=True)
-class Pose:
-    """An agent pose: ``position`` (x, y, z) in metres with y at the floor, ``heading_rad``."""
-
-    position: tuple[float, float, float]
-    heading_rad: float
-
-    @property
-    def xz(self) -> np.ndarray:
-        return np.array([self.position[0], self.position[2]])
-
-    def as_array(self) -> np.ndarray:
-        return np.asarray(self.position, dtype=np.float64)

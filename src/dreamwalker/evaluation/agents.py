@@ -20,21 +20,21 @@ AGENT_NAMES = ("random", "forward", "oracle")
 class SceneFollower:
     """A shortest-path follower for whatever scene the environment is in now.
 
-    The oracle keeps one follower per scene, built on first use of that scene's navigator.
+    A follower is built for a scene's navigator on the first step in that scene.
     """
 
     def __init__(self, env: VLNCEEnv, goal_radius_m: float = 0.5):
         self.env = env
         self.goal_radius_m = goal_radius_m
-        self._followers: dict[str, ShortestPathFollower] = {}
+        self._scene_id: str | None = None
+        self._follower: ShortestPathFollower | None = None
 
     def next_action(self, position, heading_rad: float, target) -> int:
         scene = self.env.scene
-        follower = self._followers.get(scene.scene_id)
-        if follower is None:
-            follower = ShortestPathFollower(scene.navigator, goal_radius_m=self.goal_radius_m)
-            self._followers = {scene.scene_id: follower}
-        return int(follower.next_action(position, heading_rad, target))
+        if scene.scene_id != self._scene_id:
+            self._scene_id = scene.scene_id
+            self._follower = ShortestPathFollower(scene.navigator, goal_radius_m=self.goal_radius_m)
+        return int(self._follower.next_action(position, heading_rad, target))
 
 
 def build_agent(name: str, env: VLNCEEnv, seed: int = 0, forward_steps: int = 40) -> Agent:

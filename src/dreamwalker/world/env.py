@@ -24,7 +24,6 @@ from ..actions import (
     Action,
 )
 from ..data.schema import Episode
-from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading, wrap_angle
 from ..protocols import StepResult
 from .render import Panorama
@@ -46,9 +45,6 @@ class EnvConfig:
     """Length of MOVE_FORWARD."""
     turn_angle_rad: float = TURN_ANGLE_RAD
     """Angle of TURN_LEFT / TURN_RIGHT."""
-    goal_snap_m: float = 0.5
-    """Starts and goals up to this far off the navigable area are snapped onto it (Matterport
-    annotations are often a few centimetres off); farther ones are an error."""
 
 
 class LazyObservations(Mapping):
@@ -209,18 +205,11 @@ class VLNCEEnv:
 
     # --- helpers --------------------------------------------------------------------------
     def _on_navigable(self, scene: Scene, episode: Episode, field: str, point) -> np.ndarray:
-        point = np.asarray(point, dtype=np.float64)
-        navigator = scene.navigator
-        if navigator.is_navigable(point):
-            return point
-        snapped = np.asarray(navigator.snap_to_navigable(point), dtype=np.float64)
-        off_m = float(np.linalg.norm((snapped - point)[[0, 2]]))
-        if off_m <= self.config.goal_snap_m:
-            return snapped
-        raise OffNavigableError(
-            f"episode {episode.episode_id}, field '{field}': {np.round(point, 2).tolist()} is "
-            f"{off_m:.2f} m off the navigable area of scene {episode.scene_id}"
-        )
+        """``point`` on the navigable area, snapped there when it is a little off (Matterport
+        annotations often are; ``NavigationConfig.snap_radius_m``); farther off is an error
+        naming the episode and the field."""
+        what = f"episode {episode.episode_id}, field '{field}':"
+        return scene.navigator.require_navigable(point, what=what, snap=True)
 
     def _observations(self) -> LazyObservations:
         position = self._positions[-1].copy()
