@@ -210,10 +210,9 @@ def _make_record(scene, predecessors, rng, config, used, split) -> PathRecord | 
         points = scene.viewpoint_graph.positions[route]
         heading = float(rng.uniform(-math.pi, math.pi))
         walk = follow_path(scene.navigator, points[0], heading, list(points[1:]))
-        if not walk.reached:
-            used.add((route[0], route[-1]))
-            continue
         used.add((route[0], route[-1]))
+        if not walk.reached:
+            continue
         dense = np.asarray(walk.locations)[:, [0, 2]]
         if scene.layout is None:
             description = describe_path_without_layout(dense, heading)
