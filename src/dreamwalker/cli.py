@@ -20,6 +20,8 @@ data_app = typer.Typer(no_args_is_help=True, help="Inspect and validate episode 
 app.add_typer(data_app, name="data")
 experiments_app = typer.Typer(no_args_is_help=True, help="Regenerate results tables.")
 app.add_typer(experiments_app, name="experiments")
+train_app = typer.Typer(no_args_is_help=True, help="Train the learned parts from scratch.")
+app.add_typer(train_app, name="train")
 console = Console()
 
 PRESET_HELP = "Config preset: paper, cpu or test."
@@ -114,6 +116,30 @@ def evaluate(
         preset=preset,
     )
     console.print(summary, highlight=False)
+
+
+@train_app.command("waypoints")
+@friendly_errors
+def train_waypoints(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    run_dir: Path | None = typer.Option(
+        None,
+        help="Folder for rendered data and training state (default runs/train_waypoints_PRESET); a rerun resumes.",
+    ),
+    weights: Path | None = typer.Option(
+        None, help="Checkpoint to write (default RUN_DIR/waypoints_PRESET.safetensors)."
+    ),
+    workers: int = typer.Option(2, help="Worker processes for rendering."),
+):
+    """Train the waypoint predictor (panorama -> 120 x 12 heatmap) and write its checkpoint."""
+    from .commands.train import run_train_waypoints
+
+    command = f"dreamwalker train waypoints --preset {preset}"
+    if weights is not None:
+        command += f" --weights {weights}"
+    run_train_waypoints(
+        preset=preset, run_dir=run_dir, weights=weights, workers=workers, command=command
+    )
 
 
 @experiments_app.command("baselines")

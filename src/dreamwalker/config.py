@@ -13,6 +13,11 @@ import typing
 from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 
 from .data.generate import BenchmarkConfig
+from .perception.encoders import EncoderConfig
+from .perception.waypoints import WaypointPredictorConfig
+from .training.loop import OptimConfig
+from .training.waypoint_data import WaypointDataConfig
+from .training.waypoints import WaypointTrainingConfig
 from .world.env import EnvConfig
 from .world.house import HouseConfig
 from .world.render import RenderConfig
@@ -30,6 +35,8 @@ class Config:
     world: WorldConfig = field(default_factory=WorldConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
     benchmark: BenchmarkConfig = field(default_factory=BenchmarkConfig)
+    waypoints: WaypointTrainingConfig = field(default_factory=WaypointTrainingConfig)
+    """The waypoint predictor and its training (``dreamwalker train waypoints``)."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
@@ -43,7 +50,22 @@ def _paper() -> Config:
         test_houses=18,
         paths_per_house={"train": 60, "val_seen": 5, "val_unseen": 55, "test": 60},
     )
-    return Config("paper", world, EnvConfig(), benchmark)
+    waypoints = WaypointTrainingConfig(
+        model=WaypointPredictorConfig(
+            encoder=EncoderConfig(
+                input_size_px=128,
+                rgb_channels=(32, 64, 128, 128, 256),
+                depth_channels=(32, 64, 128, 128, 256),
+                rgb_dim=256,
+                depth_dim=256,
+            ),
+            d_model=256,
+            heads=8,
+            layers=2,
+        ),
+        optim=OptimConfig(epochs=30, batch_size=32),
+    )
+    return Config("paper", world, EnvConfig(), benchmark, waypoints)
 
 
 def _cpu() -> Config:
@@ -61,7 +83,24 @@ def _test() -> Config:
         paths_per_house={"train": 3, "val_seen": 1, "val_unseen": 3, "test": 2},
         instructions_per_path=2,
     )
-    return Config("test", world, EnvConfig(), benchmark)
+    waypoints = WaypointTrainingConfig(
+        model=WaypointPredictorConfig(
+            encoder=EncoderConfig(
+                input_size_px=16,
+                rgb_channels=(8, 16, 16),
+                depth_channels=(8, 16, 16),
+                rgb_dim=16,
+                depth_dim=16,
+            ),
+            d_model=32,
+            heads=2,
+            layers=1,
+            dropout=0.0,
+        ),
+        data=WaypointDataConfig(headings_per_node=2, off_graph_per_node=0),
+        optim=OptimConfig(epochs=6, batch_size=8, learning_rate=3e-3),
+    )
+    return Config("test", world, EnvConfig(), benchmark, waypoints)
 
 
 def preset(name: str = "cpu") -> Config:

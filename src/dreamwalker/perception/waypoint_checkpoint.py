@@ -1,0 +1,46 @@
+"""Load a trained waypoint predictor: the shipped one by default, or any checkpoint written by
+``dreamwalker train waypoints``.
+
+Shipped checkpoints live in the package's ``checkpoints/`` folder as ``waypoints_PRESET``
+(``.safetensors`` weights + ``.json`` card, made by the command in the card).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..config import from_dict
+from ..errors import CheckpointError
+from ..training.checkpoint import load_weights, read_card
+from .waypoints import WaypointPredictor, WaypointPredictorConfig
+
+KIND = "waypoint_predictor"
+CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
+
+
+def shipped_waypoint_weights(preset: str = "cpu") -> Path:
+    """Path of the shipped waypoint checkpoint of ``preset`` (it may not exist for every preset)."""
+    return CHECKPOINT_DIR / f"waypoints_{preset}.safetensors"
+
+
+def load_waypoint_predictor(weights: str | Path | None = None, preset: str = "cpu") -> WaypointPredictor:
+    """The predictor in ``weights`` (default: the shipped one of ``preset``), in eval mode.
+
+    Raises ``CheckpointError`` naming the file when it is missing, corrupt, of another kind or does
+    not match the config on its card.
+    """
+    path = Path(weights) if weights is not None else shipped_waypoint_weights(preset)
+    if not path.is_file():
+        hint = "" if weights is not None else f" (train one with `dreamwalker train waypoints --preset {preset}`)"
+        raise CheckpointError(f"{path}: waypoint checkpoint not found{hint}")
+    card = read_card(path, KIND)
+    try:
+        config = from_dict(WaypointPredictorConfig, card["config"])
+    except (TypeError, ValueError) as error:
+        raise CheckpointError(f"{path}: field 'config': {error}") from None
+    model = WaypointPredictor(config)
+    load_weights(path, model)
+    return model.eval()
+
+
+__all__ = ["CHECKPOINT_DIR", "load_waypoint_predictor", "shipped_waypoint_weights"]

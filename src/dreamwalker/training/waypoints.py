@@ -1,0 +1,242 @@
+"""Training and evaluation of the waypoint predictor (``dreamwalker train waypoints``).
+
+Data: ``waypoint_data`` panoramas of the benchmark's train houses; evaluation on its val_unseen
+houses, one panorama per viewpoint at a seeded random heading, scored against the graph's true
+neighbours within 3 m (``waypoint_metrics``), beside the depth-only baseline
+(``depth_baseline``).
+
+Augmentation is exact: rotating the agent by whole views rolls the 12 views and the heatmap's
+angle bins together, and mirroring left-right reverses both (view ``k`` -> ``-k`` with each image
+flipped, angle bin ``i`` -> ``-i``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ..perception.depth_baseline import DepthBaselineConfig, depth_baseline_waypoints
+from ..perception.heatmap import BINS_PER_VIEW, waypoint_position
+from ..perception.waypoint_metrics import WaypointScores, score_waypoints
+from ..perception.waypoints import WaypointPredictor, WaypointPredictorConfig, predict_waypoints
+from ..world.scene import WorldConfig, house_scene_id, load_scene
+from .checkpoint import save_checkpoint
+from .loop import OptimConfig, train
+from .waypoint_data import WaypointDataConfig, WaypointSamples
+
+KIND = "waypoint_predictor"
+
+
+@dataclass(frozen=True)
+class WaypointTrainingConfig:
+    """Everything ``dreamwalker train waypoints`` needs besides the world and the benchmark."""
+
+    model: WaypointPredictorConfig = field(default_factory=WaypointPredictorConfig)
+    data: WaypointDataConfig = field(default_factory=WaypointDataConfig)
+    optim: OptimConfig = field(default_factory=lambda: OptimConfig(epochs=12, batch_size=32))
+    baseline: DepthBaselineConfig = field(default_factory=DepthBaselineConfig)
+    positive_weight: float = 10.0
+    """Loss weight of a target cell is ``1 + positive_weight * target``: the targets are mostly
+    zeros, and plain MSE settles on predicting none (write-up in docs/waypoints.md)."""
+    max_train_houses: int | None = None
+    """Use only the first this many train houses (``None``: all of them)."""
+    max_eval_houses: int | None = None
+    """Evaluate on only the first this many val_unseen houses (``None``: all)."""
+
+
+def augment(
+    rgb: torch.Tensor, depth: torch.Tensor, target: torch.Tensor, generator: torch.Generator
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Random whole-view rotations and mirrors of a batch (rgb ``[B,12,H,W,3]``, depth
+    ``[B,12,H,W]``, target ``[B,120,12]``), exact for a 12-view panorama."""
+    out_rgb, out_depth, out_target = [], [], []
+    shifts = torch.randint(0, 12, (rgb.shape[0],), generator=generator).tolist()
+    flips = torch.randint(0, 2, (rgb.shape[0],), generator=generator).tolist()
+    for i, (shift, flip) in enumerate(zip(shifts, flips, strict=True)):
+        r, d, t = rgb[i], depth[i], target[i]
+        if flip:
+            order = (-torch.arange(12)).remainder(12)
+            r, d = r[order].flip(2), d[order].flip(2)
+            t = t[(-torch.arange(t.shape[0])).remainder(t.shape[0])]
+        # New heading = old - shift views: new view k is old view k + shift.
+        r, d = torch.roll(r, -shift, 0), torch.roll(d, -shift, 0)
+        t = torch.roll(t, -shift * BINS_PER_VIEW, 0)
+        out_rgb.append(r)
+        out_depth.append(d)
+        out_target.append(t)
+    return torch.stack(out_rgb), torch.stack(out_depth), torch.stack(out_target)
+
+
+def batches(
+    samples: WaypointSamples, batch_size: int, generator: torch.Generator, augmented: bool = True
+) -> Iterator[tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+    """One shuffled epoch of ``(rgb, depth float32, target float32)`` minibatches."""
+    order = torch.randperm(len(samples), generator=generator)
+    for start in range(0, len(samples), batch_size):
+        index = order[start : start + batch_size].numpy()
+        rgb = torch.from_numpy(samples.rgb[index])
+        depth = torch.from_numpy(samples.depth[index].astype(np.float32))
+        target = torch.from_numpy(samples.target[index].astype(np.float32))
+        if augmented:
+            rgb, depth, target = augment(rgb, depth, target, generator)
+        yield rgb, depth, target
+
+
+def heatmap_loss(model: WaypointPredictor, batch, positive_weight: float = 0.0) -> torch.Tensor:
+    """Squared error between the predicted heatmap probabilities and the Gaussian targets,
+    weighted ``1 + positive_weight * target`` per cell and averaged over cells (0: plain MSE)."""
+    rgb, depth, target = batch
+    error = (torch.sigmoid(model(rgb, depth)) - target).square()
+    return (error * (1.0 + positive_weight * target)).mean()
+
+
+def _navigators(samples: WaypointSamples, world: WorldConfig) -> dict[int, Any]:
+    return {
+        int(seed): load_scene(house_scene_id(int(seed)), world).navigator
+        for seed in np.unique(samples.house)
+    }
+
+
+@dataclass(frozen=True)
+class WaypointEvaluation:
+    """Scores of the learned predictor and of the depth baseline on the same panoramas, and the
+    mean heatmap MSE of the predictor."""
+
+    learned: WaypointScores
+    baseline: WaypointScores
+    heatmap_mse: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "learned": self.learned.to_dict(),
+            "baseline": self.baseline.to_dict(),
+            "heatmap_mse": self.heatmap_mse,
+        }
+
+
+def evaluate_predictor(
+    model: WaypointPredictor,
+    samples: WaypointSamples,
+    world: WorldConfig,
+    baseline: DepthBaselineConfig | None = None,
+    navigators: dict[int, Any] | None = None,
+    batch_size: int = 32,
+) -> WaypointEvaluation:
+    """Score ``model`` and the depth baseline on ``samples`` against their true neighbours."""
+    baseline = baseline or DepthBaselineConfig()
+    navigators = navigators or _navigators(samples, world)
+    model.eval()
+    learned, trivial = WaypointScores(), WaypointScores()
+    squared, cells = 0.0, 0
+    for start in range(0, len(samples), batch_size):
+        stop = min(start + batch_size, len(samples))
+        observations = [
+            {"rgb": samples.rgb[i], "depth": samples.depth[i].astype(np.float32)}
+            for i in range(start, stop)
+        ]
+        predictions = predict_waypoints(model, observations)
+        for offset, prediction in enumerate(predictions):
+            i = start + offset
+            navigator = navigators[int(samples.house[i])]
+            position, heading = samples.position[i], float(samples.heading[i])
+            truth = samples.neighbours[i]
+            learned = learned + score_waypoints(
+                navigator, position, heading, prediction.candidates, truth
+            )
+            depth_waypoints = depth_baseline_waypoints(
+                samples.depth[i].astype(np.float32), baseline
+            )
+            trivial = trivial + score_waypoints(
+                navigator, position, heading, depth_waypoints, truth
+            )
+            squared += float(
+                ((prediction.heatmap - samples.target[i].astype(np.float32)) ** 2).sum()
+            )
+            cells += prediction.heatmap.size
+    return WaypointEvaluation(learned, trivial, squared / max(cells, 1))
+
+
+def candidate_positions(position: np.ndarray, heading: float, waypoints) -> np.ndarray:
+    """Planar world positions ``[P, 2]`` of egocentric waypoints seen from ``position [3]``."""
+    xz = np.array([position[0], position[2]])
+    return np.array(
+        [waypoint_position(xz, heading, w.angle_rad, w.distance_m) for w in waypoints]
+    ).reshape(-1, 2)
+
+
+def train_waypoint_predictor(
+    config: WaypointTrainingConfig,
+    train_samples: WaypointSamples,
+    eval_samples: WaypointSamples,
+    world: WorldConfig,
+    run_dir: Path | None = None,
+    on_step: Callable[[int, int, float], None] | None = None,
+) -> tuple[WaypointPredictor, list[dict[str, float]]]:
+    """Train a predictor from scratch (seeded by ``config.optim.seed``); evaluate on
+    ``eval_samples`` after every epoch. Returns the model (eval mode) and the history."""
+    torch.manual_seed(config.optim.seed)
+    model = WaypointPredictor(config.model)
+    navigators = _navigators(eval_samples, world)
+
+    def evaluate(m: WaypointPredictor) -> dict[str, float]:
+        result = evaluate_predictor(m, eval_samples, world, config.baseline, navigators)
+        return {
+            "val_heatmap_mse": result.heatmap_mse,
+            "val_recall_within_1m": result.learned.recall_within_1m,
+            "val_mean_nearest_m": result.learned.mean_nearest_distance_m,
+            "val_navigable_share": result.learned.navigable_share,
+        }
+
+    steps = -(-len(train_samples) // config.optim.batch_size)
+    history = train(
+        model,
+        config.optim,
+        lambda generator: batches(train_samples, config.optim.batch_size, generator),
+        lambda m, batch: heatmap_loss(m, batch, config.positive_weight),
+        run_dir=run_dir,
+        evaluate=evaluate,
+        on_step=on_step,
+        steps_per_epoch=steps,
+    )
+    return model, history
+
+
+def write_waypoint_checkpoint(
+    weights: Path,
+    model: WaypointPredictor,
+    config: WaypointTrainingConfig,
+    evaluation: WaypointEvaluation,
+    history: list[dict[str, float]],
+    data: dict[str, Any],
+    command: str,
+) -> Path:
+    """Save the predictor with its card (config, data seeds, metrics, history, command)."""
+    card = {
+        "kind": KIND,
+        "config": asdict(config.model),
+        "training": asdict(config),
+        "data": data,
+        "metrics": {"val_unseen": evaluation.to_dict()},
+        "history": history,
+        "command": command,
+    }
+    return save_checkpoint(weights, model, card)
+
+
+__all__ = [
+    "KIND",
+    "WaypointEvaluation",
+    "WaypointTrainingConfig",
+    "augment",
+    "batches",
+    "candidate_positions",
+    "evaluate_predictor",
+    "heatmap_loss",
+    "train_waypoint_predictor",
+    "write_waypoint_checkpoint",
+]
