@@ -49,27 +49,32 @@ class WaypointTrainingConfig:
     """Evaluate on only the first this many val_unseen houses (``None``: all)."""
 
 
+def rotate_and_mirror(
+    rgb: torch.Tensor, depth: torch.Tensor, target: torch.Tensor, shift: int, mirror: bool
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One panorama (rgb ``[12,H,W,3]``, depth ``[12,H,W]``, target ``[120,12]``) as seen after
+    mirroring the world left-right (if ``mirror``) and then turning ``shift`` views clockwise."""
+    if mirror:
+        views = (-torch.arange(12)).remainder(12)
+        rgb, depth = rgb[views].flip(2), depth[views].flip(2)
+        target = target[(-torch.arange(target.shape[0])).remainder(target.shape[0])]
+    # New heading = old - shift views: new view k is old view k + shift.
+    rgb, depth = torch.roll(rgb, -shift, 0), torch.roll(depth, -shift, 0)
+    return rgb, depth, torch.roll(target, -shift * BINS_PER_VIEW, 0)
+
+
 def augment(
     rgb: torch.Tensor, depth: torch.Tensor, target: torch.Tensor, generator: torch.Generator
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Random whole-view rotations and mirrors of a batch (rgb ``[B,12,H,W,3]``, depth
     ``[B,12,H,W]``, target ``[B,120,12]``), exact for a 12-view panorama."""
-    out_rgb, out_depth, out_target = [], [], []
     shifts = torch.randint(0, 12, (rgb.shape[0],), generator=generator).tolist()
-    flips = torch.randint(0, 2, (rgb.shape[0],), generator=generator).tolist()
-    for i, (shift, flip) in enumerate(zip(shifts, flips, strict=True)):
-        r, d, t = rgb[i], depth[i], target[i]
-        if flip:
-            order = (-torch.arange(12)).remainder(12)
-            r, d = r[order].flip(2), d[order].flip(2)
-            t = t[(-torch.arange(t.shape[0])).remainder(t.shape[0])]
-        # New heading = old - shift views: new view k is old view k + shift.
-        r, d = torch.roll(r, -shift, 0), torch.roll(d, -shift, 0)
-        t = torch.roll(t, -shift * BINS_PER_VIEW, 0)
-        out_rgb.append(r)
-        out_depth.append(d)
-        out_target.append(t)
-    return torch.stack(out_rgb), torch.stack(out_depth), torch.stack(out_target)
+    mirrors = torch.randint(0, 2, (rgb.shape[0],), generator=generator).tolist()
+    items = [
+        rotate_and_mirror(rgb[i], depth[i], target[i], shift, bool(mirror))
+        for i, (shift, mirror) in enumerate(zip(shifts, mirrors, strict=True))
+    ]
+    return tuple(torch.stack(parts) for parts in zip(*items, strict=True))  # type: ignore[return-value]
 
 
 def batches(
@@ -233,6 +238,7 @@ __all__ = [
     "WaypointEvaluation",
     "WaypointTrainingConfig",
     "augment",
+    "rotate_and_mirror",
     "batches",
     "candidate_positions",
     "evaluate_predictor",
