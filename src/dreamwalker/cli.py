@@ -91,7 +91,9 @@ def data_check(
 def evaluate(
     data: Path = typer.Option(..., help="Benchmark folder (with {split}/{split}.json.gz)."),
     split: str = typer.Option("val_unseen", help="Split to evaluate."),
-    agent: str = typer.Option("oracle", help="Agent: random, forward or oracle."),
+    agent: str = typer.Option(
+        "oracle", help="Agent: random, forward, oracle or perfect-distance (privileged)."
+    ),
     out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
     workers: int = typer.Option(2, help="Worker processes."),
     resume: bool = typer.Option(True, help="Skip episodes already in the results folder."),
@@ -99,6 +101,9 @@ def evaluate(
     seed: int = typer.Option(0, help="Agent seed."),
     scene_dir: Path | None = typer.Option(None, help="Folder that mesh scene ids are under."),
     preset: str = typer.Option("cpu", help=PRESET_HELP),
+    waypoints: Path | None = typer.Option(
+        None, help="Waypoint predictor checkpoint (default: the shipped one of the preset)."
+    ),
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table."""
     from .commands.evaluate import run_eval
@@ -114,6 +119,7 @@ def evaluate(
         seed=seed,
         scene_dir=scene_dir,
         preset=preset,
+        waypoints=waypoints,
     )
     console.print(summary, highlight=False)
 
@@ -140,6 +146,21 @@ def train_waypoints(
     run_train_waypoints(
         preset=preset, run_dir=run_dir, weights=weights, workers=workers, command=command
     )
+
+
+@experiments_app.command("waypoints")
+@friendly_errors
+def experiments_waypoints(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    weights: Path | None = typer.Option(None, help="Checkpoint (default: the shipped one)."),
+    out: Path = typer.Option(Path("docs/results/waypoints.md"), help="Markdown to write."),
+    images: Path = typer.Option(Path("docs/images"), help="Folder for the pictures."),
+    workers: int = typer.Option(2, help="Worker processes for rendering."),
+):
+    """Score the waypoint predictor against the depth baseline on unseen houses; draw it."""
+    from .commands.waypoint_report import run_waypoint_report
+
+    run_waypoint_report(preset=preset, weights=weights, out=out, images=images, workers=workers)
 
 
 @experiments_app.command("baselines")

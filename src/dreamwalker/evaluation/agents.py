@@ -14,7 +14,10 @@ from ..world.env import VLNCEEnv
 from ..world.follower import ShortestPathFollower
 from .baselines import ForwardAgent, OracleAgent, RandomAgent
 
-AGENT_NAMES = ("random", "forward", "oracle")
+AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance")
+WAYPOINT_AGENTS = ("perfect-distance",)
+"""Agents that need the waypoint predictor (``waypoints=`` a checkpoint path; default the
+shipped one)."""
 
 
 class SceneFollower:
@@ -37,14 +40,27 @@ class SceneFollower:
         return int(self._follower.next_action(position, heading_rad, target))
 
 
-def build_agent(name: str, env: VLNCEEnv, seed: int = 0, forward_steps: int = 40) -> Agent:
-    """Build the named agent for ``env``."""
+def build_agent(
+    name: str,
+    env: VLNCEEnv,
+    seed: int = 0,
+    forward_steps: int = 40,
+    waypoints: str | None = None,
+    preset: str = "cpu",
+) -> Agent:
+    """Build the named agent for ``env``; waypoint agents load the predictor in ``waypoints``
+    (default: the shipped checkpoint of ``preset``)."""
     if name == "random":
         return RandomAgent(seed=seed)
     if name == "forward":
         return ForwardAgent(num_forward=forward_steps)
     if name == "oracle":
         return OracleAgent(env, SceneFollower(env))
+    if name == "perfect-distance":
+        from ..perception.waypoint_checkpoint import load_waypoint_predictor
+        from ..planning.agents import PerfectDistanceAgent
+
+        return PerfectDistanceAgent(env, load_waypoint_predictor(waypoints, preset))
     raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
 
 

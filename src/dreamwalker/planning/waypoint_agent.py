@@ -1,0 +1,192 @@
+"""The decision loop every waypoint-space agent shares (perfect-distance, greedy, Dreamwalker).
+
+At each **decision step** the agent reads the panorama, predicts waypoints (``perception``),
+adds the visit and its candidates to its environment graph (``world_model.graph``) and asks its
+policy (``decide``) for a node: an unvisited candidate means "go there", a visited node with
+``stop=True`` means "go there and stop". It then walks there with the low-level controller
+along the graph's edges (through visited nodes), one action per ``act`` call, seeing only its
+pose; the panorama is read again only on arrival. Every metre walked counts in TL and every
+action in the 500-action budget.
+
+When the controller gives up before a candidate (blocked or out of actions), the candidate is
+marked unreachable and never chosen again, and the place the agent stands is added as a visit
+(merged into a node within the graph's merge radius, if any).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..actions import Action
+from ..data.schema import Episode
+from ..perception.waypoints import WaypointPrediction, WaypointPredictor, predict_waypoints
+from ..world_model.graph import EnvironmentGraph, GraphConfig, StartFrame
+from .controller import ARRIVED, ControllerConfig, PathController
+
+
+@dataclass(frozen=True)
+class WaypointAgentConfig:
+    """Rules of the decision loop."""
+
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    graph: GraphConfig = field(default_factory=GraphConfig)
+    max_decisions: int = 40
+    """After this many decision steps the agent stops where it is."""
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A policy's choice: walk to graph node ``node``; ``stop`` there if set."""
+
+    node: int
+    stop: bool = False
+
+
+@dataclass
+class DecisionRecord:
+    """What happened at one decision step (for reports and pictures): the agent's world
+    position ``[3]`` and heading, the node it stood on, its candidates' world positions
+    ``[C, 2]`` and the decision."""
+
+    position: np.ndarray
+    heading: float
+    node: int
+    candidates_xz: np.ndarray
+    decision: Decision
+    actions_before: int
+
+
+class WaypointAgent:
+    """Base class: subclasses implement ``decide(graph) -> Decision``.
+
+    Args:
+        predictor: the trained waypoint predictor (eval mode).
+        config: loop rules.
+    """
+
+    privileged = False
+
+    def __init__(self, predictor: WaypointPredictor, config: WaypointAgentConfig | None = None):
+        self.predictor = predictor
+        self.config = config or WaypointAgentConfig()
+        self.episode: Episode | None = None
+        self.graph: EnvironmentGraph | None = None
+        self.records: list[DecisionRecord] = []
+        self._walker = PathController(self.config.controller)
+        self._walking = False
+        self._target: Decision | None = None
+        self._unreachable: set[int] = set()
+        self._actions = 0
+        self._floor_y = 0.0
+
+    # --- protocol -------------------------------------------------------------------------
+    def reset(self, episode: Episode) -> None:
+        self.episode = episode
+        self.graph = None
+        self.records = []
+        self._walking = False
+        self._target = None
+        self._unreachable = set()
+        self._actions = 0
+        self._floor_y = float(episode.start_position[1])
+
+    def act(self, observations: Mapping[str, Any]) -> int:
+        pose = observations["pose"]
+        position = np.asarray(pose["position"], dtype=np.float64)
+        heading = float(pose["heading"])
+        if self._walking:
+            action = self._walker.next_action(position, heading)
+            if action is not None:
+                return self._issue(action)
+            self._walking = False
+            target = self._target
+            assert target is not None and self.graph is not None
+            if target.stop:
+                return self._issue(Action.STOP)
+            arrived = self._walker.status == ARRIVED
+            if not arrived:
+                self._unreachable.add(target.node)
+            self._observe(observations, position, heading, target.node if arrived else None)
+        elif self.graph is None:
+            self._observe(observations, position, heading, None)
+        return self._next_decision(observations, position, heading)
+
+    # --- policy hooks ---------------------------------------------------------------------
+    def decide(self, graph: EnvironmentGraph) -> Decision:
+        """The policy: which node to go to next, and whether to stop there."""
+        raise NotImplementedError
+
+    def on_observation(self, prediction: WaypointPrediction, observations) -> None:
+        """Called with every real panorama's prediction (subclasses may keep what they need)."""
+
+    # --- helpers for policies -------------------------------------------------------------
+    def selectable_candidates(self, graph: EnvironmentGraph) -> list[int]:
+        """Candidate ids the agent may still choose (not found unreachable)."""
+        return [c for c in graph.candidate_ids if c not in self._unreachable]
+
+    def world_point(self, graph: EnvironmentGraph, node: int) -> np.ndarray:
+        """World position ``[3]`` of a node, at the floor height of the episode's start."""
+        x, z = graph.world_position(node)
+        return np.array([x, self._floor_y, z])
+
+    # --- internals ------------------------------------------------------------------------
+    def _issue(self, action: int) -> int:
+        self._actions += 1
+        return int(action)
+
+    def _observe(self, observations, position, heading, node: int | None) -> None:
+        (prediction,) = predict_waypoints(self.predictor, observations)
+        self.on_observation(prediction, observations)
+        xz = np.array([position[0], position[2]])
+        if self.graph is None:
+            frame = StartFrame(xz, heading)
+            self.graph = EnvironmentGraph.start(
+                frame, prediction.feature, prediction.candidates, heading, self.config.graph
+            )
+        else:
+            previous = self.graph.current
+            self.graph, _ = self.graph.visit(
+                node, xz, heading, prediction.feature, prediction.candidates, came_from=previous
+            )
+
+    def _next_decision(self, observations, position, heading) -> int:
+        graph = self.graph
+        assert graph is not None
+        if len(self.records) >= self.config.max_decisions:
+            return self._issue(Action.STOP)
+        decision = self.decide(graph)
+        candidates = np.array(
+            [graph.world_position(c) for c in self.selectable_candidates(graph)]
+        ).reshape(-1, 2)
+        self.records.append(
+            DecisionRecord(position, heading, graph.current, candidates, decision, self._actions)
+        )
+        if decision.node == graph.current:
+            # Stop here (a "go" to where the agent stands would loop forever: stop as well).
+            return self._issue(Action.STOP)
+        path = graph.shortest_path(graph.current, decision.node) or [graph.current, decision.node]
+        points = np.array([graph.world_position(n) for n in path[1:]])
+        self._target = decision
+        self._walker.start(points)
+        self._walking = True
+        action = self._walker.next_action(position, heading)
+        if action is not None:
+            return self._issue(action)
+        # Already there (within the arrive radius): take the arrival path at once.
+        self._walking = False
+        if decision.stop:
+            return self._issue(Action.STOP)
+        self._observe(observations, position, heading, decision.node)
+        return self._next_decision(observations, position, heading)
+
+
+__all__ = [
+    "Decision",
+    "DecisionRecord",
+    "WaypointAgent",
+    "WaypointAgentConfig",
+]
