@@ -55,7 +55,14 @@ def waypoint_scores_table(metrics: dict) -> str:
         "| predictor | true neighbours hit within 1 m | mean distance to nearest true neighbour | predictions on navigable area |",
         "|---|---|---|---|",
     ]
-    for name, label in (("learned", "learned (ours)"), ("baseline", "depth baseline")):
+    labels = (
+        ("learned_raw", "learned, raw NMS candidates"),
+        ("learned", "learned + free-space check (what agents use)"),
+        ("baseline", "depth baseline"),
+    )
+    for name, label in labels:
+        if name not in metrics:
+            continue
         m = metrics[name]
         rows.append(
             f"| {label} | {_number(m['recall_within_1m'], 100, '%')} "

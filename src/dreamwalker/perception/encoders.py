@@ -38,6 +38,9 @@ class EncoderConfig:
     """Depth feature size per view."""
     max_depth_m: float = 10.0
     """Depth is divided by this (and 0 = no hit becomes 1.0)."""
+    spatial_head: bool = True
+    """Flatten the last feature map into the linear head (keeps *where* in the view things are,
+    which the waypoint heatmap needs) instead of averaging it away."""
 
     @property
     def view_dim(self) -> int:
@@ -46,10 +49,18 @@ class EncoderConfig:
 
 
 class ViewCNN(nn.Module):
-    """Stride-2 3x3 conv blocks (conv, batch norm, ReLU), global average pooling and a linear
-    layer: ``[N, C, S, S]`` -> ``[N, out_dim]``."""
+    """Stride-2 3x3 conv blocks (conv, batch norm, ReLU) and a linear layer over the last
+    feature map, flattened (``spatial=True``) or averaged: ``[N, C, S, S]`` -> ``[N, out_dim]``.
+    ``size_px`` is the input side S (needed for the flattened size)."""
 
-    def __init__(self, in_channels: int, channels: tuple[int, ...], out_dim: int):
+    def __init__(
+        self,
+        in_channels: int,
+        channels: tuple[int, ...],
+        out_dim: int,
+        size_px: int = 64,
+        spatial: bool = False,
+    ):
         super().__init__()
         layers: list[nn.Module] = []
         previous = in_channels
@@ -61,10 +72,15 @@ class ViewCNN(nn.Module):
             ]
             previous = width
         self.body = nn.Sequential(*layers)
-        self.head = nn.Linear(previous, out_dim)
+        self.spatial = spatial
+        side = size_px
+        for _ in channels:
+            side = (side + 1) // 2
+        self.head = nn.Linear(previous * side * side if spatial else previous, out_dim)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return self.head(self.body(images).mean(dim=(2, 3)))
+        maps = self.body(images)
+        return self.head(maps.flatten(1) if self.spatial else maps.mean(dim=(2, 3)))
 
 
 def prepare_rgb(rgb: torch.Tensor, size_px: int) -> torch.Tensor:
@@ -97,8 +113,9 @@ class PanoramaEncoder(nn.Module):
     def __init__(self, config: EncoderConfig):
         super().__init__()
         self.config = config
-        self.rgb = ViewCNN(3, config.rgb_channels, config.rgb_dim)
-        self.depth = ViewCNN(1, config.depth_channels, config.depth_dim)
+        size, spatial = config.input_size_px, config.spatial_head
+        self.rgb = ViewCNN(3, config.rgb_channels, config.rgb_dim, size, spatial)
+        self.depth = ViewCNN(1, config.depth_channels, config.depth_dim, size, spatial)
 
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         """rgb ``[B, 12, H, W, 3]`` uint8, depth ``[B, 12, H, W]`` metres -> ``[B, 12, D]``."""

@@ -23,7 +23,9 @@ def shipped_waypoint_weights(preset: str = "cpu") -> Path:
     return CHECKPOINT_DIR / f"waypoints_{preset}.safetensors"
 
 
-def load_waypoint_predictor(weights: str | Path | None = None, preset: str = "cpu") -> WaypointPredictor:
+def load_waypoint_predictor(
+    weights: str | Path | None = None, preset: str = "cpu"
+) -> WaypointPredictor:
     """The predictor in ``weights`` (default: the shipped one of ``preset``), in eval mode.
 
     Raises ``CheckpointError`` naming the file when it is missing, corrupt, of another kind or does
@@ -31,7 +33,11 @@ def load_waypoint_predictor(weights: str | Path | None = None, preset: str = "cp
     """
     path = Path(weights) if weights is not None else shipped_waypoint_weights(preset)
     if not path.is_file():
-        hint = "" if weights is not None else f" (train one with `dreamwalker train waypoints --preset {preset}`)"
+        hint = (
+            ""
+            if weights is not None
+            else f" (train one with `dreamwalker train waypoints --preset {preset}`)"
+        )
         raise CheckpointError(f"{path}: waypoint checkpoint not found{hint}")
     card = read_card(path, KIND)
     try:

@@ -21,8 +21,9 @@ import torch
 from torch import nn
 
 from ..geometry import NUM_VIEWS
+from .depth_baseline import free_distance_by_angle
 from .encoders import EncoderConfig, PanoramaEncoder
-from .heatmap import BINS_PER_VIEW, NUM_ANGLE_BINS, NUM_DISTANCE_BINS, Waypoint
+from .heatmap import BINS_PER_VIEW, NUM_ANGLE_BINS, NUM_DISTANCE_BINS, Waypoint, angle_to_bin
 from .nms import NMSConfig, batch_non_max_suppression
 
 
@@ -36,7 +37,12 @@ class WaypointPredictorConfig:
     heads: int = 4
     layers: int = 2
     dropout: float = 0.1
-    nms: NMSConfig = field(default_factory=NMSConfig)
+    nms: NMSConfig = field(default_factory=lambda: NMSConfig(min_score=0.3))
+    """Candidate selection. ``min_score`` 0.3: see docs/waypoints.md for the sweep."""
+    free_space_margin_m: float | None = 0.35
+    """Free-space check at inference: a candidate is pulled back to this far short of the first
+    obstacle the depth image shows in its direction (and dropped if that leaves less than 0.5 m);
+    ``None`` turns the check off. Training is not affected."""
 
 
 def neighbour_attention_mask(num_views: int = NUM_VIEWS) -> torch.Tensor:
@@ -112,17 +118,42 @@ def _as_batch(observations: Mapping[str, Any] | list[Mapping[str, Any]]):
     return rgb, depth
 
 
+def check_free_space(
+    candidates: list[Waypoint], depth: np.ndarray, margin_m: float, min_distance_m: float = 0.5
+) -> list[Waypoint]:
+    """Pull each candidate back to ``margin_m`` short of the first obstacle that ``depth``
+    (``[12, H, W]`` metres) shows in its direction (``depth_baseline.free_distance_by_angle``);
+    drop those left nearer than ``min_distance_m``. Order and scores are kept."""
+    free = free_distance_by_angle(np.asarray(depth, dtype=np.float32))
+    kept = []
+    for w in candidates:
+        limit = float(free[angle_to_bin(w.angle_rad)]) - margin_m
+        distance = min(w.distance_m, limit)
+        if distance >= min_distance_m:
+            kept.append(Waypoint(w.angle_rad, distance, w.score))
+    return kept
+
+
 @torch.no_grad()
 def predict_waypoints(
-    model: WaypointPredictor, observations: Mapping[str, Any] | list[Mapping[str, Any]]
+    model: WaypointPredictor,
+    observations: Mapping[str, Any] | list[Mapping[str, Any]],
+    free_space_check: bool = True,
 ) -> list[WaypointPrediction]:
     """Heatmaps, candidates and panorama features for one observation mapping (``rgb``,
-    ``depth``) or a list of them, in one batched forward pass (the model must be in eval mode)."""
+    ``depth``) or a list of them, in one batched forward pass (the model must be in eval mode).
+
+    Candidates are the heatmap's NMS peaks, then (unless ``free_space_check`` is off or the
+    config's ``free_space_margin_m`` is ``None``) passed through ``check_free_space``."""
     rgb, depth = _as_batch(observations)
     views = model.encoder(rgb, depth)
     heatmaps = torch.sigmoid(model.logits_from_view_features(views)).numpy()
     features = views.mean(dim=1).numpy()
     candidates = batch_non_max_suppression(heatmaps, model.config.nms)
+    margin = model.config.free_space_margin_m
+    if free_space_check and margin is not None:
+        depths = depth.numpy()
+        candidates = [check_free_space(c, depths[i], margin) for i, c in enumerate(candidates)]
     return [
         WaypointPrediction(heatmaps[i], candidates[i], features[i]) for i in range(len(heatmaps))
     ]
@@ -131,6 +162,7 @@ def predict_waypoints(
 __all__ = [
     "NUM_ANGLE_BINS",
     "WaypointPrediction",
+    "check_free_space",
     "WaypointPredictor",
     "WaypointPredictorConfig",
     "neighbour_attention_mask",

@@ -42,7 +42,9 @@ def git_revision(folder: Path | None = None) -> str | None:
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    if out.returncode != 0:
+        return None
+    return out.stdout.strip() or None
 
 
 def save_checkpoint(weights: Path, model: nn.Module, card: dict[str, Any]) -> Path:
@@ -53,6 +55,7 @@ def save_checkpoint(weights: Path, model: nn.Module, card: dict[str, Any]) -> Pa
     state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
     temporary = weights.with_suffix(".safetensors.tmp")
     save_file(state, str(temporary))
+    temporary.chmod(0o644)
     temporary.replace(weights)
     full = dict(card)
     full.setdefault(

@@ -23,7 +23,12 @@ import torch
 from ..perception.depth_baseline import DepthBaselineConfig, depth_baseline_waypoints
 from ..perception.heatmap import BINS_PER_VIEW, waypoint_position
 from ..perception.waypoint_metrics import WaypointScores, score_waypoints
-from ..perception.waypoints import WaypointPredictor, WaypointPredictorConfig, predict_waypoints
+from ..perception.waypoints import (
+    WaypointPredictor,
+    WaypointPredictorConfig,
+    check_free_space,
+    predict_waypoints,
+)
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .checkpoint import save_checkpoint
 from .loop import OptimConfig, train
@@ -109,16 +114,19 @@ def _navigators(samples: WaypointSamples, world: WorldConfig) -> dict[int, Any]:
 
 @dataclass(frozen=True)
 class WaypointEvaluation:
-    """Scores of the learned predictor and of the depth baseline on the same panoramas, and the
-    mean heatmap MSE of the predictor."""
+    """Scores on the same panoramas of the learned predictor's raw NMS candidates
+    (``learned_raw``), of those after the free-space check (``learned``, what agents use), and of
+    the depth baseline; and the predictor's mean heatmap MSE."""
 
     learned: WaypointScores
+    learned_raw: WaypointScores
     baseline: WaypointScores
     heatmap_mse: float
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "learned": self.learned.to_dict(),
+            "learned_raw": self.learned_raw.to_dict(),
             "baseline": self.baseline.to_dict(),
             "heatmap_mse": self.heatmap_mse,
         }
@@ -136,7 +144,8 @@ def evaluate_predictor(
     baseline = baseline or DepthBaselineConfig()
     navigators = navigators or _navigators(samples, world)
     model.eval()
-    learned, trivial = WaypointScores(), WaypointScores()
+    learned, raw, trivial = WaypointScores(), WaypointScores(), WaypointScores()
+    margin = model.config.free_space_margin_m
     squared, cells = 0.0, 0
     for start in range(0, len(samples), batch_size):
         stop = min(start + batch_size, len(samples))
@@ -144,18 +153,19 @@ def evaluate_predictor(
             {"rgb": samples.rgb[i], "depth": samples.depth[i].astype(np.float32)}
             for i in range(start, stop)
         ]
-        predictions = predict_waypoints(model, observations)
+        predictions = predict_waypoints(model, observations, free_space_check=False)
         for offset, prediction in enumerate(predictions):
             i = start + offset
             navigator = navigators[int(samples.house[i])]
             position, heading = samples.position[i], float(samples.heading[i])
             truth = samples.neighbours[i]
-            learned = learned + score_waypoints(
-                navigator, position, heading, prediction.candidates, truth
-            )
-            depth_waypoints = depth_baseline_waypoints(
-                samples.depth[i].astype(np.float32), baseline
-            )
+            depth = observations[offset]["depth"]
+            checked = prediction.candidates
+            if margin is not None:
+                checked = check_free_space(prediction.candidates, depth, margin)
+            raw = raw + score_waypoints(navigator, position, heading, prediction.candidates, truth)
+            learned = learned + score_waypoints(navigator, position, heading, checked, truth)
+            depth_waypoints = depth_baseline_waypoints(depth, baseline)
             trivial = trivial + score_waypoints(
                 navigator, position, heading, depth_waypoints, truth
             )
@@ -163,7 +173,7 @@ def evaluate_predictor(
                 ((prediction.heatmap - samples.target[i].astype(np.float32)) ** 2).sum()
             )
             cells += prediction.heatmap.size
-    return WaypointEvaluation(learned, trivial, squared / max(cells, 1))
+    return WaypointEvaluation(learned, raw, trivial, squared / max(cells, 1))
 
 
 def candidate_positions(position: np.ndarray, heading: float, waypoints) -> np.ndarray:
@@ -192,9 +202,9 @@ def train_waypoint_predictor(
         result = evaluate_predictor(m, eval_samples, world, config.baseline, navigators)
         return {
             "val_heatmap_mse": result.heatmap_mse,
-            "val_recall_within_1m": result.learned.recall_within_1m,
-            "val_mean_nearest_m": result.learned.mean_nearest_distance_m,
-            "val_navigable_share": result.learned.navigable_share,
+            "val_recall_within_1m": result.learned_raw.recall_within_1m,
+            "val_mean_nearest_m": result.learned_raw.mean_nearest_distance_m,
+            "val_navigable_share": result.learned_raw.navigable_share,
         }
 
     steps = -(-len(train_samples) // config.optim.batch_size)
