@@ -231,3 +231,34 @@ def test_train_waypoints_command_learns_and_beats_the_depth_baseline(tmp_path):
     assert prediction.heatmap.shape == (120, 12)
     assert 0 < len(prediction.candidates) <= 5
     assert prediction.feature.shape == (model.config.encoder.view_dim,)
+
+
+def test_experiments_waypoints_writes_the_table_and_pictures(tmp_path):
+    """With the shipped ``test`` checkpoint: the markdown has the three rows and the sweep, and
+    both pictures are real PNGs."""
+    out = tmp_path / "waypoints.md"
+    result = CliRunner().invoke(
+        app,
+        [
+            "experiments",
+            "waypoints",
+            "--preset",
+            "test",
+            "--out",
+            str(out),
+            "--images",
+            str(tmp_path / "img"),
+            "--workers",
+            "1",
+        ],
+        catch_exceptions=False,
+    )
+    assert result.exit_code == 0, result.output
+    text = out.read_text()
+    for row in ("learned, raw NMS candidates", "free-space check", "depth baseline", "(used)"):
+        assert row in text
+    for name in ("waypoints_topdown.png", "waypoint_heatmap.png"):
+        data = (tmp_path / "img" / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    metrics = json.loads(out.with_suffix(".json").read_text())["val_unseen"]
+    assert set(metrics) >= {"learned", "learned_raw", "baseline", "heatmap_mse"}
