@@ -75,99 +75,7 @@ import numpy as np
 
 from ..geometry import wrap_angle
 from ..perception.heatmap import Waypoint, waypoint_position
-
-# --------------------------------------------------------------------------------------------
-# Persistent vector: a trie of tuples, _WIDTH children per level.
-
-_BITS = 4
-_WIDTH = 1 << _BITS
-_MASK = _WIDTH - 1
-
-
-def _assoc(node: tuple, shift: int, items: list[tuple[int, object]]) -> tuple:
-    """A copy of trie ``node`` (at level ``shift``) with ``items`` [(index, value), ...] set.
-
-    ``items`` is sorted by index, all inside this node's range; indices past the node's end
-    must continue it without gaps, so new slots are appended in order."""
-    children = list(node)
-    if shift == 0:
-        for index, value in items:
-            slot = index & _MASK
-            if slot < len(children):
-                children[slot] = value
-            else:
-                children.append(value)
-        return tuple(children)
-    start, count = 0, len(items)
-    while start < count:
-        slot = (items[start][0] >> shift) & _MASK
-        end = start + 1
-        while end < count and (items[end][0] >> shift) & _MASK == slot:
-            end += 1
-        if slot < len(children):
-            children[slot] = _assoc(children[slot], shift - _BITS, items[start:end])
-        else:
-            children.append(_assoc((), shift - _BITS, items[start:end]))
-        start = end
-    return tuple(children)
-
-
-def _flatten(node: tuple, shift: int, out: list) -> None:
-    if shift == 0:
-        out.extend(node)
-    else:
-        for child in node:
-            _flatten(child, shift - _BITS, out)
-
-
-class _PVector:
-    """An immutable sequence whose ``updated`` copy shares all untouched storage with it."""
-
-    __slots__ = ("_size", "_shift", "_root")
-
-    def __init__(self, size: int = 0, shift: int = 0, root: tuple = ()) -> None:
-        self._size = size
-        self._shift = shift
-        self._root = root
-
-    def __len__(self) -> int:
-        return self._size
-
-    def __getitem__(self, index: int):
-        if not 0 <= index < self._size:
-            raise IndexError(index)
-        node, shift = self._root, self._shift
-        while shift:
-            node = node[(index >> shift) & _MASK]
-            shift -= _BITS
-        return node[index & _MASK]
-
-    def updated(self, changes: dict[int, object]) -> _PVector:
-        """A new vector with ``changes`` {index: value} applied; indices from ``len(self)`` on
-        append and must be contiguous."""
-        if not changes:
-            return self
-        items = sorted(changes.items())
-        size = self._size
-        appended = [i for i, _ in items if i >= size]
-        if appended and appended != list(range(size, size + len(appended))):
-            raise IndexError("appended indices must continue the vector without gaps")
-        if items[0][0] < 0:
-            raise IndexError(items[0][0])
-        new_size = size + len(appended)
-        root, shift = self._root, self._shift
-        while new_size > 1 << (shift + _BITS):
-            root, shift = (root,), shift + _BITS
-        return _PVector(new_size, shift, _assoc(root, shift, items))
-
-    def to_list(self) -> list:
-        out: list = []
-        _flatten(self._root, self._shift, out)
-        return out
-
-    def __reduce__(self):
-        return (_PVector, (self._size, self._shift, self._root))
-
+from .persistent_vector import PersistentVector
 
 # --------------------------------------------------------------------------------------------
 # Frame and configuration.
@@ -304,10 +212,10 @@ class EnvironmentGraph:
         self,
         frame: StartFrame,
         config: GraphConfig,
-        nodes: _PVector,
-        adjacency: _PVector,
-        edges: _PVector,
-        buckets: _PVector,
+        nodes: PersistentVector,
+        adjacency: PersistentVector,
+        edges: PersistentVector,
+        buckets: PersistentVector,
         num_visited: int,
         feature_dim: int,
         current: int,
@@ -342,8 +250,18 @@ class EnvironmentGraph:
         feat = _as_feature(feature, None)
         heading = float(frame.heading_to_local(heading_world))
         root = _Node(0.0, 0.0, heading, feat, True, False, ())
-        buckets = _PVector().updated(dict.fromkeys(range(config.spatial_buckets), ()))
-        base = cls(frame, config, _PVector(), _PVector(), _PVector(), buckets, 0, feat.shape[0], 0)
+        buckets = PersistentVector().updated(dict.fromkeys(range(config.spatial_buckets), ()))
+        base = cls(
+            frame,
+            config,
+            PersistentVector(),
+            PersistentVector(),
+            PersistentVector(),
+            buckets,
+            0,
+            feat.shape[0],
+            0,
+        )
         txn = _Transaction(base)
         txn.add_node(root)
         txn.add_candidates(0, np.array(frame.origin_xz), heading_world, candidates)
