@@ -70,7 +70,7 @@ def test_perfect_distance_agent_reaches_unseen_goals_with_low_level_actions(
         steps = np.linalg.norm(np.diff(np.asarray(record["trajectory"]), axis=0), axis=1)
         assert steps.max() <= 0.25 + 1e-3
         assert agent.records and agent.graph is not None and agent.graph.num_visited >= 1
-        successes += record["metrics"]["success"] > 0
+        successes += record["metrics"]["sr"] > 0
     assert successes >= 3
 
 
