@@ -82,3 +82,24 @@ def test_perfect_distance_agent_refuses_episodes_without_goals(tiny_benchmark, t
     episode = next(iter(read_episodes(tiny_benchmark / "test" / "test.json.gz").episodes))
     with pytest.raises(ValueError, match="needs the goal"):
         agent.reset(episode)
+
+
+def test_weak_candidates_are_added_only_when_the_graph_runs_dry(tiny_benchmark, test_config):
+    """With an NMS threshold no peak reaches, the agent has no candidate unless the fallback
+    re-reads the heatmap at the low threshold: without it the agent can only stop at once."""
+    from dreamwalker.planning.waypoint_agent import WaypointAgentConfig
+
+    model = load_waypoint_predictor(None, "test")
+    model.config = replace(model.config, nms=replace(model.config.nms, min_score=1.01))
+    episode = next(
+        iter(read_episodes(tiny_benchmark / "val_unseen" / "val_unseen.json.gz").episodes)
+    )
+    env = VLNCEEnv(test_config.world, test_config.env)
+
+    stuck = PerfectDistanceAgent(env, model, WaypointAgentConfig(fallback_min_score=None))
+    record = run_episode(env, stuck, episode, None)
+    assert record["actions"] == [Action.STOP]
+
+    helped = PerfectDistanceAgent(env, model, WaypointAgentConfig(fallback_min_score=0.05))
+    record = run_episode(env, helped, episode, None)
+    assert len(record["actions"]) > 5 and helped.graph.num_visited >= 2

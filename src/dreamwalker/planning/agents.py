@@ -15,6 +15,7 @@ import numpy as np
 
 from ..actions import SUCCESS_DISTANCE_M
 from ..data.schema import Episode
+from ..errors import OffNavigableError
 from ..perception.waypoints import WaypointPredictor
 from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
@@ -62,8 +63,12 @@ class PerfectDistanceAgent(WaypointAgent):
         self._goal = np.asarray(episode.goal_position, dtype=np.float64)
 
     def distance_to_goal(self, graph: EnvironmentGraph, node: int) -> float:
-        """True geodesic distance (m) from a node to the goal (``inf`` off the navigable area)."""
-        return float(self.env.geodesic_distance(self.world_point(graph, node), self._goal))
+        """True geodesic distance (m) from a node to the goal (``inf`` off the navigable area:
+        farther off than the navigator's snap radius, or cut off from the goal)."""
+        try:
+            return float(self.env.geodesic_distance(self.world_point(graph, node), self._goal))
+        except OffNavigableError:
+            return math.inf
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
         here = float(self.env.geodesic_distance(self.env.position, self._goal))

@@ -10,20 +10,28 @@ action in the 500-action budget.
 
 When the controller gives up before a candidate (blocked or out of actions), the candidate is
 marked unreachable and never chosen again, and the place the agent stands is added as a visit
-(merged into a node within the graph's merge radius, if any).
+(merged into a node within the graph's merge radius, if any). When no selectable candidate is
+left, the weaker peaks of the current heatmap are added once (``fallback_min_score``) before the
+policy is asked.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from ..actions import Action
 from ..data.schema import Episode
-from ..perception.waypoints import WaypointPrediction, WaypointPredictor, predict_waypoints
+from ..perception.nms import non_max_suppression
+from ..perception.waypoints import (
+    WaypointPrediction,
+    WaypointPredictor,
+    check_free_space,
+    predict_waypoints,
+)
 from ..world_model.graph import EnvironmentGraph, GraphConfig, StartFrame
 from .controller import ARRIVED, ControllerConfig, PathController
 
@@ -36,6 +44,10 @@ class WaypointAgentConfig:
     graph: GraphConfig = field(default_factory=GraphConfig)
     max_decisions: int = 40
     """After this many decision steps the agent stops where it is."""
+    fallback_min_score: float | None = 0.05
+    """When no selectable candidate is left, the heatmap of the panorama the agent stands at is
+    read again with this lower NMS threshold and its weaker peaks join the graph (once per
+    node); ``None`` turns this off (the agent then has to stop)."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +94,8 @@ class WaypointAgent:
         self._unreachable: set[int] = set()
         self._actions = 0
         self._floor_y = 0.0
+        self._last: tuple[WaypointPrediction, np.ndarray, np.ndarray, float] | None = None
+        self._fallback_done: set[int] = set()
 
     # --- protocol -------------------------------------------------------------------------
     def reset(self, episode: Episode) -> None:
@@ -93,6 +107,8 @@ class WaypointAgent:
         self._unreachable = set()
         self._actions = 0
         self._floor_y = float(episode.start_position[1])
+        self._last = None
+        self._fallback_done = set()
 
     def act(self, observations: Mapping[str, Any]) -> int:
         pose = observations["pose"]
@@ -142,6 +158,7 @@ class WaypointAgent:
         (prediction,) = predict_waypoints(self.predictor, observations)
         self.on_observation(prediction, observations)
         xz = np.array([position[0], position[2]])
+        self._last = (prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading)
         if self.graph is None:
             frame = StartFrame(xz, heading)
             self.graph = EnvironmentGraph.start(
@@ -153,11 +170,29 @@ class WaypointAgent:
                 node, xz, heading, prediction.feature, prediction.candidates, came_from=previous
             )
 
+    def _add_weak_candidates(self, graph: EnvironmentGraph) -> EnvironmentGraph:
+        """The fallback of ``WaypointAgentConfig.fallback_min_score`` (at most once per node)."""
+        threshold = self.config.fallback_min_score
+        if threshold is None or self._last is None or graph.current in self._fallback_done:
+            return graph
+        self._fallback_done.add(graph.current)
+        prediction, depth, xz, heading = self._last
+        model_config = self.predictor.config
+        weak = non_max_suppression(
+            prediction.heatmap, replace(model_config.nms, min_score=threshold)
+        )
+        if model_config.free_space_margin_m is not None:
+            weak = check_free_space(weak, depth, model_config.free_space_margin_m)
+        self.graph, _ = graph.visit(graph.current, xz, heading, prediction.feature, weak)
+        return self.graph
+
     def _next_decision(self, observations, position, heading) -> int:
         graph = self.graph
         assert graph is not None
         if len(self.records) >= self.config.max_decisions:
             return self._issue(Action.STOP)
+        if not self.selectable_candidates(graph):
+            graph = self._add_weak_candidates(graph)
         decision = self.decide(graph)
         candidates = np.array(
             [graph.world_position(c) for c in self.selectable_candidates(graph)]
