@@ -30,7 +30,8 @@ class PerfectDistanceAgent(WaypointAgent):
     selectable candidate (any unvisited candidate in the graph, not only those of the current
     node) with the smallest geodesic distance to the goal; candidates off the navigable area
     (infinite distance) are never chosen. With no candidate left, go to the visited node nearest
-    the goal and stop there.
+    the goal and stop there. When no candidate is nearer the goal than the agent, the weaker
+    heatmap peaks of the visited nodes are added first (``WaypointAgentConfig.fallback_min_score``).
 
     Args:
         env: the environment, for its geodesic oracle (privileged).
@@ -69,6 +70,12 @@ class PerfectDistanceAgent(WaypointAgent):
             return float(self.env.geodesic_distance(self.world_point(graph, node), self._goal))
         except OffNavigableError:
             return math.inf
+
+    def needs_more_candidates(self, graph: EnvironmentGraph) -> bool:
+        """Also when no candidate is nearer the goal than where the agent stands."""
+        here = float(self.env.geodesic_distance(self.env.position, self._goal))
+        distances = [self.distance_to_goal(graph, c) for c in self.selectable_candidates(graph)]
+        return not distances or min(distances) >= here
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
         here = float(self.env.geodesic_distance(self.env.position, self._goal))

@@ -8,9 +8,10 @@ along the graph's edges (through visited nodes), one action per ``act`` call, se
 pose; the panorama is read again only on arrival. Every metre walked counts in TL and every
 action in the 500-action budget.
 
-When the controller gives up before a candidate (blocked or out of actions), the candidate is
-marked unreachable and never chosen again, and the place the agent stands is added as a visit
-(merged into a node within the graph's merge radius, if any). When no selectable candidate is
+When the controller gives up before a candidate (blocked or out of actions), the place the agent
+stands is added as a visit (merged into a node within the graph's merge radius, if any) and the
+candidate is not chosen again from the node the walk started at; after ``max_attempts`` failures
+it is never chosen again. When no selectable candidate is
 left, the weaker peaks of the current heatmap are added once (``fallback_min_score``) before the
 policy is asked.
 """
@@ -44,6 +45,9 @@ class WaypointAgentConfig:
     graph: GraphConfig = field(default_factory=GraphConfig)
     max_decisions: int = 40
     """After this many decision steps the agent stops where it is."""
+    max_attempts: int = 2
+    """A candidate the controller failed to reach this many times (from different nodes) is
+    never chosen again; one failure only rules it out from the node the walk started at."""
     fallback_min_score: float | None = 0.05
     """When no selectable candidate is left, the heatmap of the panorama the agent stands at is
     read again with this lower NMS threshold and its weaker peaks join the graph (once per
@@ -91,10 +95,12 @@ class WaypointAgent:
         self._walker = PathController(self.config.controller)
         self._walking = False
         self._target: Decision | None = None
-        self._unreachable: set[int] = set()
+        self._failed_from: set[tuple[int, int]] = set()
+        self._failures: dict[int, int] = {}
+        self._walk_from = 0
         self._actions = 0
         self._floor_y = 0.0
-        self._last: tuple[WaypointPrediction, np.ndarray, np.ndarray, float] | None = None
+        self._seen: dict[int, tuple[WaypointPrediction, np.ndarray, np.ndarray, float]] = {}
         self._fallback_done: set[int] = set()
 
     # --- protocol -------------------------------------------------------------------------
@@ -104,10 +110,12 @@ class WaypointAgent:
         self.records = []
         self._walking = False
         self._target = None
-        self._unreachable = set()
+        self._failed_from = set()
+        self._failures = {}
+        self._walk_from = 0
         self._actions = 0
         self._floor_y = float(episode.start_position[1])
-        self._last = None
+        self._seen = {}
         self._fallback_done = set()
 
     def act(self, observations: Mapping[str, Any]) -> int:
@@ -125,7 +133,8 @@ class WaypointAgent:
                 return self._issue(Action.STOP)
             arrived = self._walker.status == ARRIVED
             if not arrived:
-                self._unreachable.add(target.node)
+                self._failed_from.add((self._walk_from, target.node))
+                self._failures[target.node] = self._failures.get(target.node, 0) + 1
             self._observe(observations, position, heading, target.node if arrived else None)
         elif self.graph is None:
             self._observe(observations, position, heading, None)
@@ -141,8 +150,14 @@ class WaypointAgent:
 
     # --- helpers for policies -------------------------------------------------------------
     def selectable_candidates(self, graph: EnvironmentGraph) -> list[int]:
-        """Candidate ids the agent may still choose (not found unreachable)."""
-        return [c for c in graph.candidate_ids if c not in self._unreachable]
+        """Candidate ids the agent may still choose: not yet failed from the node it stands on, and
+        failed fewer than ``max_attempts`` times in all."""
+        return [
+            c
+            for c in graph.candidate_ids
+            if self._failures.get(c, 0) < self.config.max_attempts
+            and (graph.current, c) not in self._failed_from
+        ]
 
     def world_point(self, graph: EnvironmentGraph, node: int) -> np.ndarray:
         """World position ``[3]`` of a node, at the floor height of the episode's start."""
@@ -158,7 +173,7 @@ class WaypointAgent:
         (prediction,) = predict_waypoints(self.predictor, observations)
         self.on_observation(prediction, observations)
         xz = np.array([position[0], position[2]])
-        self._last = (prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading)
+        seen = (prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading)
         if self.graph is None:
             frame = StartFrame(xz, heading)
             self.graph = EnvironmentGraph.start(
@@ -169,29 +184,43 @@ class WaypointAgent:
             self.graph, _ = self.graph.visit(
                 node, xz, heading, prediction.feature, prediction.candidates, came_from=previous
             )
+        self._seen.setdefault(self.graph.current, seen)
+
+    def needs_more_candidates(self, graph: EnvironmentGraph) -> bool:
+        """Whether to add weak candidates before deciding (``fallback_min_score``): by default
+        when no selectable candidate is left; policies may ask sooner."""
+        return not self.selectable_candidates(graph)
 
     def _add_weak_candidates(self, graph: EnvironmentGraph) -> EnvironmentGraph:
-        """The fallback of ``WaypointAgentConfig.fallback_min_score`` (at most once per node)."""
+        """The fallback of ``WaypointAgentConfig.fallback_min_score``: the weaker peaks of every
+        visited node's heatmap join the graph (each node's at most once); the agent stays on the
+        node it stands on."""
         threshold = self.config.fallback_min_score
-        if threshold is None or self._last is None or graph.current in self._fallback_done:
+        todo = [n for n in self._seen if n not in self._fallback_done]
+        if threshold is None or not todo:
             return graph
-        self._fallback_done.add(graph.current)
-        prediction, depth, xz, heading = self._last
+        current = graph.current
         model_config = self.predictor.config
-        weak = non_max_suppression(
-            prediction.heatmap, replace(model_config.nms, min_score=threshold)
-        )
-        if model_config.free_space_margin_m is not None:
-            weak = check_free_space(weak, depth, model_config.free_space_margin_m)
-        self.graph, _ = graph.visit(graph.current, xz, heading, prediction.feature, weak)
-        return self.graph
+        for node in todo:
+            self._fallback_done.add(node)
+            prediction, depth, xz, heading = self._seen[node]
+            weak = non_max_suppression(
+                prediction.heatmap, replace(model_config.nms, min_score=threshold)
+            )
+            if model_config.free_space_margin_m is not None:
+                weak = check_free_space(weak, depth, model_config.free_space_margin_m)
+            graph, _ = graph.visit(node, xz, heading, prediction.feature, weak)
+        prediction, _, xz, heading = self._seen[current]
+        graph, _ = graph.visit(current, xz, heading, prediction.feature, [])
+        self.graph = graph
+        return graph
 
     def _next_decision(self, observations, position, heading) -> int:
         graph = self.graph
         assert graph is not None
         if len(self.records) >= self.config.max_decisions:
             return self._issue(Action.STOP)
-        if not self.selectable_candidates(graph):
+        if self.needs_more_candidates(graph):
             graph = self._add_weak_candidates(graph)
         decision = self.decide(graph)
         candidates = np.array(
@@ -206,6 +235,7 @@ class WaypointAgent:
         path = graph.shortest_path(graph.current, decision.node) or [graph.current, decision.node]
         points = np.array([graph.world_position(n) for n in path[1:]])
         self._target = decision
+        self._walk_from = graph.current
         self._walker.start(points)
         self._walking = True
         action = self._walker.next_action(position, heading)
