@@ -13,7 +13,7 @@ stands is added as a visit (merged into a node within the graph's merge radius, 
 candidate is not chosen again from the node the walk started at; after ``max_attempts`` failures
 it is never chosen again. When no selectable candidate is
 left, the weaker peaks of the current heatmap are added once (``fallback_min_score``) before the
-policy is asked.
+policy is asked, and if even they give nothing, the depth baseline's freest directions.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import numpy as np
 
 from ..actions import Action
 from ..data.schema import Episode
+from ..perception.depth_baseline import depth_baseline_waypoints
 from ..perception.nms import non_max_suppression
 from ..perception.waypoints import (
     WaypointPrediction,
@@ -210,8 +211,14 @@ class WaypointAgent:
             if model_config.free_space_margin_m is not None:
                 weak = check_free_space(weak, depth, model_config.free_space_margin_m)
             graph, _ = graph.visit(node, xz, heading, prediction.feature, weak)
-        prediction, _, xz, heading = self._seen[current]
+        prediction, depth, xz, heading = self._seen[current]
         graph, _ = graph.visit(current, xz, heading, prediction.feature, [])
+        if not self.selectable_candidates(graph):
+            # Even the faint peaks gave nothing (a cramped spot): the freest directions the
+            # depth image shows (the depth baseline) are the last resort.
+            graph, _ = graph.visit(
+                current, xz, heading, prediction.feature, depth_baseline_waypoints(depth)
+            )
         self.graph = graph
         return graph
 
