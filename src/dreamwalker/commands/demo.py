@@ -1,9 +1,9 @@
 """``dreamwalker demo``: from nothing to a results table and pictures in a couple of minutes.
 
 Builds a tiny benchmark (full-size ``cpu`` houses, but only a handful: the ``test`` preset's
-counts), runs the oracle, forward and random agents on the first val_unseen episodes, prints
-the table and writes a top-down map of one episode with every agent's path and the panorama
-at its start.
+counts), runs the oracle, perfect-distance (shipped waypoint predictor), forward and random
+agents on the first val_unseen episodes, prints the table and writes a top-down map of one
+episode with every agent's path and the panorama at its start.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from ..world.scene import load_scene
 from ..world.topdown import save_png, topdown_map
 from .progress import progress_bar
 
-DEMO_AGENTS = ("oracle", "forward", "random")
+DEMO_AGENTS = ("oracle", "perfect-distance", "forward", "random")
 
 
 def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
