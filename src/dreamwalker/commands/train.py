@@ -43,7 +43,9 @@ def _check_data_folder(folder: Path, identity: dict) -> None:
     atomic_write_bytes(stamp, text.encode())
 
 
-def _number(value, scale: float, unit: str) -> str:
+def format_value(value, scale: float, unit: str) -> str:
+    """``value`` as a percentage (``unit`` "%", times ``scale``) or with ``unit``; "-" for a
+    missing or NaN value."""
     if value is None or value != value:
         return "-"
     return f"{scale * value:.1f} %" if unit == "%" else f"{value:.2f} {unit}"
@@ -65,9 +67,9 @@ def waypoint_scores_table(metrics: dict) -> str:
             continue
         m = metrics[name]
         rows.append(
-            f"| {label} | {_number(m['recall_within_1m'], 100, '%')} "
-            f"| {_number(m['mean_nearest_distance_m'], 1, 'm')} "
-            f"| {_number(m['navigable_share'], 100, '%')} |"
+            f"| {label} | {format_value(m['recall_within_1m'], 100, '%')} "
+            f"| {format_value(m['mean_nearest_distance_m'], 1, 'm')} "
+            f"| {format_value(m['navigable_share'], 100, '%')} |"
         )
     return "\n".join(rows) + "\n"
 

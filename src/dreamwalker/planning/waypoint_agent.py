@@ -18,6 +18,7 @@ policy is asked, and if even they give nothing, the depth baseline's freest dire
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -77,7 +78,7 @@ class DecisionRecord:
     actions_before: int
 
 
-class WaypointAgent:
+class WaypointAgent(ABC):
     """Base class: subclasses implement ``decide(graph) -> Decision``.
 
     Args:
@@ -142,12 +143,9 @@ class WaypointAgent:
         return self._next_decision(observations, position, heading)
 
     # --- policy hooks ---------------------------------------------------------------------
+    @abstractmethod
     def decide(self, graph: EnvironmentGraph) -> Decision:
         """The policy: which node to go to next, and whether to stop there."""
-        raise NotImplementedError
-
-    def on_observation(self, prediction: WaypointPrediction, observations) -> None:
-        """Called with every real panorama's prediction (subclasses may keep what they need)."""
 
     # --- helpers for policies -------------------------------------------------------------
     def selectable_candidates(self, graph: EnvironmentGraph) -> list[int]:
@@ -172,7 +170,6 @@ class WaypointAgent:
 
     def _observe(self, observations, position, heading, node: int | None) -> None:
         (prediction,) = predict_waypoints(self.predictor, observations)
-        self.on_observation(prediction, observations)
         xz = np.array([position[0], position[2]])
         seen = (prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading)
         if self.graph is None:

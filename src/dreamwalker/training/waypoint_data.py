@@ -64,6 +64,13 @@ class WaypointSamples:
     def __len__(self) -> int:
         return int(self.rgb.shape[0])
 
+    def select(self, index: Sequence[int] | np.ndarray) -> WaypointSamples:
+        """The samples at ``index`` (in that order)."""
+        index = np.asarray(index, dtype=np.int64)
+        names = ("rgb", "depth", "target", "position", "heading", "house", "node")
+        arrays = {name: getattr(self, name)[index] for name in names}
+        return WaypointSamples(**arrays, neighbours=tuple(self.neighbours[i] for i in index))
+
     @staticmethod
     def concatenate(parts: Sequence[WaypointSamples]) -> WaypointSamples:
         def cat(name):
