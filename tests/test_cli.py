@@ -177,3 +177,16 @@ def test_eval_on_real_r2r_ce_episodes_without_their_scenes_is_one_line(tmp_path,
         1,
     )
     one_line_error(result, "mp3d/", ".glb", "--scene-dir")
+
+
+def test_corrupt_or_missing_waypoint_checkpoint_is_one_line(tmp_path, tiny_benchmark):
+    bad = tmp_path / "wp.safetensors"
+    bad.write_bytes(b"not a checkpoint at all")
+    (tmp_path / "wp.json").write_text('{"kind": "waypoint_predictor", "config": {}}')
+    common = ("--data", tiny_benchmark, "--agent", "perfect-distance", "--out", tmp_path / "r")
+    result = invoke("eval", *common, "--preset", "test", "--waypoints", bad)
+    one_line_error(result, "wp.safetensors", "not a readable safetensors file")
+    result = invoke("eval", *common, "--preset", "paper")
+    one_line_error(
+        result, "waypoints_paper.safetensors", "not found", "dreamwalker train waypoints"
+    )
