@@ -262,3 +262,18 @@ def test_experiments_waypoints_writes_the_table_and_pictures(tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     metrics = json.loads(out.with_suffix(".json").read_text())["val_unseen"]
     assert set(metrics) >= {"learned", "learned_raw", "baseline", "heatmap_mse"}
+
+
+def test_stored_panoramas_shrink_by_area_and_keep_no_hit_far():
+    from dreamwalker.training.waypoint_data import shrink_panorama
+
+    rgb = np.zeros((12, 8, 8, 3), dtype=np.uint8)
+    rgb[:, :4] = 200  # top half bright
+    depth = np.full((12, 8, 8), 2.0, dtype=np.float32)
+    depth[:, :, :4] = 0.0  # left half: nothing within range
+    small_rgb, small_depth = shrink_panorama(rgb, depth, 4, max_depth_m=10.0)
+    assert small_rgb.shape == (12, 4, 4, 3) and small_rgb.dtype == np.uint8
+    assert (small_rgb[:, :2] == 200).all() and (small_rgb[:, 2:] == 0).all()
+    assert np.allclose(small_depth[:, :, :2], 10.0) and np.allclose(small_depth[:, :, 2:], 2.0)
+    same_rgb, same_depth = shrink_panorama(rgb, depth, 16, max_depth_m=10.0)
+    assert same_rgb is rgb and same_depth is depth

@@ -63,6 +63,7 @@ def _paper() -> Config:
             heads=8,
             layers=2,
         ),
+        data=WaypointDataConfig(stored_size_px=128),
         optim=OptimConfig(epochs=30, batch_size=32),
     )
     return Config("paper", world, EnvConfig(), benchmark, waypoints)

@@ -39,6 +39,10 @@ class WaypointDataConfig:
     """Panoramas near (not on) each viewpoint."""
     off_graph_min_m: float = 0.3
     off_graph_max_m: float = 1.0
+    stored_size_px: int | None = None
+    """Panoramas larger than this are stored area-downsampled to it (set it to the encoder's
+    input size: the encoder would shrink them anyway); ``None`` keeps the render size. The
+    ``paper`` preset's 224-px renders would otherwise need about 3 MB per panorama."""
     targets: WaypointTargetConfig = WaypointTargetConfig()
 
 
@@ -120,6 +124,26 @@ class WaypointSamples:
             )
 
 
+def shrink_panorama(
+    rgb: np.ndarray, depth: np.ndarray, size_px: int | None, max_depth_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Area-downsample a panorama (rgb ``[12,H,W,3]`` uint8, depth ``[12,H,W]`` metres) to
+    ``size_px`` square views, if it is larger. Depth 0 (nothing within range) is read as
+    ``max_depth_m`` before averaging, as the encoder reads it, so "no hit" never averages into a
+    near wall. Returns the arrays unchanged when no shrinking is needed."""
+    if size_px is None or rgb.shape[1] <= size_px:
+        return rgb, depth
+    import torch
+    import torch.nn.functional as F
+
+    x = torch.from_numpy(rgb).permute(0, 3, 1, 2).float()
+    small_rgb = F.interpolate(x, size=(size_px, size_px), mode="area")
+    d = torch.from_numpy(np.where(depth > 0, depth, max_depth_m).astype(np.float32))[:, None]
+    small_depth = F.interpolate(d, size=(size_px, size_px), mode="area")[:, 0]
+    rgb_out = small_rgb.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).numpy()
+    return rgb_out, small_depth.numpy()
+
+
 def _off_graph_position(navigator, node_position: np.ndarray, rng, config) -> np.ndarray | None:
     for _ in range(20):
         angle = rng.uniform(0.0, 2.0 * math.pi)
@@ -159,13 +183,18 @@ def house_samples(
         near = true_neighbours(
             graph, navigator, position, None if node < 0 else node, config.targets
         )
-        rgb.append(panorama.rgb)
-        depth.append(panorama.depth.astype(np.float16))
+        view_rgb, view_depth = shrink_panorama(
+            panorama.rgb, panorama.depth, config.stored_size_px, world.render.max_depth_m
+        )
+        rgb.append(view_rgb)
+        depth.append(view_depth.astype(np.float16))
         target.append(
             waypoint_target(navigator, position, heading, near, config.targets).astype(np.float16)
         )
         neighbours.append(np.asarray(near, dtype=np.float64).reshape(-1, 2))
     size = world.render.view_size_px
+    if config.stored_size_px is not None:
+        size = min(size, config.stored_size_px)
     return WaypointSamples(
         rgb=np.stack(rgb) if rgb else np.zeros((0, 12, size, size, 3), np.uint8),
         depth=np.stack(depth) if depth else np.zeros((0, 12, size, size), np.float16),
@@ -239,4 +268,10 @@ def build_samples(
     return WaypointSamples.concatenate([by_seed[seed] for seed in house_seeds])
 
 
-__all__ = ["WaypointDataConfig", "WaypointSamples", "build_samples", "house_samples"]
+__all__ = [
+    "WaypointDataConfig",
+    "WaypointSamples",
+    "build_samples",
+    "house_samples",
+    "shrink_panorama",
+]
