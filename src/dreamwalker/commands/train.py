@@ -23,6 +23,7 @@ from ..paths import atomic_write_bytes, ensure_output_dir
 from ..training.waypoint_data import build_samples
 from ..training.waypoints import (
     evaluate_predictor,
+    navigators_for,
     train_waypoint_predictor,
     write_waypoint_checkpoint,
 )
@@ -129,10 +130,19 @@ def run_train_waypoints(
         def on_step(epoch: int, step: int, loss: float) -> None:
             progress.update(task, completed=epoch * steps + step + 1, loss=loss)
 
+        navigators = navigators_for(eval_samples, config.world)
         model, history = train_waypoint_predictor(
-            training, train_samples, eval_samples, config.world, run_dir=run_dir, on_step=on_step
+            training,
+            train_samples,
+            eval_samples,
+            config.world,
+            run_dir=run_dir,
+            on_step=on_step,
+            navigators=navigators,
         )
-    evaluation = evaluate_predictor(model, eval_samples, config.world, training.baseline)
+    evaluation = evaluate_predictor(
+        model, eval_samples, config.world, training.baseline, navigators
+    )
     metrics = evaluation.to_dict()
     data = {
         "benchmark_seed": config.benchmark.seed,

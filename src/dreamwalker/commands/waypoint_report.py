@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -27,7 +28,14 @@ from ..perception.depth_baseline import depth_baseline_waypoints  # noqa: E402
 from ..perception.waypoint_checkpoint import load_waypoint_predictor  # noqa: E402
 from ..perception.waypoints import predict_waypoints  # noqa: E402
 from ..training.waypoint_data import build_samples  # noqa: E402
-from ..training.waypoints import candidate_positions, evaluate_predictor  # noqa: E402
+from ..training.waypoints import (  # noqa: E402
+    candidate_positions,
+    evaluate_predictor,
+    heatmap_candidates,
+    navigators_for,
+    predict_heatmaps,
+    score_samples,
+)
 from ..world.scene import house_scene_id, load_scene  # noqa: E402
 from ..world.topdown import map_frame, topdown_map  # noqa: E402
 from .progress import progress_bar  # noqa: E402
@@ -120,46 +128,18 @@ def draw_heatmap(samples, model, index: int, path: Path) -> Path:
     return path
 
 
-def threshold_sweep(model, samples, world, thresholds=(0.1, 0.2, 0.3, 0.4, 0.5)) -> str:
+def threshold_sweep(model, samples, navigators, thresholds=(0.1, 0.2, 0.3, 0.4, 0.5)) -> str:
     """Markdown: the three scores of the free-space-checked candidates at several NMS score
     thresholds (one forward pass; NMS and the check rerun per threshold)."""
-    from dataclasses import replace
-
-    from ..perception.nms import non_max_suppression
-    from ..perception.waypoint_metrics import WaypointScores, score_waypoints
-    from ..perception.waypoints import check_free_space
-
-    navigators = {
-        int(h): load_scene(house_scene_id(int(h)), world).navigator
-        for h in np.unique(samples.house)
-    }
-    observations = [
-        {"rgb": samples.rgb[i], "depth": samples.depth[i].astype(np.float32)}
-        for i in range(len(samples))
-    ]
-    heatmaps = []
-    for start in range(0, len(observations), 32):
-        chunk = predict_waypoints(model, observations[start : start + 32], free_space_check=False)
-        heatmaps += [p.heatmap for p in chunk]
-    margin = model.config.free_space_margin_m
+    heatmaps = predict_heatmaps(model, samples)
     rows = [
         "| NMS score threshold | hit within 1 m | mean distance to nearest | navigable | candidates per panorama |",
         "|---|---|---|---|---|",
     ]
     for threshold in thresholds:
-        config = replace(model.config.nms, min_score=threshold)
-        scores = WaypointScores()
-        for i, heatmap in enumerate(heatmaps):
-            waypoints = non_max_suppression(heatmap, config)
-            if margin is not None:
-                waypoints = check_free_space(waypoints, observations[i]["depth"], margin)
-            scores = scores + score_waypoints(
-                navigators[int(samples.house[i])],
-                samples.position[i],
-                float(samples.heading[i]),
-                waypoints,
-                samples.neighbours[i],
-            )
+        nms = replace(model.config.nms, min_score=threshold)
+        candidates = heatmap_candidates(heatmaps, samples, nms, model.config.free_space_margin_m)
+        scores = score_samples(samples, navigators, candidates)
         mark = " (used)" if threshold == model.config.nms.min_score else ""
         rows.append(
             f"| {threshold:.1f}{mark} | {format_value(scores.recall_within_1m, 100, '%')} "
@@ -184,9 +164,10 @@ def run_waypoint_report(
         samples = build_samples(
             seeds, config.world, training.data, None, workers, 1, 0, on_house=advance
         )
-    evaluation = evaluate_predictor(model, samples, config.world, training.baseline)
+    navigators = navigators_for(samples, config.world)
+    evaluation = evaluate_predictor(model, samples, config.world, training.baseline, navigators)
     metrics = evaluation.to_dict()
-    sweep = threshold_sweep(model, samples, config.world)
+    sweep = threshold_sweep(model, samples, navigators)
     seconds = time.perf_counter() - started
     first = seeds[0]
     scene = load_scene(house_scene_id(first), config.world)

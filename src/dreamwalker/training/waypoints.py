@@ -21,7 +21,8 @@ import numpy as np
 import torch
 
 from ..perception.depth_baseline import DepthBaselineConfig, depth_baseline_waypoints
-from ..perception.heatmap import BINS_PER_VIEW, waypoint_position
+from ..perception.heatmap import BINS_PER_VIEW, Waypoint, waypoint_position
+from ..perception.nms import NMSConfig, batch_non_max_suppression
 from ..perception.waypoint_metrics import WaypointScores, score_waypoints
 from ..perception.waypoints import (
     WaypointPredictor,
@@ -105,11 +106,61 @@ def heatmap_loss(model: WaypointPredictor, batch, positive_weight: float = 0.0) 
     return (error * (1.0 + positive_weight * target)).mean()
 
 
-def _navigators(samples: WaypointSamples, world: WorldConfig) -> dict[int, Any]:
+def navigators_for(samples: WaypointSamples, world: WorldConfig) -> dict[int, Any]:
+    """The navigator of every house in ``samples``, by house seed (loads each scene once)."""
     return {
         int(seed): load_scene(house_scene_id(int(seed)), world).navigator
         for seed in np.unique(samples.house)
     }
+
+
+def predict_heatmaps(
+    model: WaypointPredictor, samples: WaypointSamples, batch_size: int = 32
+) -> np.ndarray:
+    """The model's heatmaps ``[N, 120, 12]`` of every sample (eval mode, batched)."""
+    model.eval()
+    heatmaps = []
+    for start in range(0, len(samples), batch_size):
+        observations = [
+            {"rgb": samples.rgb[i], "depth": samples.depth[i].astype(np.float32)}
+            for i in range(start, min(start + batch_size, len(samples)))
+        ]
+        predictions = predict_waypoints(model, observations, free_space_check=False)
+        heatmaps += [p.heatmap for p in predictions]
+    return np.stack(heatmaps) if heatmaps else np.zeros((0, 120, 12), np.float32)
+
+
+def heatmap_candidates(
+    heatmaps: np.ndarray,
+    samples: WaypointSamples,
+    nms: NMSConfig,
+    free_space_margin_m: float | None,
+) -> list[list[Waypoint]]:
+    """NMS candidates of each heatmap, through the free-space check unless the margin is
+    ``None``."""
+    candidates = batch_non_max_suppression(heatmaps, nms)
+    if free_space_margin_m is None:
+        return candidates
+    return [
+        check_free_space(c, samples.depth[i].astype(np.float32), free_space_margin_m)
+        for i, c in enumerate(candidates)
+    ]
+
+
+def score_samples(
+    samples: WaypointSamples, navigators: dict[int, Any], candidates: list[list[Waypoint]]
+) -> WaypointScores:
+    """``candidates[i]`` (sample ``i``'s waypoints) scored against the true neighbours."""
+    scores = WaypointScores()
+    for i, waypoints in enumerate(candidates):
+        scores = scores + score_waypoints(
+            navigators[int(samples.house[i])],
+            samples.position[i],
+            float(samples.heading[i]),
+            waypoints,
+            samples.neighbours[i],
+        )
+    return scores
 
 
 @dataclass(frozen=True)
@@ -138,42 +189,27 @@ def evaluate_predictor(
     world: WorldConfig,
     baseline: DepthBaselineConfig | None = None,
     navigators: dict[int, Any] | None = None,
-    batch_size: int = 32,
 ) -> WaypointEvaluation:
     """Score ``model`` and the depth baseline on ``samples`` against their true neighbours."""
     baseline = baseline or DepthBaselineConfig()
-    navigators = navigators or _navigators(samples, world)
-    model.eval()
-    learned, raw, trivial = WaypointScores(), WaypointScores(), WaypointScores()
-    margin = model.config.free_space_margin_m
-    squared, cells = 0.0, 0
-    for start in range(0, len(samples), batch_size):
-        stop = min(start + batch_size, len(samples))
-        observations = [
-            {"rgb": samples.rgb[i], "depth": samples.depth[i].astype(np.float32)}
-            for i in range(start, stop)
-        ]
-        predictions = predict_waypoints(model, observations, free_space_check=False)
-        for offset, prediction in enumerate(predictions):
-            i = start + offset
-            navigator = navigators[int(samples.house[i])]
-            position, heading = samples.position[i], float(samples.heading[i])
-            truth = samples.neighbours[i]
-            depth = observations[offset]["depth"]
-            checked = prediction.candidates
-            if margin is not None:
-                checked = check_free_space(prediction.candidates, depth, margin)
-            raw = raw + score_waypoints(navigator, position, heading, prediction.candidates, truth)
-            learned = learned + score_waypoints(navigator, position, heading, checked, truth)
-            depth_waypoints = depth_baseline_waypoints(depth, baseline)
-            trivial = trivial + score_waypoints(
-                navigator, position, heading, depth_waypoints, truth
-            )
-            squared += float(
-                ((prediction.heatmap - samples.target[i].astype(np.float32)) ** 2).sum()
-            )
-            cells += prediction.heatmap.size
-    return WaypointEvaluation(learned, raw, trivial, squared / max(cells, 1))
+    navigators = navigators or navigators_for(samples, world)
+    heatmaps = predict_heatmaps(model, samples)
+    nms = model.config.nms
+    raw = heatmap_candidates(heatmaps, samples, nms, None)
+    checked = heatmap_candidates(heatmaps, samples, nms, model.config.free_space_margin_m)
+    trivial = [
+        depth_baseline_waypoints(samples.depth[i].astype(np.float32), baseline)
+        for i in range(len(samples))
+    ]
+    mse = (
+        float(np.mean((heatmaps - samples.target.astype(np.float32)) ** 2)) if len(samples) else 0.0
+    )
+    return WaypointEvaluation(
+        learned=score_samples(samples, navigators, checked),
+        learned_raw=score_samples(samples, navigators, raw),
+        baseline=score_samples(samples, navigators, trivial),
+        heatmap_mse=mse,
+    )
 
 
 def candidate_positions(position: np.ndarray, heading: float, waypoints) -> np.ndarray:
@@ -191,12 +227,13 @@ def train_waypoint_predictor(
     world: WorldConfig,
     run_dir: Path | None = None,
     on_step: Callable[[int, int, float], None] | None = None,
+    navigators: dict[int, Any] | None = None,
 ) -> tuple[WaypointPredictor, list[dict[str, float]]]:
     """Train a predictor from scratch (seeded by ``config.optim.seed``); evaluate on
     ``eval_samples`` after every epoch. Returns the model (eval mode) and the history."""
     torch.manual_seed(config.optim.seed)
     model = WaypointPredictor(config.model)
-    navigators = _navigators(eval_samples, world)
+    navigators = navigators or navigators_for(eval_samples, world)
 
     def evaluate(m: WaypointPredictor) -> dict[str, float]:
         result = evaluate_predictor(m, eval_samples, world, config.baseline, navigators)
@@ -252,7 +289,11 @@ __all__ = [
     "batches",
     "candidate_positions",
     "evaluate_predictor",
+    "heatmap_candidates",
     "heatmap_loss",
+    "navigators_for",
+    "predict_heatmaps",
+    "score_samples",
     "train_waypoint_predictor",
     "write_waypoint_checkpoint",
 ]
