@@ -148,6 +148,45 @@ def train_waypoints(
     )
 
 
+@train_app.command("distance")
+@friendly_errors
+def train_distance(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: Path | None = typer.Option(
+        None,
+        help="Benchmark folder (from `dreamwalker episodes`); default: generate the preset's into RUN_DIR/benchmark.",
+    ),
+    run_dir: Path | None = typer.Option(
+        None,
+        help="Folder for grown graphs and training state (default runs/train_distance_PRESET); a rerun resumes.",
+    ),
+    weights: Path | None = typer.Option(
+        None, help="Checkpoint to write (default RUN_DIR/distance_PRESET.safetensors)."
+    ),
+    waypoints: Path | None = typer.Option(
+        None, help="Waypoint predictor checkpoint (default: the shipped one of the preset)."
+    ),
+    workers: int = typer.Option(2, help="Worker processes for growing graphs."),
+):
+    """Train the distance function F_d (instruction + environment graph -> metres to the goal)."""
+    from .commands.train_distance import run_train_distance
+
+    command = f"dreamwalker train distance --preset {preset}"
+    if data is not None:
+        command += f" --data {data}"
+    if weights is not None:
+        command += f" --weights {weights}"
+    run_train_distance(
+        preset=preset,
+        data=data,
+        run_dir=run_dir,
+        weights=weights,
+        waypoints=waypoints,
+        workers=workers,
+        command=command,
+    )
+
+
 @experiments_app.command("waypoints")
 @friendly_errors
 def experiments_waypoints(

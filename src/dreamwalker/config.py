@@ -14,7 +14,12 @@ from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 
 from .data.generate import BenchmarkConfig
 from .perception.encoders import EncoderConfig
+from .perception.text import InstructionEncoderConfig
 from .perception.waypoints import WaypointPredictorConfig
+from .planning.distance import DistanceNetConfig
+from .planning.distance_model import DistanceFunctionConfig
+from .training.distance import PAPER_LEARNING_RATE, DistanceTrainingConfig
+from .training.distance_data import DistanceDataConfig
 from .training.loop import OptimConfig
 from .training.waypoint_data import WaypointDataConfig
 from .training.waypoints import WaypointTrainingConfig
@@ -37,6 +42,8 @@ class Config:
     benchmark: BenchmarkConfig = field(default_factory=BenchmarkConfig)
     waypoints: WaypointTrainingConfig = field(default_factory=WaypointTrainingConfig)
     """The waypoint predictor and its training (``dreamwalker train waypoints``)."""
+    distance: DistanceTrainingConfig = field(default_factory=DistanceTrainingConfig)
+    """The distance function F_d and its training (``dreamwalker train distance``)."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
@@ -66,7 +73,20 @@ def _paper() -> Config:
         data=WaypointDataConfig(stored_size_px=128),
         optim=OptimConfig(epochs=30, batch_size=32),
     )
-    return Config("paper", world, EnvConfig(), benchmark, waypoints)
+    distance = DistanceTrainingConfig(
+        model=DistanceFunctionConfig(
+            text=InstructionEncoderConfig(hidden_dim=256),
+            network=DistanceNetConfig(hidden_dim=256, heads=8, num_layers=2, mlp_hidden=1024),
+        ),
+        optim=OptimConfig(
+            epochs=10,
+            batch_size=16,
+            learning_rate=PAPER_LEARNING_RATE,
+            weight_decay=1e-2,
+            grad_clip=1.0,
+        ),
+    )
+    return Config("paper", world, EnvConfig(), benchmark, waypoints, distance)
 
 
 def _cpu() -> Config:
@@ -101,7 +121,17 @@ def _test() -> Config:
         data=WaypointDataConfig(headings_per_node=2, off_graph_per_node=0),
         optim=OptimConfig(epochs=6, batch_size=8, learning_rate=3e-3),
     )
-    return Config("test", world, EnvConfig(), benchmark, waypoints)
+    distance = DistanceTrainingConfig(
+        model=DistanceFunctionConfig(
+            text=InstructionEncoderConfig(hidden_dim=16, dropout=0.0),
+            network=DistanceNetConfig(hidden_dim=32, heads=2, num_layers=2, mlp_hidden=64),
+        ),
+        data=DistanceDataConfig(max_random_visits=3, max_path_steps=8),
+        optim=OptimConfig(
+            epochs=25, batch_size=8, learning_rate=3e-3, weight_decay=1e-2, grad_clip=1.0
+        ),
+    )
+    return Config("test", world, EnvConfig(), benchmark, waypoints, distance)
 
 
 def preset(name: str = "cpu") -> Config:

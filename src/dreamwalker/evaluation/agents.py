@@ -14,10 +14,13 @@ from ..world.env import VLNCEEnv
 from ..world.follower import ShortestPathFollower
 from .baselines import ForwardAgent, OracleAgent, RandomAgent
 
-AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance")
-WAYPOINT_AGENTS = ("perfect-distance",)
+AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance", "greedy")
+WAYPOINT_AGENTS = ("perfect-distance", "greedy")
 """Agents that need the waypoint predictor (``waypoints=`` a checkpoint path; default the
 shipped one)."""
+DISTANCE_AGENTS = ("greedy",)
+"""Agents that need the distance function (``distance=`` a checkpoint path; default the shipped
+one)."""
 
 
 class SceneFollower:
@@ -47,9 +50,11 @@ def build_agent(
     forward_steps: int = 40,
     waypoints: str | None = None,
     preset: str = "cpu",
+    distance: str | None = None,
 ) -> Agent:
     """Build the named agent for ``env``; waypoint agents load the predictor in ``waypoints``
-    (default: the shipped checkpoint of ``preset``)."""
+    and distance agents the ``F_d`` in ``distance`` (default: the shipped checkpoints of
+    ``preset``)."""
     if name == "random":
         return RandomAgent(seed=seed)
     if name == "forward":
@@ -61,6 +66,14 @@ def build_agent(
         from ..planning.agents import PerfectDistanceAgent
 
         return PerfectDistanceAgent(env, load_waypoint_predictor(waypoints, preset))
+    if name == "greedy":
+        from ..perception.waypoint_checkpoint import load_waypoint_predictor
+        from ..planning.agents import GreedyAgent
+        from ..planning.distance_checkpoint import load_distance_function
+
+        return GreedyAgent(
+            load_distance_function(distance, preset), load_waypoint_predictor(waypoints, preset)
+        )
     raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
 
 

@@ -104,11 +104,13 @@ class WaypointPredictor(nn.Module):
 @dataclass(frozen=True)
 class WaypointPrediction:
     """The predictor's output for one panorama: ``heatmap [120, 12]`` float32, its ``candidates``
-    (at most ``NMSConfig.max_candidates``, best first) and the pooled panorama ``feature [D]``."""
+    (at most ``NMSConfig.max_candidates``, best first), the pooled panorama ``feature [D]`` and
+    the per-view features ``view_features [12, D]`` it is the mean of."""
 
     heatmap: np.ndarray
     candidates: list[Waypoint]
     feature: np.ndarray
+    view_features: np.ndarray
 
 
 def _as_batch(observations: Mapping[str, Any] | list[Mapping[str, Any]]):
@@ -148,14 +150,16 @@ def predict_waypoints(
     rgb, depth = _as_batch(observations)
     views = model.encoder(rgb, depth)
     heatmaps = torch.sigmoid(model.logits_from_view_features(views)).numpy()
-    features = views.mean(dim=1).numpy()
+    view_features = views.numpy()
+    features = view_features.mean(axis=1)
     candidates = batch_non_max_suppression(heatmaps, model.config.nms)
     margin = model.config.free_space_margin_m
     if free_space_check and margin is not None:
         depths = depth.numpy()
         candidates = [check_free_space(c, depths[i], margin) for i, c in enumerate(candidates)]
     return [
-        WaypointPrediction(heatmaps[i], candidates[i], features[i]) for i in range(len(heatmaps))
+        WaypointPrediction(heatmaps[i], candidates[i], features[i], view_features[i])
+        for i in range(len(heatmaps))
     ]
 
 

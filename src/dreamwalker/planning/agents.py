@@ -5,13 +5,18 @@
   of the goal. It is the right end of the paper's Fig. 3 (F_d replaced by true distances), and a
   check that the waypoints and the controller can reach the goal at all: its SR should be near
   100 %.
+- ``GreedyAgent``: the paper's "Greedy Selection" baseline: at each decision step go to the
+  candidate with the smallest learned ``F_d``; stop at the visited node with the smallest ``F_d``
+  once that is within the stop radius or no candidate improves on it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
+import torch
 
 from ..actions import SUCCESS_DISTANCE_M
 from ..data.schema import Episode
@@ -19,6 +24,7 @@ from ..errors import OffNavigableError
 from ..perception.waypoints import WaypointPredictor
 from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
+from .distance_model import DistanceFunction
 from .waypoint_agent import Decision, WaypointAgent, WaypointAgentConfig
 
 
@@ -89,4 +95,67 @@ class PerfectDistanceAgent(WaypointAgent):
         return Decision(min(visited)[1], stop=True)
 
 
-__all__ = ["PerfectDistanceAgent"]
+class GreedyAgent(WaypointAgent):
+    """Greedy selection by the learned distance function (the paper's "Greedy Selection").
+
+    At each decision step ``F_d`` scores every node of the environment graph (one batched call).
+    Let ``v*`` be the visited node with the smallest predicted distance ``D`` and let the
+    choices be the selectable candidates next to the node the agent stands on (the waypoints
+    it sees), or, when there are none, every selectable candidate in the graph (a frontier
+    further back). The rule, in this order:
+
+    1. if ``D <= stop_radius_m`` (3 m, the stop reward's test): go to ``v*`` and stop there;
+    2. if there is no choice, or the best choice's ``F_d`` is not below ``D``: go to ``v*`` and
+       stop there (nothing seen improves on the best place visited);
+    3. otherwise go to the choice with the smallest ``F_d``.
+
+    Going to ``v*`` walks back through the graph when ``v*`` is not where the agent stands.
+
+    Args:
+        distance: the trained ``F_d`` (eval mode).
+        predictor: the waypoint predictor.
+        config: loop rules (its node features are set to ``distance``'s).
+        stop_radius_m: the stop radius.
+    """
+
+    def __init__(
+        self,
+        distance: DistanceFunction,
+        predictor: WaypointPredictor,
+        config: WaypointAgentConfig | None = None,
+        stop_radius_m: float = SUCCESS_DISTANCE_M,
+    ):
+        config = config or WaypointAgentConfig()
+        super().__init__(predictor, replace(config, node_features=distance.config.node_features))
+        self.distance = distance
+        self.stop_radius_m = float(stop_radius_m)
+        self._sentence: torch.Tensor | None = None
+        self.last_distances: np.ndarray | None = None
+        """``[N]`` metres: ``F_d`` of every node at the last decision (for reports)."""
+
+    def reset(self, episode: Episode) -> None:
+        super().reset(episode)
+        self._sentence = self.distance.sentence(episode.instruction.instruction_text)
+        self.last_distances = None
+
+    def decide(self, graph: EnvironmentGraph) -> Decision:
+        assert self._sentence is not None, "reset() first"
+        (predicted,) = self.distance.predict([graph.arrays()], self._sentence)
+        self.last_distances = predicted
+        visited = list(graph.visited_ids)
+        best_visited = min(visited, key=lambda v: (float(predicted[v]), v))
+        best_distance = float(predicted[best_visited])
+        if best_distance <= self.stop_radius_m:
+            return Decision(best_visited, stop=True)
+        selectable = self.selectable_candidates(graph)
+        near = set(graph.neighbours(graph.current))
+        choices = [c for c in selectable if c in near] or selectable
+        if not choices:
+            return Decision(best_visited, stop=True)
+        best = min(choices, key=lambda c: (float(predicted[c]), c))
+        if float(predicted[best]) >= best_distance:
+            return Decision(best_visited, stop=True)
+        return Decision(best)
+
+
+__all__ = ["GreedyAgent", "PerfectDistanceAgent"]

@@ -29,6 +29,12 @@ from ..actions import Action
 from ..data.schema import Episode
 from ..perception.depth_baseline import depth_baseline_waypoints
 from ..perception.nms import non_max_suppression
+from ..perception.node_features import (
+    NodeFeatureConfig,
+    candidate_descriptors,
+    panorama_descriptor,
+    view_descriptors,
+)
 from ..perception.waypoints import (
     WaypointPrediction,
     WaypointPredictor,
@@ -50,6 +56,9 @@ class WaypointAgentConfig:
     max_attempts: int = 2
     """A candidate the controller failed to reach this many times (from different nodes) is
     never chosen again; one failure only rules it out from the node the walk started at."""
+    node_features: NodeFeatureConfig = field(default_factory=NodeFeatureConfig)
+    """What the graph's nodes carry (``perception.node_features``); it must match the distance
+    function's checkpoint for agents that use one."""
     fallback_min_score: float | None = 0.05
     """When no selectable candidate is left, the heatmap of the panorama the agent stands at is
     read again with this lower NMS threshold and its weaker peaks join the graph (once per
@@ -62,6 +71,31 @@ class Decision:
 
     node: int
     stop: bool = False
+
+
+@dataclass(frozen=True)
+class _Seen:
+    """What the agent kept of the panorama at a visited node: the prediction, depth
+    ``[12, H, W]`` m, world ``(x, z)``, world heading and the view descriptors ``[12, F]``."""
+
+    prediction: WaypointPrediction
+    depth: np.ndarray
+    xz: np.ndarray
+    heading: float
+    views: np.ndarray
+
+    def add(self, graph: EnvironmentGraph, node: int, candidates) -> EnvironmentGraph:
+        """``graph`` with ``candidates`` (seen from this panorama) added at ``node``, which
+        becomes the current node."""
+        graph, _ = graph.visit(
+            node,
+            self.xz,
+            self.heading,
+            panorama_descriptor(self.views),
+            candidates,
+            candidate_features=candidate_descriptors(self.views, candidates),
+        )
+        return graph
 
 
 @dataclass
@@ -102,7 +136,7 @@ class WaypointAgent(ABC):
         self._walk_from = 0
         self._actions = 0
         self._floor_y = 0.0
-        self._seen: dict[int, tuple[WaypointPrediction, np.ndarray, np.ndarray, float]] = {}
+        self._seen: dict[int, _Seen] = {}
         self._fallback_done: set[int] = set()
 
     # --- protocol -------------------------------------------------------------------------
@@ -171,16 +205,33 @@ class WaypointAgent(ABC):
     def _observe(self, observations, position, heading, node: int | None) -> None:
         (prediction,) = predict_waypoints(self.predictor, observations)
         xz = np.array([position[0], position[2]])
-        seen = (prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading)
+        semantic = observations["semantic"] if self.config.node_features.use_semantics else None
+        views = view_descriptors(prediction.view_features, semantic, self.config.node_features)
+        feature = panorama_descriptor(views)
+        seen = _Seen(
+            prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading, views
+        )
+        features = candidate_descriptors(views, prediction.candidates)
         if self.graph is None:
             frame = StartFrame(xz, heading)
             self.graph = EnvironmentGraph.start(
-                frame, prediction.feature, prediction.candidates, heading, self.config.graph
+                frame,
+                feature,
+                prediction.candidates,
+                heading,
+                self.config.graph,
+                candidate_features=features,
             )
         else:
             previous = self.graph.current
             self.graph, _ = self.graph.visit(
-                node, xz, heading, prediction.feature, prediction.candidates, came_from=previous
+                node,
+                xz,
+                heading,
+                feature,
+                prediction.candidates,
+                came_from=previous,
+                candidate_features=features,
             )
         self._seen.setdefault(self.graph.current, seen)
 
@@ -201,21 +252,19 @@ class WaypointAgent(ABC):
         model_config = self.predictor.config
         for node in todo:
             self._fallback_done.add(node)
-            prediction, depth, xz, heading = self._seen[node]
+            seen = self._seen[node]
             weak = non_max_suppression(
-                prediction.heatmap, replace(model_config.nms, min_score=threshold)
+                seen.prediction.heatmap, replace(model_config.nms, min_score=threshold)
             )
             if model_config.free_space_margin_m is not None:
-                weak = check_free_space(weak, depth, model_config.free_space_margin_m)
-            graph, _ = graph.visit(node, xz, heading, prediction.feature, weak)
-        prediction, depth, xz, heading = self._seen[current]
-        graph, _ = graph.visit(current, xz, heading, prediction.feature, [])
+                weak = check_free_space(weak, seen.depth, model_config.free_space_margin_m)
+            graph = seen.add(graph, node, weak)
+        seen = self._seen[current]
+        graph = seen.add(graph, current, [])
         if not self.selectable_candidates(graph):
             # Even the faint peaks gave nothing (a cramped spot): the freest directions the
             # depth image shows (the depth baseline) are the last resort.
-            graph, _ = graph.visit(
-                current, xz, heading, prediction.feature, depth_baseline_waypoints(depth)
-            )
+            graph = seen.add(graph, current, depth_baseline_waypoints(seen.depth))
         self.graph = graph
         return graph
 

@@ -15,7 +15,8 @@ Nodes and edges
 A node is either a **visited** waypoint (position where the agent stood, local heading at the
 visit, panorama feature ``[D]`` float32, and whether the visit was *imagined* by the world model
 rather than really observed) or a **candidate** waypoint (position predicted by the waypoint
-predictor, and the visited node(s) that predicted it). The paper's EG lists only visited
+predictor, the visited node(s) that predicted it and, when the caller gives one, a feature
+``[D]`` of what the first predictor saw in its direction; see ``perception.node_features``). The paper's EG lists only visited
 waypoints as nodes; candidates are kept here too, because they are the planner's actions and
 ``F_d`` scores them (the rollout policy is a softmax over ``F_d`` of the candidates), while
 ``D(s)`` (eq. 8) takes its minimum over the visited nodes only (``visited_mask``).
@@ -34,7 +35,8 @@ other. Concretely, when visited node u predicts a waypoint at local position c:
   v: the edge ``u-v`` is added (once) and, if v is a candidate, u joins its predictors; no node is
   added;
 - if the nearest node within the radius is u itself, the prediction is dropped (no self loops);
-- otherwise a new candidate node is added at c with predictor u and the edge ``u-c``.
+- otherwise a new candidate node is added at c with predictor u, the edge ``u-c`` and the
+  prediction's feature, if any (a merged prediction keeps the existing node's feature).
 
 Predictions of one visit are processed in order, so two close predictions of the same visit
 merge into one candidate. Visiting a candidate turns it into a visited node that keeps its id,
@@ -165,7 +167,8 @@ class GraphArrays(NamedTuple):
     visited_mask: np.ndarray
     """[N] bool: visited (True) or candidate (False)."""
     features: np.ndarray
-    """[N, D] float32 panorama features, zero rows for candidates."""
+    """[N, D] float32: visited nodes' panorama features; candidates' directional features where
+    they were given, else zero rows."""
     edge_index: np.ndarray
     """[2, E] int64 (source, target), both directions of every undirected edge."""
     edge_features: np.ndarray
@@ -176,7 +179,7 @@ class _Node(NamedTuple):
     x: float
     z: float
     heading: float  # local rad; nan for candidates
-    feature: np.ndarray | None  # read-only float32 [D]; None for candidates
+    feature: np.ndarray | None  # read-only float32 [D]; None for a candidate without one
     visited: bool
     imagined: bool
     predictors: tuple[int, ...]
@@ -242,10 +245,12 @@ class EnvironmentGraph:
         candidates: Sequence[Waypoint],
         heading_world: float,
         config: GraphConfig | None = None,
+        candidate_features=None,
     ) -> EnvironmentGraph:
         """The graph at the start of an episode: visited node 0 at local ``(0, 0)`` (the frame's
         origin) with ``feature`` ``[D]`` and heading ``heading_world`` (world rad), plus the
-        candidates ``Waypoint`` s predicted there."""
+        candidates ``Waypoint`` s predicted there (with ``candidate_features`` ``[K, D]``, one
+        row per candidate, if given)."""
         config = config or GraphConfig()
         feat = _as_feature(feature, None)
         heading = float(frame.heading_to_local(heading_world))
@@ -264,7 +269,13 @@ class EnvironmentGraph:
         )
         txn = _Transaction(base)
         txn.add_node(root)
-        txn.add_candidates(0, np.array(frame.origin_xz), heading_world, candidates)
+        txn.add_candidates(
+            0,
+            np.array(frame.origin_xz),
+            heading_world,
+            candidates,
+            _as_candidate_features(candidate_features, len(candidates), feat.shape[0]),
+        )
         return txn.commit(num_visited=1, current=0)
 
     def visit(
@@ -277,6 +288,7 @@ class EnvironmentGraph:
         imagined: bool = False,
         *,
         came_from: int | None = None,
+        candidate_features=None,
     ) -> tuple[EnvironmentGraph, int]:
         """A new graph in which the agent (really, or in imagination with ``imagined=True``)
         stands at ``world_xz`` (world ``(x, z)`` metres) facing ``heading_world`` (world rad),
@@ -295,7 +307,8 @@ class EnvironmentGraph:
 
         ``came_from`` (a node id), when given, also ensures an edge between it and the reached
         node. Candidates are placed with ``waypoint_position`` at the visit's world pose and
-        merged by the rules in the module docstring, with the reached node as their predictor.
+        merged by the rules in the module docstring, with the reached node as their predictor;
+        ``candidate_features`` ``[K, D]`` (optional) gives new candidate nodes their features.
         """
         feat = _as_feature(feature, self._feature_dim)
         world_xz = _as_xz(world_xz)
@@ -333,7 +346,13 @@ class EnvironmentGraph:
             reached = node
         if came_from is not None and came_from != reached:
             txn.add_edge(came_from, reached)
-        txn.add_candidates(reached, world_xz, heading_world, candidates)
+        txn.add_candidates(
+            reached,
+            world_xz,
+            heading_world,
+            candidates,
+            _as_candidate_features(candidate_features, len(candidates), self._feature_dim),
+        )
         return txn.commit(num_visited=num_visited, current=reached), reached
 
     # ---- scalar views -----------------------------------------------------------------------
@@ -391,7 +410,8 @@ class EnvironmentGraph:
         return self._node(i).heading
 
     def feature(self, i: int) -> np.ndarray | None:
-        """Read-only feature ``[D]`` float32 of visited node ``i``; None for a candidate."""
+        """Read-only feature ``[D]`` float32 of node ``i``: a visited node's panorama feature, a
+        candidate's directional feature, or None for a candidate given none."""
         return self._node(i).feature
 
     def predictors(self, i: int) -> tuple[int, ...]:
@@ -587,7 +607,7 @@ class EnvironmentGraph:
     def _build_features(self) -> np.ndarray:
         records = self._records()
         out = np.zeros((len(records), self._feature_dim), dtype=np.float32)
-        rows = self.visited_ids
+        rows = [i for i, r in enumerate(records) if r.feature is not None]
         if rows and self._feature_dim:
             out[list(rows)] = np.stack([records[i].feature for i in rows])
         return _readonly(out)
@@ -649,6 +669,21 @@ def _as_feature(feature, dim: int | None) -> np.ndarray:
         array = np.array(array, dtype=np.float32, order="C")
         array.setflags(write=False)
     return array
+
+
+def _as_candidate_features(features, count: int, dim: int) -> list[np.ndarray] | None:
+    """``[K, D]`` candidate features as ``K`` read-only ``[D]`` rows (or None when not given)."""
+    if features is None:
+        return None
+    array = np.asarray(features, dtype=np.float32)
+    if array.shape != (count, dim):
+        raise ValueError(
+            f"candidate_features must be [{count}, {dim}] (one row per candidate), got "
+            f"shape {array.shape}"
+        )
+    rows = np.array(array, dtype=np.float32, order="C")
+    rows.setflags(write=False)
+    return list(rows)
 
 
 class _Transaction:
@@ -740,12 +775,17 @@ class _Transaction:
         return best
 
     def add_candidates(
-        self, reached: int, world_xz, heading_world: float, candidates: Sequence[Waypoint]
+        self,
+        reached: int,
+        world_xz,
+        heading_world: float,
+        candidates: Sequence[Waypoint],
+        features: list[np.ndarray] | None = None,
     ) -> None:
         if not candidates:
             return
         frame = self.base._frame
-        for w in candidates:
+        for k, w in enumerate(candidates):
             # One predicted waypoint: merge it into a node near it, or add it as a candidate.
             wx, wz = waypoint_position(world_xz, heading_world, w.angle_rad, w.distance_m).tolist()
             cx, cz = frame._point_to_local(wx, wz)
@@ -753,7 +793,8 @@ class _Transaction:
             if v == reached:
                 continue
             if v is None:
-                c = self.add_node(_Node(cx, cz, math.nan, None, False, False, (reached,)))
+                feature = None if features is None else features[k]
+                c = self.add_node(_Node(cx, cz, math.nan, feature, False, False, (reached,)))
                 self.add_edge(reached, c)
                 continue
             self.add_edge(reached, v)

@@ -1,0 +1,189 @@
+"""Speed and memory of the distance function ``F_d`` (``planning.distance``) on planner-sized
+batches.
+
+Each graph has 30 nodes, 8 of them visited (a walked chain, ~25%) and 22 candidates hung on the
+visited nodes, and 30 undirected = 60 directed edges, with ``FEATURE_DIM`` float32 node features
+(zero rows for candidates, as the environment graph gives them now) and edge features built as
+``world_model.graph`` builds them. The network is the ``cpu`` size (``DistanceNetConfig()``:
+hidden 128, 4 heads, 2 layers, head MLP 1024), untrained (the cost does not depend on the
+weights), with a ``TEXT_DIM`` sentence vector shared by every graph (the planner's case).
+
+Reports, for 1, 16 and 256 graphs per batch:
+
+- ``collate_{G}_graphs_ms``: ``collate_graphs`` (numpy concatenation into a ``GraphBatch``);
+- ``forward_{G}_graphs_ms``: one ``no_grad`` eval-mode forward of the collated batch (the batch
+  is collated once, outside the timing);
+- ``forward_{G}_graphs_peak_tensor_bytes``: the peak of the bytes of torch tensors that the
+  forward allocated and still held at any point, tracked exactly by a ``TorchDispatchMode``
+  that counts each new storage an operator returns and uncounts it when the storage is freed.
+  It excludes the parameters (``parameter_bytes``), the input batch, the CPU allocator's
+  overhead and Python objects. (``tracemalloc`` does not see torch's allocations, and the
+  process RSS is too coarse and too dependent on what ran before to attribute to one call.)
+
+Times are medians over repeats. torch's thread count is left as it is, as in the other
+benchmarks, and reported (``torch_threads``); each forward is also timed with one thread
+(``forward_{G}_graphs_1_thread_ms``), since with several threads the latency of these small
+operators suffers badly when other processes share the cores. Run as ``python benchmarks/bench_distance.py
+[--quick]``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import statistics
+import sys
+import time
+import weakref
+
+import numpy as np
+import torch
+from torch.utils._python_dispatch import TorchDispatchMode
+from torch.utils._pytree import tree_flatten
+
+from dreamwalker.planning.distance import DistanceNetConfig, DistanceNetwork, collate_graphs
+from dreamwalker.world_model.graph import GraphArrays
+
+FEATURE_DIM = 160
+TEXT_DIM = 256
+NODES = 30
+VISITED = 8
+BATCHES = (1, 16, 256)
+
+
+def planner_graph(rng: np.random.Generator) -> GraphArrays:
+    """A 30-node graph: a chain of 8 visited nodes 1-3 m apart, 22 candidates 1-3 m from a
+    random visited node (one edge each) and one extra candidate-visited edge (60 directed)."""
+    steps = rng.uniform(1.0, 3.0, VISITED - 1)[:, None] * _unit(rng, VISITED - 1)
+    visited_xz = np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+    owners = rng.integers(0, VISITED, NODES - VISITED)
+    offsets = rng.uniform(1.0, 3.0, NODES - VISITED)[:, None] * _unit(rng, NODES - VISITED)
+    positions = np.concatenate([visited_xz, visited_xz[owners] + offsets])
+    candidates = np.arange(VISITED, NODES)
+    extra = (int((owners[0] + 1) % VISITED), VISITED)
+    pairs = np.concatenate(
+        [
+            np.stack([np.arange(VISITED - 1), np.arange(1, VISITED)], 1),
+            np.stack([owners, candidates], 1),
+            np.array([extra]),
+        ]
+    ).astype(np.int64)
+    edge_index = np.empty((2, 2 * len(pairs)), dtype=np.int64)
+    edge_index[:, 0::2], edge_index[:, 1::2] = pairs.T, pairs[:, ::-1].T
+    delta = positions[edge_index[1]] - positions[edge_index[0]]
+    distance = np.hypot(delta[:, 0], delta[:, 1])
+    edge_features = np.stack([-delta[:, 1] / distance, -delta[:, 0] / distance, distance], 1)
+    features = np.zeros((NODES, FEATURE_DIM), dtype=np.float32)
+    features[:VISITED] = rng.standard_normal((VISITED, FEATURE_DIM))
+    return GraphArrays(
+        positions,
+        np.arange(NODES) < VISITED,
+        features,
+        edge_index,
+        edge_features.astype(np.float32),
+    )
+
+
+def _unit(rng: np.random.Generator, count: int) -> np.ndarray:
+    angle = rng.uniform(-np.pi, np.pi, count)
+    return np.stack([np.cos(angle), np.sin(angle)], 1)
+
+
+def _median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1000.0 * statistics.median(times)
+
+
+class _PeakTensorBytes(TorchDispatchMode):
+    """Tracks the bytes of the storages operators create while active: ``live`` now and its
+    maximum ``peak``. Views and in-place results (sharing an argument's storage) are not new."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.live = 0
+        self.peak = 0
+        self._sizes: dict[int, int] = {}
+
+    def _free(self, key: int) -> None:
+        self.live -= self._sizes.pop(key, 0)
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        out = func(*args, **(kwargs or {}))
+        inputs = {
+            a.untyped_storage().data_ptr()
+            for a in tree_flatten((args, kwargs))[0]
+            if isinstance(a, torch.Tensor)
+        }
+        for t in tree_flatten(out)[0]:
+            if not isinstance(t, torch.Tensor):
+                continue
+            storage = t.untyped_storage()
+            key, size = storage.data_ptr(), storage.nbytes()
+            if size == 0 or key in inputs or key in self._sizes:
+                continue
+            self._sizes[key] = size
+            self.live += size
+            self.peak = max(self.peak, self.live)
+            weakref.finalize(storage, self._free, key)
+        return out
+
+
+def _peak_forward_bytes(model: DistanceNetwork, batch, sentence: torch.Tensor) -> int:
+    with torch.no_grad():
+        tracker = _PeakTensorBytes()
+        with tracker:
+            out = model(batch, sentence)
+        del out
+    return tracker.peak
+
+
+def run(quick: bool = False) -> dict:
+    """Time ``collate_graphs`` and the ``F_d`` forward; returns milliseconds (``_ms``) and
+    bytes (``_bytes``)."""
+    repeats = 5 if quick else 25
+    rng = np.random.default_rng(0)
+    torch.manual_seed(0)
+    model = DistanceNetwork(FEATURE_DIM, TEXT_DIM, DistanceNetConfig()).eval()
+    sentence = torch.randn(1, TEXT_DIM)
+    graphs = [planner_graph(rng) for _ in range(max(BATCHES))]
+    parameters = sum(p.numel() for p in model.parameters())
+    results: dict[str, object] = {
+        "torch_threads": torch.get_num_threads(),
+        "feature_dim": FEATURE_DIM,
+        "text_dim": TEXT_DIM,
+        "nodes_per_graph": NODES,
+        "visited_per_graph": VISITED,
+        "directed_edges_per_graph": int(graphs[0].edge_index.shape[1]),
+        "parameters": parameters,
+        "parameter_bytes": sum(p.numel() * p.element_size() for p in model.parameters()),
+    }
+    threads = torch.get_num_threads()
+    with torch.no_grad():
+        for count in BATCHES:
+            chosen = graphs[:count]
+            batch = collate_graphs(chosen)
+            reps = max(3, repeats // 4) if count == max(BATCHES) else repeats
+            results[f"collate_{count}_graphs_ms"] = _median_ms(
+                lambda chosen=chosen: collate_graphs(chosen), repeats
+            )
+            forward = functools.partial(model, batch, sentence)
+            forward()  # warm up
+            results[f"forward_{count}_graphs_ms"] = _median_ms(forward, reps)
+            try:
+                torch.set_num_threads(1)
+                forward()
+                results[f"forward_{count}_graphs_1_thread_ms"] = _median_ms(forward, reps)
+            finally:
+                torch.set_num_threads(threads)
+            results[f"forward_{count}_graphs_peak_tensor_bytes"] = _peak_forward_bytes(
+                model, batch, sentence
+            )
+    return results
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(json.dumps(run(quick="--quick" in sys.argv), indent=2))

@@ -1,0 +1,191 @@
+"""``dreamwalker train distance``: grow the training graphs, train ``F_d``, evaluate it on
+val_unseen and write the checkpoint with its card.
+
+Episodes come from a benchmark folder (``--data``); without one, the preset's benchmark is
+generated into ``RUN/benchmark`` first (deterministic, so it equals ``dreamwalker episodes``).
+The run folder keeps the grown graphs (``graphs/``, one file per house), the training state
+and the per-epoch history, so a rerun resumes; ``metrics.json`` is written at the end.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import torch
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from ..data.generate import house_jobs, write_benchmark
+from ..data.io import read_episodes
+from ..errors import EpisodeFormatError
+from ..paths import atomic_write_bytes, ensure_output_dir
+from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
+from ..training.distance import (
+    evaluate_distance_function,
+    label_mean,
+    train_distance_function,
+    write_distance_checkpoint,
+)
+from ..training.distance_data import build_distance_samples
+from .evaluate import benchmark_config, split_episodes
+from .progress import progress_bar
+from .train import _check_data_folder, format_value
+
+
+def _file_sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def ensure_benchmark(data: Path | None, run_dir: Path, preset: str, workers: int) -> Path:
+    """The benchmark folder to train on: ``data``, or the preset's benchmark generated into
+    ``run_dir/benchmark`` (once)."""
+    if data is not None:
+        return Path(data)
+    folder = run_dir / "benchmark"
+    if (folder / "benchmark.json").is_file():
+        return folder
+    from ..config import preset as get_preset
+
+    config = get_preset(preset)
+    with progress_bar("generate benchmark houses", len(house_jobs(config.benchmark))) as advance:
+        write_benchmark(
+            ensure_output_dir(folder),
+            config.benchmark,
+            config.world,
+            workers=workers,
+            on_house=advance,
+        )
+    return folder
+
+
+def distance_table(metrics: dict) -> str:
+    """Markdown table of the headline numbers of a ``DistanceEvaluation`` dict."""
+    rows = [
+        "| | value |",
+        "|---|---|",
+        f"| mean absolute error | {format_value(metrics['mae_m'], 1, 'm')} |",
+        f"| ... of visited nodes | {format_value(metrics['visited_mae_m'], 1, 'm')} |",
+        f"| ... of candidate nodes | {format_value(metrics['candidate_mae_m'], 1, 'm')} |",
+        f"| predicting the training mean | {format_value(metrics['mean_baseline_mae_m'], 1, 'm')} |",
+        f"| with another path's instruction | {format_value(metrics['swapped_mae_m'], 1, 'm')} |",
+        f"| 'within 3 m' verdict right | {format_value(metrics['within_3m_accuracy'], 100, '%')} |",
+        f"| nodes / graphs | {metrics['nodes']} / {metrics['graphs']} |",
+    ]
+    return "\n".join(rows) + "\n"
+
+
+def run_train_distance(
+    *,
+    preset: str,
+    data: Path | None,
+    run_dir: Path | None,
+    weights: Path | None,
+    waypoints: Path | None,
+    workers: int,
+    command: str,
+) -> dict:
+    """Train the preset's ``F_d``; returns the final val_unseen metrics."""
+    console = Console()
+    run_dir = ensure_output_dir(run_dir or Path("runs") / f"train_distance_{preset}")
+    weights = weights or run_dir / f"distance_{preset}.safetensors"
+    started = time.perf_counter()
+    folder = ensure_benchmark(data, run_dir, preset, workers)
+    config = benchmark_config(folder, preset)
+    training = config.distance
+    waypoint_weights = Path(waypoints) if waypoints else shipped_waypoint_weights(preset)
+    load_waypoint_predictor(waypoint_weights, preset)  # a bad checkpoint fails here, in one line
+    train_file = folder / "train" / "train.json.gz"
+    vocab = read_episodes(train_file).vocab
+    if vocab is None:
+        raise EpisodeFormatError(f"{train_file}: field 'instruction_vocab' is missing")
+    splits = {}
+    for split, limit in (
+        ("train", training.max_train_paths),
+        ("val_unseen", training.max_eval_paths),
+    ):
+        episodes = split_episodes(folder, split)
+        if limit is not None:
+            keep = sorted({e.trajectory_id for e in episodes})[:limit]
+            episodes = [e for e in episodes if e.trajectory_id in set(keep)]
+        splits[split] = episodes
+    identity = {
+        "world": asdict(config.world),
+        "data": asdict(training.data),
+        "train_episodes_sha256": _file_sha256(train_file),
+        "waypoints_sha256": _file_sha256(waypoint_weights),
+    }
+    _check_data_folder(run_dir / "graphs", identity)
+    samples = {}
+    for split, episodes in splits.items():
+        scenes = len({e.scene_id for e in episodes})
+        with progress_bar(f"grow {split} graphs (houses)", scenes) as advance:
+            samples[split] = build_distance_samples(
+                episodes,
+                config.world,
+                training.data,
+                weights=waypoint_weights,
+                preset=preset,
+                cache_dir=run_dir / "graphs" / split,
+                workers=workers,
+                on_house=advance,
+            )
+    train_samples, eval_samples = samples["train"], samples["val_unseen"]
+    console.print(
+        f"{len(train_samples)} training graphs from {len(train_samples.path_ids)} paths, "
+        f"{len(eval_samples)} val_unseen graphs from {len(eval_samples.path_ids)} paths "
+        f"({time.perf_counter() - started:.0f} s)"
+    )
+    steps = -(-len(train_samples) // training.optim.batch_size)
+    columns = (
+        TextColumn("[bold]train distance"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("loss {task.fields[loss]:.3f} m²"),
+        TimeRemainingColumn(),
+    )
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # small batches: one thread is faster and immune to contention
+    try:
+        with Progress(*columns) as progress:
+            task = progress.add_task(
+                "train", total=steps * training.optim.epochs, loss=float("nan")
+            )
+
+            def on_step(epoch: int, step: int, loss: float) -> None:
+                progress.update(task, completed=epoch * steps + step + 1, loss=loss)
+
+            model, history = train_distance_function(
+                training, vocab, train_samples, eval_samples, run_dir=run_dir, on_step=on_step
+            )
+        evaluation = evaluate_distance_function(model, eval_samples, label_mean(train_samples))
+    finally:
+        torch.set_num_threads(threads)
+    metrics = evaluation.to_dict()
+    data_card = {
+        "benchmark": str(folder),
+        "benchmark_seed": config.benchmark.seed,
+        "waypoints": str(waypoint_weights),
+        "waypoints_sha256": identity["waypoints_sha256"],
+        "train_paths": len(train_samples.path_ids),
+        "train_graphs": len(train_samples),
+        "val_unseen_paths": len(eval_samples.path_ids),
+        "val_unseen_graphs": len(eval_samples),
+        "data_seed": training.data.data_seed,
+        "train_label_mean_m": label_mean(train_samples),
+    }
+    write_distance_checkpoint(weights, model, training, evaluation, history, data_card, command)
+    seconds = time.perf_counter() - started
+    atomic_write_bytes(
+        run_dir / "metrics.json",
+        json.dumps({"val_unseen": metrics, "seconds": seconds}, indent=2).encode(),
+    )
+    console.print(distance_table(metrics))
+    console.print(f"wrote {weights} in {seconds / 60:.1f} min")
+    return metrics
+
+
+__all__ = ["distance_table", "ensure_benchmark", "run_train_distance"]

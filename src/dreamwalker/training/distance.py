@@ -1,0 +1,290 @@
+"""Training and evaluating the distance function ``F_d`` (``dreamwalker train distance``).
+
+Data: ``distance_data`` graphs grown along the ground-truth paths of the benchmark's train
+split; evaluation on its val_unseen split. Loss: squared error between predicted and true
+geodesic distance, averaged over the labelled nodes of a batch of ``batch_size`` graphs (the
+supplement's L2 loss); AdamW with gradient clipping and a cosine schedule (``training.loop``).
+
+Every graph of a training batch is paired with one instruction of its path, drawn afresh each
+epoch (R2R's three instructions per path act as augmentation). Evaluation pairs every graph
+with its path's first instruction, and once more with the first instruction of *another* path
+(the next path row, usually in the same house): the **swapped** error shows how much ``F_d``
+reads the instruction.
+
+Learning rate: the paper trains with 2.5e-5 for 10 epochs on R2R with frozen ResNet features.
+Our ``cpu`` preset trains from scratch for a few minutes, and 2.5e-5 barely moves it in that
+budget (see docs/distance.md for the measured comparison); the presets use 1e-3 and the paper's
+value is kept in ``paper_learning_rate`` (the ``paper`` preset uses it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ..data.schema import Vocabulary
+from ..planning.distance import collate_graphs
+from ..planning.distance_model import DistanceFunction, DistanceFunctionConfig
+from ..world_model.graph import GraphArrays
+from .checkpoint import save_checkpoint
+from .distance_data import DistanceDataConfig, DistanceSamples
+from .loop import OptimConfig, train
+
+KIND = "distance_function"
+STOP_RADIUS_M = 3.0
+PAPER_LEARNING_RATE = 2.5e-5
+
+
+@dataclass(frozen=True)
+class DistanceTrainingConfig:
+    """Everything ``dreamwalker train distance`` needs besides the world and the benchmark."""
+
+    model: DistanceFunctionConfig = field(default_factory=DistanceFunctionConfig)
+    data: DistanceDataConfig = field(default_factory=DistanceDataConfig)
+    optim: OptimConfig = field(
+        default_factory=lambda: OptimConfig(
+            epochs=12, batch_size=16, learning_rate=1e-3, weight_decay=1e-2, grad_clip=1.0
+        )
+    )
+    paper_learning_rate: float = PAPER_LEARNING_RATE
+    """The supplement's AdamW learning rate, for the record (see the module docstring)."""
+    max_train_paths: int | None = None
+    max_eval_paths: int | None = None
+
+
+@dataclass(frozen=True)
+class DistanceBatch:
+    """One minibatch: graphs, the token ids of their instructions, labels ``[N]`` (m; NaN =
+    unknown)."""
+
+    graphs: Any
+    token_ids: torch.Tensor
+    labels: torch.Tensor
+
+
+def _batch(
+    model: DistanceFunction, samples: DistanceSamples, rows: np.ndarray, texts: list[int]
+) -> DistanceBatch:
+    graphs = [samples.graph(int(g)) for g in rows]
+    unique = sorted(set(texts))
+    where = {t: k for k, t in enumerate(unique)}
+    batch = collate_graphs(graphs, [where[t] for t in texts])
+    token_ids = model.tokens([samples.instructions[t] for t in unique])
+    labels = torch.from_numpy(np.concatenate([samples.graph_labels(int(g)) for g in rows]))
+    return DistanceBatch(batch, token_ids, labels)
+
+
+def training_batches(
+    model: DistanceFunction, samples: DistanceSamples, batch_size: int, generator: torch.Generator
+) -> Iterator[DistanceBatch]:
+    """One epoch: graphs shuffled by ``generator``, each with a random instruction of its path."""
+    order = torch.randperm(len(samples), generator=generator).numpy()
+    choices = samples.path_instructions()
+    draws = torch.rand(len(samples), generator=generator).numpy()
+    for start in range(0, len(order), batch_size):
+        rows = order[start : start + batch_size]
+        texts = []
+        for g in rows:
+            options = choices[int(samples.graph_path[g])]
+            texts.append(int(options[min(int(draws[g] * len(options)), len(options) - 1)]))
+        yield _batch(model, samples, rows, texts)
+
+
+def distance_loss(model: DistanceFunction, batch: DistanceBatch) -> torch.Tensor:
+    """Mean squared error (m^2) over the batch's labelled nodes."""
+    predicted = model(batch.graphs, batch.token_ids)
+    known = torch.isfinite(batch.labels)
+    return torch.mean((predicted[known] - batch.labels[known]) ** 2)
+
+
+@dataclass(frozen=True)
+class DistanceEvaluation:
+    """``F_d`` against the true distances on one split's graphs (all labelled nodes).
+
+    mae_m: mean absolute error. mean_baseline_mae_m: the error of predicting the training
+    labels' mean everywhere. within_3m_accuracy: share of nodes whose verdict "within 3 m"
+    (predicted <= 3, true < 3) is right. swapped_mae_m: the error with every graph paired with
+    another path's instruction. by_true_distance: per 1-m bin of the true distance, the node
+    count and mean absolute and signed errors.
+    """
+
+    nodes: int
+    graphs: int
+    mae_m: float
+    rmse_m: float
+    mean_baseline_mae_m: float
+    within_3m_accuracy: float
+    swapped_mae_m: float
+    visited_mae_m: float
+    candidate_mae_m: float
+    by_true_distance: list[dict[str, float]]
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@torch.no_grad()
+def predict_samples(
+    model: DistanceFunction, samples: DistanceSamples, swap: bool = False, batch_graphs: int = 64
+) -> np.ndarray:
+    """Predicted distances ``[N]`` (m) of every node of ``samples``: each graph with its path's
+    first instruction, or (``swap``) the first instruction of the next path row."""
+    model.eval()
+    firsts = [int(options[0]) for options in samples.path_instructions()]
+    paths = len(samples.path_ids)
+    out = []
+    for start in range(0, len(samples), batch_graphs):
+        rows = np.arange(start, min(start + batch_graphs, len(samples)))
+        owner = samples.graph_path[rows]
+        if swap:
+            owner = (owner + 1) % max(paths, 1)
+        batch = _batch(model, samples, rows, [firsts[int(p)] for p in owner])
+        out.append(model(batch.graphs, batch.token_ids).numpy())
+    return np.concatenate(out) if out else np.zeros(0, np.float32)
+
+
+def evaluate_distance_function(
+    model: DistanceFunction, samples: DistanceSamples, train_mean_m: float
+) -> DistanceEvaluation:
+    """Score ``model`` on ``samples`` (see ``DistanceEvaluation``)."""
+    predicted = predict_samples(model, samples)
+    swapped = predict_samples(model, samples, swap=True)
+    labels = samples.labels
+    known = np.isfinite(labels)
+    error = predicted[known] - labels[known]
+    absolute = np.abs(error)
+    true_within = labels[known] < STOP_RADIUS_M
+    verdict = predicted[known] <= STOP_RADIUS_M
+    visited = samples.visited[known]
+    bins = []
+    top = int(math.ceil(float(labels[known].max()))) if known.any() else 0
+    for lo in range(0, top):
+        inside = (labels[known] >= lo) & (labels[known] < lo + 1)
+        if inside.any():
+            bins.append(
+                {
+                    "from_m": float(lo),
+                    "to_m": float(lo + 1),
+                    "nodes": int(inside.sum()),
+                    "mae_m": float(absolute[inside].mean()),
+                    "bias_m": float(error[inside].mean()),
+                }
+            )
+    return DistanceEvaluation(
+        nodes=int(known.sum()),
+        graphs=len(samples),
+        mae_m=float(absolute.mean()),
+        rmse_m=float(np.sqrt(np.mean(error**2))),
+        mean_baseline_mae_m=float(np.abs(labels[known] - train_mean_m).mean()),
+        within_3m_accuracy=float(np.mean(true_within == verdict)),
+        swapped_mae_m=float(np.abs(swapped[known] - labels[known]).mean()),
+        visited_mae_m=float(absolute[visited].mean()) if visited.any() else math.nan,
+        candidate_mae_m=float(absolute[~visited].mean()) if (~visited).any() else math.nan,
+        by_true_distance=bins,
+    )
+
+
+def new_distance_function(
+    config: DistanceTrainingConfig, vocab: Vocabulary, train_samples: DistanceSamples
+) -> DistanceFunction:
+    """A fresh ``F_d`` (seeded by ``config.optim.seed``) normalised to the training features."""
+    torch.manual_seed(config.optim.seed)
+    model = DistanceFunction(config.model, vocab, train_samples.feature_dim)
+    features = train_samples.features.astype(np.float32)
+    model.set_feature_normalisation(features.mean(axis=0), features.std(axis=0))
+    return model
+
+
+def train_distance_function(
+    config: DistanceTrainingConfig,
+    vocab: Vocabulary,
+    train_samples: DistanceSamples,
+    eval_samples: DistanceSamples,
+    run_dir: Path | None = None,
+    on_step: Callable[[int, int, float], None] | None = None,
+) -> tuple[DistanceFunction, list[dict[str, float]]]:
+    """Train ``F_d`` from scratch; evaluate on ``eval_samples`` after every epoch. Returns the
+    model (eval mode) and the per-epoch history."""
+    model = new_distance_function(config, vocab, train_samples)
+    train_mean = label_mean(train_samples)
+
+    def evaluate(m: DistanceFunction) -> dict[str, float]:
+        result = evaluate_distance_function(m, eval_samples, train_mean)
+        return {
+            "val_mae_m": result.mae_m,
+            "val_within_3m_accuracy": result.within_3m_accuracy,
+            "val_swapped_mae_m": result.swapped_mae_m,
+        }
+
+    steps = -(-len(train_samples) // config.optim.batch_size)
+    history = train(
+        model,
+        config.optim,
+        lambda generator: training_batches(
+            model, train_samples, config.optim.batch_size, generator
+        ),
+        distance_loss,
+        run_dir=run_dir,
+        evaluate=evaluate,
+        on_step=on_step,
+        steps_per_epoch=steps,
+    )
+    return model, history
+
+
+def label_mean(samples: DistanceSamples) -> float:
+    """Mean of the known labels (m): the trivial predictor's constant."""
+    known = samples.labels[np.isfinite(samples.labels)]
+    return float(known.mean()) if known.size else 0.0
+
+
+def write_distance_checkpoint(
+    weights: Path,
+    model: DistanceFunction,
+    config: DistanceTrainingConfig,
+    evaluation: DistanceEvaluation,
+    history: list[dict[str, float]],
+    data: dict[str, Any],
+    command: str,
+) -> Path:
+    """Save ``F_d`` with its card (config, vocabulary, feature width, metrics, command)."""
+    card = {
+        "kind": KIND,
+        "config": asdict(config.model),
+        "vocabulary": list(model.vocab.word_list),
+        "feature_dim": model.feature_dim,
+        "training": asdict(config),
+        "data": data,
+        "metrics": {"val_unseen": evaluation.to_dict()},
+        "history": history,
+        "command": command,
+    }
+    return save_checkpoint(weights, model, card)
+
+
+def graphs_and_labels(samples: DistanceSamples) -> list[tuple[GraphArrays, np.ndarray]]:
+    """Every recorded graph with its labels (for pictures and tests)."""
+    return [(samples.graph(g), samples.graph_labels(g)) for g in range(len(samples))]
+
+
+__all__ = [
+    "KIND",
+    "PAPER_LEARNING_RATE",
+    "DistanceBatch",
+    "DistanceEvaluation",
+    "DistanceTrainingConfig",
+    "distance_loss",
+    "evaluate_distance_function",
+    "label_mean",
+    "new_distance_function",
+    "predict_samples",
+    "train_distance_function",
+    "training_batches",
+    "write_distance_checkpoint",
+]
