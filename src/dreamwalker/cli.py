@@ -92,7 +92,8 @@ def evaluate(
     data: Path = typer.Option(..., help="Benchmark folder (with {split}/{split}.json.gz)."),
     split: str = typer.Option("val_unseen", help="Split to evaluate."),
     agent: str = typer.Option(
-        "oracle", help="Agent: random, forward, oracle or perfect-distance (privileged)."
+        "oracle",
+        help="Agent: random, forward, oracle, perfect-distance (privileged) or greedy (F_d).",
     ),
     out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
     workers: int = typer.Option(2, help="Worker processes."),
@@ -103,6 +104,12 @@ def evaluate(
     preset: str = typer.Option("cpu", help=PRESET_HELP),
     waypoints: Path | None = typer.Option(
         None, help="Waypoint predictor checkpoint (default: the shipped one of the preset)."
+    ),
+    distance: Path | None = typer.Option(
+        None, help="Distance function checkpoint for greedy (default: the shipped one)."
+    ),
+    swap_instructions: bool = typer.Option(
+        False, help="Language check: give every episode another path's instruction."
     ),
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table."""
@@ -120,6 +127,8 @@ def evaluate(
         scene_dir=scene_dir,
         preset=preset,
         waypoints=waypoints,
+        distance=distance,
+        swap_instructions=swap_instructions,
     )
     console.print(summary, highlight=False)
 
@@ -167,6 +176,10 @@ def train_distance(
         None, help="Waypoint predictor checkpoint (default: the shipped one of the preset)."
     ),
     workers: int = typer.Option(2, help="Worker processes for growing graphs."),
+    learning_rate: float | None = typer.Option(
+        None, help="Override the preset's AdamW learning rate (e.g. the paper's 2.5e-5)."
+    ),
+    epochs: int | None = typer.Option(None, help="Override the preset's number of epochs."),
 ):
     """Train the distance function F_d (instruction + environment graph -> metres to the goal)."""
     from .commands.train_distance import run_train_distance
@@ -176,6 +189,10 @@ def train_distance(
         command += f" --data {data}"
     if weights is not None:
         command += f" --weights {weights}"
+    if learning_rate is not None:
+        command += f" --learning-rate {learning_rate:g}"
+    if epochs is not None:
+        command += f" --epochs {epochs}"
     run_train_distance(
         preset=preset,
         data=data,
@@ -184,6 +201,8 @@ def train_distance(
         waypoints=waypoints,
         workers=workers,
         command=command,
+        learning_rate=learning_rate,
+        epochs=epochs,
     )
 
 
@@ -200,6 +219,33 @@ def experiments_waypoints(
     from .commands.waypoint_report import run_waypoint_report
 
     run_waypoint_report(preset=preset, weights=weights, out=out, images=images, workers=workers)
+
+
+@experiments_app.command("distance")
+@friendly_errors
+def experiments_distance(
+    data: Path = typer.Option(..., help="Benchmark folder."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    distance: Path | None = typer.Option(None, help="F_d checkpoint (default: the shipped one)."),
+    out: Path = typer.Option(Path("docs/results/distance.md"), help="Markdown to write."),
+    images: Path = typer.Option(Path("docs/images"), help="Folder for the plot."),
+    runs: Path = typer.Option(Path("runs/baselines"), help="Folder for the per-run results."),
+    workers: int = typer.Option(2, help="Worker processes."),
+):
+    """F_d's error on val_unseen, and greedy selection (with own and swapped instructions)
+    beside random, forward and perfect-distance on val_seen and val_unseen (resumable)."""
+    from .commands.distance_report import run_distance_report
+
+    run_distance_report(
+        data=data,
+        preset=preset,
+        distance=distance,
+        out=out,
+        images=images,
+        runs=runs,
+        workers=workers,
+    )
+    console.print(f"wrote {out}")
 
 
 @experiments_app.command("baselines")

@@ -11,11 +11,13 @@ from ..config import Config, from_dict
 from ..config import preset as get_preset
 from ..data.io import read_episodes, read_ground_truth
 from ..data.schema import Episode
-from ..evaluation.agents import WAYPOINT_AGENTS, agent_factory
+from ..evaluation import language_check
+from ..evaluation.agents import DISTANCE_AGENTS, WAYPOINT_AGENTS, agent_factory
 from ..evaluation.runner import run_evaluation
 from ..evaluation.tables import results_table_markdown
 from ..paths import ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor
+from ..planning.distance_checkpoint import load_distance_function
 from ..world.env import VLNCEEnv
 from ..world.scene import WorldConfig, scene_file
 
@@ -63,22 +65,34 @@ def run_eval_summary(
     scene_dir: Path | None,
     preset: str,
     waypoints: Path | None = None,
+    distance: Path | None = None,
+    swap_instructions: bool = False,
 ) -> str:
     """Evaluate one agent on one split; returns the runner's summary. Waypoint agents use the
-    predictor in ``waypoints`` (default: the shipped checkpoint of ``preset``)."""
+    predictor in ``waypoints`` and distance agents the ``F_d`` in ``distance`` (default: the
+    shipped checkpoints of ``preset``). ``swap_instructions`` gives every episode another path's
+    instruction (``evaluation.language_check``)."""
     config = benchmark_config(data, preset)
     episodes = split_episodes(data, split)[:max_episodes]
+    if swap_instructions:
+        episodes = language_check.swap_instructions(episodes)
     for scene_id in sorted({episode.scene_id for episode in episodes}):
         scene_file(scene_id, scene_dir)  # fail before any work if a scene is missing
     if agent in WAYPOINT_AGENTS:
         load_waypoint_predictor(waypoints, preset)  # a bad checkpoint fails here, in one line
+    if agent in DISTANCE_AGENTS:
+        load_distance_function(distance, preset)
     folder = ensure_output_dir(out)
     make_env = partial(VLNCEEnv, config.world, config.env, scene_dir)
     summary = run_evaluation(
         episodes,
         make_env,
         agent_factory(
-            agent, seed=seed, waypoints=None if waypoints is None else str(waypoints), preset=preset
+            agent,
+            seed=seed,
+            waypoints=None if waypoints is None else str(waypoints),
+            preset=preset,
+            **({} if distance is None else {"distance": str(distance)}),
         ),
         folder,
         workers=workers,

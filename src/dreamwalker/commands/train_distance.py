@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import torch
@@ -70,6 +70,8 @@ def distance_table(metrics: dict) -> str:
         f"| mean absolute error | {format_value(metrics['mae_m'], 1, 'm')} |",
         f"| ... of visited nodes | {format_value(metrics['visited_mae_m'], 1, 'm')} |",
         f"| ... of candidate nodes | {format_value(metrics['candidate_mae_m'], 1, 'm')} |",
+        f"| mean signed error, visited / candidate | {metrics['visited_bias_m']:+.2f} m / "
+        f"{metrics['candidate_bias_m']:+.2f} m |",
         f"| predicting the training mean | {format_value(metrics['mean_baseline_mae_m'], 1, 'm')} |",
         f"| with another path's instruction | {format_value(metrics['swapped_mae_m'], 1, 'm')} |",
         f"| 'within 3 m' verdict right | {format_value(metrics['within_3m_accuracy'], 100, '%')} |",
@@ -87,8 +89,11 @@ def run_train_distance(
     waypoints: Path | None,
     workers: int,
     command: str,
+    learning_rate: float | None = None,
+    epochs: int | None = None,
 ) -> dict:
-    """Train the preset's ``F_d``; returns the final val_unseen metrics."""
+    """Train the preset's ``F_d`` (optionally with another learning rate or epoch count);
+    returns the final val_unseen metrics."""
     console = Console()
     run_dir = ensure_output_dir(run_dir or Path("runs") / f"train_distance_{preset}")
     weights = weights or run_dir / f"distance_{preset}.safetensors"
@@ -96,6 +101,13 @@ def run_train_distance(
     folder = ensure_benchmark(data, run_dir, preset, workers)
     config = benchmark_config(folder, preset)
     training = config.distance
+    if learning_rate is not None or epochs is not None:
+        optim = replace(
+            training.optim,
+            learning_rate=training.optim.learning_rate if learning_rate is None else learning_rate,
+            epochs=training.optim.epochs if epochs is None else epochs,
+        )
+        training = replace(training, optim=optim)
     waypoint_weights = Path(waypoints) if waypoints else shipped_waypoint_weights(preset)
     load_waypoint_predictor(waypoint_weights, preset)  # a bad checkpoint fails here, in one line
     train_file = folder / "train" / "train.json.gz"

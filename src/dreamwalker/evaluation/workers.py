@@ -3,7 +3,7 @@
 Workers are ``multiprocessing`` processes started with "spawn": ``make_env`` and ``make_agent``
 must be picklable (top-level functions or ``functools.partial`` of them), and the worker entry
 point is a top-level function of this module. Each worker builds its environment and agent
-once and reuses them for all its episodes; it stops by itself when its parent dies, and the
+once and reuses them for all its episodes, with one torch thread; it stops by itself when its parent dies, and the
 parent fails the run when a worker dies.
 """
 
@@ -47,6 +47,14 @@ def _worker_main(make_env: MakeEnv, make_agent: MakeAgent, tasks: Any, results: 
     died (a killed run leaves no orphan working on).
     """
     parent = multiprocessing.parent_process()
+    try:
+        import torch
+
+        # One thread per worker: the workers already fill the cores, and torch's small ops slow
+        # down many times over when its threads compete with other processes for them.
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover - torch is a dependency
+        pass
     try:
         env = make_env()
         agent = make_agent(env)

@@ -7,7 +7,7 @@
   100 %.
 - ``GreedyAgent``: the paper's "Greedy Selection" baseline: at each decision step go to the
   candidate with the smallest learned ``F_d``; stop at the visited node with the smallest ``F_d``
-  once that is within the stop radius or no candidate improves on it.
+  once that is within the stop radius or walking on stopped lowering it.
 """
 
 from __future__ import annotations
@@ -99,23 +99,33 @@ class GreedyAgent(WaypointAgent):
     """Greedy selection by the learned distance function (the paper's "Greedy Selection").
 
     At each decision step ``F_d`` scores every node of the environment graph (one batched call).
-    Let ``v*`` be the visited node with the smallest predicted distance ``D`` and let the
-    choices be the selectable candidates next to the node the agent stands on (the waypoints
-    it sees), or, when there are none, every selectable candidate in the graph (a frontier
-    further back). The rule, in this order:
+    Let ``v*`` be the visited node with the smallest predicted distance ``D``; the choices are
+    the selectable candidates next to the node the agent stands on (the waypoints it sees), or,
+    when there are none, every selectable candidate in the graph (a frontier further back). The
+    rule, in this order:
 
     1. if ``D <= stop_radius_m`` (3 m, the stop reward's test): go to ``v*`` and stop there;
-    2. if there is no choice, or the best choice's ``F_d`` is not below ``D``: go to ``v*`` and
-       stop there (nothing seen improves on the best place visited);
+    2. if the last ``patience`` decisions in a row each went to a candidate and none of them
+       lowered ``D`` (once visited, the candidates were no nearer than the best place already
+       visited), or there is no choice: go to ``v*`` and stop there;
     3. otherwise go to the choice with the smallest ``F_d``.
 
     Going to ``v*`` walks back through the graph when ``v*`` is not where the agent stands.
+
+    Why rule 2 is judged after the visit and not by comparing a candidate's ``F_d`` with ``D``
+    before it: one waypoint step changes the true distance by about 2 m, while ``F_d``'s error
+    is 1.5-1.9 m and it compresses distances toward their mean (docs/distance.md), so a
+    one-step comparison is mostly noise. Stopping whenever no candidate's ``F_d`` was below
+    ``D`` stopped the agent within a few decisions in most episodes. A visited node is judged
+    with a whole panorama of its own (lower error than a candidate's one view), and
+    ``patience`` steps ride out single bad estimates.
 
     Args:
         distance: the trained ``F_d`` (eval mode).
         predictor: the waypoint predictor.
         config: loop rules (its node features are set to ``distance``'s).
         stop_radius_m: the stop radius.
+        patience: decisions without progress before stopping.
     """
 
     def __init__(
@@ -124,18 +134,26 @@ class GreedyAgent(WaypointAgent):
         predictor: WaypointPredictor,
         config: WaypointAgentConfig | None = None,
         stop_radius_m: float = SUCCESS_DISTANCE_M,
+        patience: int = 2,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
+        if patience < 1:
+            raise ValueError(f"patience must be >= 1, got {patience}")
         self.distance = distance
         self.stop_radius_m = float(stop_radius_m)
+        self.patience = int(patience)
         self._sentence: torch.Tensor | None = None
+        self._best = math.inf
+        self._stalled = 0
         self.last_distances: np.ndarray | None = None
         """``[N]`` metres: ``F_d`` of every node at the last decision (for reports)."""
 
     def reset(self, episode: Episode) -> None:
         super().reset(episode)
         self._sentence = self.distance.sentence(episode.instruction.instruction_text)
+        self._best = math.inf
+        self._stalled = 0
         self.last_distances = None
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
@@ -145,17 +163,18 @@ class GreedyAgent(WaypointAgent):
         visited = list(graph.visited_ids)
         best_visited = min(visited, key=lambda v: (float(predicted[v]), v))
         best_distance = float(predicted[best_visited])
-        if best_distance <= self.stop_radius_m:
+        if best_distance < self._best:
+            self._best, self._stalled = best_distance, 0
+        else:
+            self._stalled += 1
+        if best_distance <= self.stop_radius_m or self._stalled >= self.patience:
             return Decision(best_visited, stop=True)
         selectable = self.selectable_candidates(graph)
         near = set(graph.neighbours(graph.current))
         choices = [c for c in selectable if c in near] or selectable
         if not choices:
             return Decision(best_visited, stop=True)
-        best = min(choices, key=lambda c: (float(predicted[c]), c))
-        if float(predicted[best]) >= best_distance:
-            return Decision(best_visited, stop=True)
-        return Decision(best)
+        return Decision(min(choices, key=lambda c: (float(predicted[c]), c)))
 
 
 __all__ = ["GreedyAgent", "PerfectDistanceAgent"]

@@ -110,7 +110,8 @@ class DistanceEvaluation:
     mae_m: mean absolute error. mean_baseline_mae_m: the error of predicting the training
     labels' mean everywhere. within_3m_accuracy: share of nodes whose verdict "within 3 m"
     (predicted <= 3, true < 3) is right. swapped_mae_m: the error with every graph paired with
-    another path's instruction. by_true_distance: per 1-m bin of the true distance, the node
+    another path's instruction. visited_/candidate_: the same over visited and candidate nodes
+    (bias = mean signed error, predicted minus true). by_true_distance: per 1-m bin of the true distance, the node
     count and mean absolute and signed errors.
     """
 
@@ -123,6 +124,8 @@ class DistanceEvaluation:
     swapped_mae_m: float
     visited_mae_m: float
     candidate_mae_m: float
+    visited_bias_m: float
+    candidate_bias_m: float
     by_true_distance: list[dict[str, float]]
 
     def to_dict(self) -> dict[str, Any]:
@@ -186,6 +189,8 @@ def evaluate_distance_function(
         swapped_mae_m=float(np.abs(swapped[known] - labels[known]).mean()),
         visited_mae_m=float(absolute[visited].mean()) if visited.any() else math.nan,
         candidate_mae_m=float(absolute[~visited].mean()) if (~visited).any() else math.nan,
+        visited_bias_m=float(error[visited].mean()) if visited.any() else math.nan,
+        candidate_bias_m=float(error[~visited].mean()) if (~visited).any() else math.nan,
         by_true_distance=bins,
     )
 

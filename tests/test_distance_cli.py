@@ -1,0 +1,86 @@
+"""`dreamwalker train distance`, `eval --agent greedy` (with and without swapped instructions)
+and their one-line errors, on the tiny `test` preset."""
+
+from __future__ import annotations
+
+import json
+
+from dreamwalker.commands.evaluate import split_episodes
+from dreamwalker.evaluation.language_check import swap_instructions
+from dreamwalker.evaluation.runner import load_results
+from test_cli import invoke, one_line_error
+
+
+def test_train_distance_writes_a_checkpoint_with_its_command(tmp_path, tiny_benchmark):
+    run = tmp_path / "run"
+    result = invoke(
+        "train",
+        "distance",
+        "--preset",
+        "test",
+        "--data",
+        tiny_benchmark,
+        "--run-dir",
+        run,
+        "--epochs",
+        "2",
+        "--workers",
+        "1",
+    )
+    assert result.exit_code == 0, result.output
+    card = json.loads((run / "distance_test.json").read_text())
+    assert card["kind"] == "distance_function"
+    assert card["command"].startswith("dreamwalker train distance --preset test")
+    assert "--epochs 2" in card["command"]
+    assert len(card["history"]) == 2
+    assert card["metrics"]["val_unseen"]["nodes"] > 0
+    # A rerun resumes from the finished state instead of training again.
+    again = invoke(
+        "train",
+        "distance",
+        "--preset",
+        "test",
+        "--data",
+        tiny_benchmark,
+        "--run-dir",
+        run,
+        "--epochs",
+        "2",
+        "--workers",
+        "1",
+    )
+    assert again.exit_code == 0, again.output
+
+
+def test_greedy_evaluates_and_swaps_instructions(tmp_path, tiny_benchmark):
+    common = ("--data", tiny_benchmark, "--agent", "greedy", "--preset", "test", "--workers", "1")
+    result = invoke("eval", *common, "--split", "val_unseen", "--out", tmp_path / "own")
+    assert result.exit_code == 0, result.output
+    assert "greedy" in result.output
+    swapped = invoke(
+        "eval", *common, "--split", "val_unseen", "--out", tmp_path / "swap", "--swap-instructions"
+    )
+    assert swapped.exit_code == 0, swapped.output
+    assert len(load_results(tmp_path / "own")) == len(load_results(tmp_path / "swap")) > 0
+
+
+def test_swap_gives_every_episode_another_paths_instruction(tiny_benchmark):
+    episodes = split_episodes(tiny_benchmark, "train")
+    swapped = swap_instructions(episodes)
+    assert [e.episode_id for e in swapped] == [e.episode_id for e in episodes]
+    texts = {e.instruction.instruction_text: e.trajectory_id for e in episodes}
+    for before, after in zip(episodes, swapped, strict=True):
+        assert texts[after.instruction.instruction_text] != before.trajectory_id
+        assert after.goal_position == before.goal_position
+    assert swap_instructions(episodes) == swapped  # deterministic
+
+
+def test_corrupt_or_missing_distance_checkpoint_is_one_line(tmp_path, tiny_benchmark):
+    bad = tmp_path / "fd.safetensors"
+    bad.write_bytes(b"not a checkpoint at all")
+    (tmp_path / "fd.json").write_text('{"kind": "distance_function", "config": {}}')
+    common = ("--data", tiny_benchmark, "--agent", "greedy", "--out", tmp_path / "r")
+    result = invoke("eval", *common, "--preset", "test", "--distance", bad)
+    one_line_error(result, "fd.safetensors")
+    result = invoke("eval", *common, "--preset", "paper")
+    one_line_error(result, "not found")

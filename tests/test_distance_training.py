@@ -1,0 +1,251 @@
+"""F_d end to end on the test preset: node features, graphs grown along ground-truth paths,
+training that beats the trivial predictor on held-out paths, checkpoints, the greedy agent's
+rule, and the instruction swap of the language check."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from dreamwalker.commands.evaluate import split_episodes
+from dreamwalker.data.generate import write_benchmark
+from dreamwalker.data.io import read_episodes
+from dreamwalker.errors import CheckpointError
+from dreamwalker.perception.heatmap import Waypoint
+from dreamwalker.perception.node_features import (
+    NodeFeatureConfig,
+    candidate_descriptors,
+    direction_descriptor,
+    semantic_histograms,
+)
+from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
+from dreamwalker.planning.agents import GreedyAgent
+from dreamwalker.planning.distance_checkpoint import load_distance_function
+from dreamwalker.training.distance import (
+    evaluate_distance_function,
+    label_mean,
+    train_distance_function,
+    write_distance_checkpoint,
+)
+from dreamwalker.training.distance_data import DistanceSamples, build_distance_samples
+from dreamwalker.training.loop import OptimConfig
+from dreamwalker.world.env import VLNCEEnv
+from dreamwalker.world_model.graph import EnvironmentGraph, StartFrame
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+# --- node features ----------------------------------------------------------------------------
+
+
+def test_semantic_histograms_are_class_shares_per_view():
+    semantic = np.zeros((12, 4, 4), dtype=np.int16)
+    semantic[3, :2] = 6  # half of view 3 is bed
+    semantic[5, 0, 0] = 99  # out of range counts as unknown
+    shares = semantic_histograms(semantic, 32)
+    assert shares.shape == (12, 32)
+    np.testing.assert_allclose(shares.sum(axis=1), 1.0)
+    assert shares[3, 6] == pytest.approx(0.5) and shares[3, 0] == pytest.approx(0.5)
+    assert shares[5, 0] == pytest.approx(1.0)
+
+
+def test_direction_descriptor_blends_the_two_bracketing_views():
+    views = np.arange(12, dtype=np.float32)[:, None] * np.ones((1, 3), np.float32)
+    np.testing.assert_allclose(direction_descriptor(views, math.radians(90)), 3.0)
+    np.testing.assert_allclose(direction_descriptor(views, math.radians(100)), 3 + 1 / 3, rtol=1e-6)
+    # between view 11 and view 0 (wrapping)
+    np.testing.assert_allclose(direction_descriptor(views, math.radians(345)), 5.5)
+
+
+def test_candidates_keep_their_features_in_the_graph():
+    frame = StartFrame((0.0, 0.0), 0.0)
+    waypoints = [Waypoint(0.0, 2.0), Waypoint(math.pi, 2.0)]
+    features = np.array([[1, 2], [3, 4]], dtype=np.float32)
+    graph = EnvironmentGraph.start(
+        frame, np.array([9, 9], np.float32), waypoints, 0.0, candidate_features=features
+    )
+    arrays = graph.arrays()
+    np.testing.assert_array_equal(arrays.features, [[9, 9], [1, 2], [3, 4]])
+    # A second prediction of the same place merges and keeps the first feature.
+    graph, node = graph.visit(
+        None,
+        (0.0, -1.0),
+        0.0,
+        np.zeros(2, np.float32),
+        [Waypoint(0.0, 1.0)],
+        candidate_features=np.array([[7, 7]], np.float32),
+    )
+    np.testing.assert_array_equal(graph.arrays().features[1], [1, 2])
+    with pytest.raises(ValueError, match="candidate_features"):
+        EnvironmentGraph.start(
+            frame, np.zeros(2, np.float32), waypoints, 0.0, candidate_features=np.zeros((3, 2))
+        )
+
+
+def test_candidate_descriptors_of_no_candidates_is_empty():
+    assert candidate_descriptors(np.zeros((12, 5), np.float32), []).shape == (0, 5)
+    with pytest.raises(ValueError):
+        NodeFeatureConfig(use_visual=False, use_semantics=False)
+
+
+# --- grown graphs, training ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def distance_benchmark(tmp_path_factory, test_config):
+    """The test preset's houses with more paths: 2 train houses of 10 paths, whose val_seen
+    paths (4 per house) are held out."""
+    folder = tmp_path_factory.mktemp("distance_benchmark")
+    benchmark = replace(
+        test_config.benchmark,
+        paths_per_house={"train": 10, "val_seen": 4, "val_unseen": 2, "test": 1},
+    )
+    write_benchmark(folder, benchmark, test_config.world, workers=1)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def grown(distance_benchmark, test_config):
+    data = test_config.distance.data
+    out = {}
+    for split in ("train", "val_seen"):
+        out[split] = build_distance_samples(
+            split_episodes(distance_benchmark, split), test_config.world, data, preset="test"
+        )
+    return out
+
+
+def test_grown_graphs_follow_the_path_and_are_labelled(grown, distance_benchmark):
+    samples = grown["train"]
+    episodes = split_episodes(distance_benchmark, "train")
+    assert len(samples.path_ids) == len({e.trajectory_id for e in episodes})
+    assert len(samples.instructions) == len(episodes)
+    assert len(samples) > len(samples.path_ids)  # several steps per path
+    for g in range(len(samples)):
+        arrays, labels = samples.graph(g), samples.graph_labels(g)
+        assert arrays.visited_mask.sum() >= 1 and labels.shape == arrays.visited_mask.shape
+        assert np.all(labels[np.isfinite(labels)] >= 0)
+    # Along each path the ground-truth node gets nearer the goal: the last graph's best
+    # visited label is below the first graph's.
+    for p in range(len(samples.path_ids)):
+        rows = np.flatnonzero(samples.graph_path == p)
+        first, last = rows[0], rows[-1]
+        v0 = samples.graph_labels(first)[samples.graph(first).visited_mask]
+        v1 = samples.graph_labels(last)[samples.graph(last).visited_mask]
+        if len(rows) > 1:
+            assert np.nanmin(v1) < np.nanmin(v0)
+
+
+def test_growing_is_deterministic(distance_benchmark, test_config, grown):
+    episodes = split_episodes(distance_benchmark, "val_seen")
+    again = build_distance_samples(
+        episodes, test_config.world, test_config.distance.data, preset="test"
+    )
+    first = grown["val_seen"]
+    np.testing.assert_array_equal(again.labels, first.labels)
+    np.testing.assert_array_equal(again.features, first.features)
+    np.testing.assert_array_equal(again.edge_index, first.edge_index)
+
+
+def test_samples_round_trip_through_npz(grown, tmp_path):
+    samples = grown["val_seen"]
+    path = tmp_path / "s.npz"
+    path.write_bytes(samples.to_npz_bytes())
+    back = DistanceSamples.from_npz(path)
+    np.testing.assert_array_equal(back.labels, samples.labels)
+    assert back.instructions == samples.instructions and back.path_ids == samples.path_ids
+    part = samples.select_paths([1, 0])
+    assert part.path_ids == (samples.path_ids[1], samples.path_ids[0])
+
+
+@pytest.fixture(scope="module")
+def trained(grown, distance_benchmark, test_config):
+    vocab = read_episodes(distance_benchmark / "train" / "train.json.gz").vocab
+    config = replace(
+        test_config.distance,
+        optim=OptimConfig(epochs=30, batch_size=8, learning_rate=3e-3, weight_decay=1e-2),
+    )
+    model, history = train_distance_function(config, vocab, grown["train"], grown["val_seen"])
+    return model, history, config
+
+
+def test_distance_function_learns(trained, grown):
+    """On the tiny config the loss falls and the error on the training graphs ends far below
+    predicting their mean distance. (Twenty 16-px paths are too few to generalise from: held-out
+    error is measured on the cpu preset, docs/distance.md.)"""
+    model, history, _ = trained
+    assert history[-1]["train_loss"] < 0.3 * history[0]["train_loss"]
+    train = grown["train"]
+    result = evaluate_distance_function(model, train, label_mean(train))
+    assert result.mae_m < 0.5 * result.mean_baseline_mae_m, result
+    # Reading the instruction is part of it: another path's instruction does worse.
+    assert result.swapped_mae_m > 1.2 * result.mae_m, result
+
+
+def test_checkpoint_round_trip_and_errors(trained, grown, tmp_path):
+    model, history, config = trained
+    evaluation = evaluate_distance_function(model, grown["val_seen"], 0.0)
+    weights = tmp_path / "distance.safetensors"
+    write_distance_checkpoint(weights, model, config, evaluation, history, {}, "test")
+    back = load_distance_function(weights)
+    sentence = model.sentence(grown["val_seen"].instructions[0])
+    graphs = [grown["val_seen"].graph(g) for g in range(3)]
+    for a, b in zip(
+        model.predict(graphs, sentence),
+        back.predict(graphs, back.sentence(grown["val_seen"].instructions[0])),
+        strict=True,
+    ):
+        np.testing.assert_allclose(a, b, atol=1e-5)
+    with pytest.raises(CheckpointError, match="not found"):
+        load_distance_function(tmp_path / "missing.safetensors")
+    bad = tmp_path / "bad.safetensors"
+    bad.write_bytes(b"not a checkpoint")
+    (tmp_path / "bad.json").write_text((tmp_path / "distance.json").read_text())
+    with pytest.raises(CheckpointError, match="bad.safetensors"):
+        load_distance_function(bad)
+
+
+# --- greedy agent ----------------------------------------------------------------------------
+
+
+def test_greedy_agent_follows_its_rule(trained, distance_benchmark, test_config):
+    model, _, _ = trained
+    predictor = load_waypoint_predictor(None, "test")
+    agent = GreedyAgent(model, predictor)
+    env = VLNCEEnv(test_config.world, test_config.env)
+    checked = 0
+    for episode in split_episodes(distance_benchmark, "val_seen")[:3]:
+        observations = env.reset(episode)
+        agent.reset(episode)
+        decisions = 0
+        while not env.episode_over:
+            action = agent.act(observations)
+            if len(agent.records) > decisions:
+                decisions = len(agent.records)
+                graph, record = agent.graph, agent.records[-1]
+                d = agent.last_distances
+                visited = list(graph.visited_ids)
+                best_visited = min(visited, key=lambda v: (d[v], v))
+                if record.decision.stop:
+                    assert record.decision.node == best_visited
+                else:
+                    # go to the best unvisited choice, never while within the stop radius
+                    node = record.decision.node
+                    assert not graph.is_visited(node)
+                    assert d[best_visited] > agent.stop_radius_m
+                    choices = agent.selectable_candidates(graph)
+                    near = [c for c in choices if c in graph.neighbours(graph.current)]
+                    assert d[node] == min(d[c] for c in (near or choices))
+                checked += 1
+            observations = env.step(action).observations
+    assert checked >= 3
