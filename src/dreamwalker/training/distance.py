@@ -31,7 +31,6 @@ import torch
 from ..data.schema import Vocabulary
 from ..planning.distance import collate_graphs
 from ..planning.distance_model import DistanceFunction, DistanceFunctionConfig
-from ..world_model.graph import GraphArrays
 from .checkpoint import save_checkpoint
 from .distance_data import DistanceDataConfig, DistanceSamples
 from .loop import OptimConfig, train
@@ -271,11 +270,6 @@ def write_distance_checkpoint(
         "command": command,
     }
     return save_checkpoint(weights, model, card)
-
-
-def graphs_and_labels(samples: DistanceSamples) -> list[tuple[GraphArrays, np.ndarray]]:
-    """Every recorded graph with its labels (for pictures and tests)."""
-    return [(samples.graph(g), samples.graph_labels(g)) for g in range(len(samples))]
 
 
 __all__ = [
