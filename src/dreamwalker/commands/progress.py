@@ -1,4 +1,4 @@
-"""A rich progress bar shared by the commands."""
+"""Rich progress bars shared by the commands."""
 
 from __future__ import annotations
 
@@ -23,3 +23,25 @@ def progress_bar(description: str, total: int):
             progress.update(task, completed=done, total=total_now)
 
         yield advance
+
+
+@contextmanager
+def training_bar(description: str, steps_per_epoch: int, epochs: int, loss_format: str):
+    """Yield ``on_step(epoch, step, loss)`` for ``training.loop.train``: a bar over all steps
+    labelled ``description``, showing the last loss with ``loss_format`` (e.g. ``"{:.4f}"``)."""
+    columns = (
+        TextColumn(f"[bold]{description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("loss {task.fields[loss]}"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns) as progress:
+        task = progress.add_task(description, total=steps_per_epoch * epochs, loss="-")
+
+        def on_step(epoch: int, step: int, loss: float) -> None:
+            progress.update(
+                task, completed=epoch * steps_per_epoch + step + 1, loss=loss_format.format(loss)
+            )
+
+        yield on_step

@@ -14,7 +14,6 @@ from dataclasses import asdict
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from ..config import preset as get_preset
 from ..data.generate import house_seeds
@@ -27,10 +26,10 @@ from ..training.waypoints import (
     train_waypoint_predictor,
     write_waypoint_checkpoint,
 )
-from .progress import progress_bar
+from .progress import progress_bar, training_bar
 
 
-def _check_data_folder(folder: Path, identity: dict) -> None:
+def check_data_folder(folder: Path, identity: dict) -> None:
     """Refuse to mix cached houses rendered under another config."""
     stamp = folder / "config.json"
     text = json.dumps(identity, sort_keys=True, indent=1)
@@ -90,7 +89,7 @@ def run_train_waypoints(
     identity = {"world": asdict(config.world), "data": asdict(training.data)}
     started = time.perf_counter()
 
-    _check_data_folder(run_dir / "data", identity)
+    check_data_folder(run_dir / "data", identity)
     with progress_bar("render train houses", len(train_houses)) as advance:
         train_samples = build_samples(
             train_houses,
@@ -117,19 +116,7 @@ def run_train_waypoints(
         f"({time.perf_counter() - started:.0f} s)"
     )
     steps = -(-len(train_samples) // training.optim.batch_size)
-    columns = (
-        TextColumn("[bold]train waypoints"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("loss {task.fields[loss]:.4f}"),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns) as progress:
-        task = progress.add_task("train", total=steps * training.optim.epochs, loss=float("nan"))
-
-        def on_step(epoch: int, step: int, loss: float) -> None:
-            progress.update(task, completed=epoch * steps + step + 1, loss=loss)
-
+    with training_bar("train waypoints", steps, training.optim.epochs, "{:.4f}") as on_step:
         navigators = navigators_for(eval_samples, config.world)
         model, history = train_waypoint_predictor(
             training,

@@ -15,13 +15,12 @@ import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
-import torch
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from ..data.generate import house_jobs, write_benchmark
 from ..data.io import read_episodes
 from ..errors import EpisodeFormatError
+from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
 from ..training.distance import (
@@ -32,8 +31,8 @@ from ..training.distance import (
 )
 from ..training.distance_data import build_distance_samples
 from .evaluate import benchmark_config, split_episodes
-from .progress import progress_bar
-from .train import _check_data_folder, format_value
+from .progress import progress_bar, training_bar
+from .train import check_data_folder, format_value
 
 
 def _file_sha256(path: Path) -> str:
@@ -130,7 +129,7 @@ def run_train_distance(
         "train_episodes_sha256": _file_sha256(train_file),
         "waypoints_sha256": _file_sha256(waypoint_weights),
     }
-    _check_data_folder(run_dir / "graphs", identity)
+    check_data_folder(run_dir / "graphs", identity)
     samples = {}
     for split, episodes in splits.items():
         scenes = len({e.scene_id for e in episodes})
@@ -152,30 +151,12 @@ def run_train_distance(
         f"({time.perf_counter() - started:.0f} s)"
     )
     steps = -(-len(train_samples) // training.optim.batch_size)
-    columns = (
-        TextColumn("[bold]train distance"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("loss {task.fields[loss]:.3f} m²"),
-        TimeRemainingColumn(),
-    )
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # small batches: one thread is faster and immune to contention
-    try:
-        with Progress(*columns) as progress:
-            task = progress.add_task(
-                "train", total=steps * training.optim.epochs, loss=float("nan")
-            )
-
-            def on_step(epoch: int, step: int, loss: float) -> None:
-                progress.update(task, completed=epoch * steps + step + 1, loss=loss)
-
-            model, history = train_distance_function(
-                training, vocab, train_samples, eval_samples, run_dir=run_dir, on_step=on_step
-            )
+    bar = training_bar("train distance", steps, training.optim.epochs, "{:.3f} m²")
+    with torch_threads(1), bar as on_step:
+        model, history = train_distance_function(
+            training, vocab, train_samples, eval_samples, run_dir=run_dir, on_step=on_step
+        )
         evaluation = evaluate_distance_function(model, eval_samples, label_mean(train_samples))
-    finally:
-        torch.set_num_threads(threads)
     metrics = evaluation.to_dict()
     data_card = {
         "benchmark": str(folder),

@@ -18,9 +18,7 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -29,6 +27,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from ..geometry import heading_to_quaternion
+from ..parallel import run_jobs
 from ..world.follower import follow_path
 from ..world.scene import Scene, WorldConfig, house_scene_id, load_scene
 from .generation_cache import HouseCache, settings_key
@@ -286,21 +285,7 @@ def generate_records(
 
     if on_house and by_seed:
         on_house(len(by_seed), len(jobs))
-    if workers <= 1:
-        for job in missing:
-            finished(job[0], _run_job(job))
-    else:
-        # A process pool that fails loudly: if a worker dies, the map raises BrokenProcessPool
-        # instead of waiting forever for the lost house.
-        # On an interrupt, queued houses are cancelled rather than waited for.
-        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-        try:
-            for job, records in zip(missing, pool.map(_run_job, missing), strict=True):
-                finished(job[0], records)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
+    run_jobs(_run_job, missing, workers, lambda job, records: finished(job[0], records))
     return [record for seed, *_ in jobs for record in by_seed[seed]]
 
 

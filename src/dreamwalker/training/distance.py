@@ -157,6 +157,14 @@ def evaluate_distance_function(
     """Score ``model`` on ``samples`` (see ``DistanceEvaluation``)."""
     predicted = predict_samples(model, samples)
     swapped = predict_samples(model, samples, swap=True)
+    return score_predictions(samples, predicted, swapped, train_mean_m)
+
+
+def score_predictions(
+    samples: DistanceSamples, predicted: np.ndarray, swapped: np.ndarray, train_mean_m: float
+) -> DistanceEvaluation:
+    """``DistanceEvaluation`` of predictions ``[N]`` (m) of every node of ``samples``, with
+    their own instructions (``predicted``) and swapped ones (``swapped``)."""
     labels = samples.labels
     known = np.isfinite(labels)
     error = predicted[known] - labels[known]
@@ -283,6 +291,7 @@ __all__ = [
     "label_mean",
     "new_distance_function",
     "predict_samples",
+    "score_predictions",
     "train_distance_function",
     "training_batches",
     "write_distance_checkpoint",

@@ -31,9 +31,7 @@ from __future__ import annotations
 import hashlib
 import io
 import math
-import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,6 +40,7 @@ import numpy as np
 from ..data.schema import Episode
 from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading
+from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
 from ..perception.node_features import (
     NodeFeatureConfig,
@@ -456,22 +455,7 @@ def build_distance_samples(
         for scene_id, eps in by_scene.items()
         if scene_id not in done
     ]
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            finished(*_job(job))
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(
-            max_workers=workers, mp_context=context, initializer=_worker_init
-        ) as pool:
-            futures = [pool.submit(_job, job) for job in jobs]
-            try:
-                for future in as_completed(futures):
-                    finished(*future.result())
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+    run_jobs(_job, jobs, workers, lambda job, result: finished(*result), _worker_init)
     return DistanceSamples.concatenate([done[s] for s in by_scene])
 
 

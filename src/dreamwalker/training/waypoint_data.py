@@ -14,14 +14,13 @@ picks up the houses it already has.
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
 from ..perception.waypoint_targets import WaypointTargetConfig, true_neighbours, waypoint_target
 from ..world.scene import WorldConfig, house_scene_id, load_scene
@@ -251,20 +250,7 @@ def build_samples(
         for seed in house_seeds
         if seed not in by_seed
     ]
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            finished(*_job(job))
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(_job, job) for job in jobs]
-            try:
-                for future in as_completed(futures):
-                    finished(*future.result())
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+    run_jobs(_job, jobs, workers, lambda job, result: finished(*result))
     return WaypointSamples.concatenate([by_seed[seed] for seed in house_seeds])
 
 

@@ -1,0 +1,64 @@
+"""One way to run independent jobs in worker processes (houses to generate, render or grow),
+and torch's thread count for work in this process.
+
+``run_jobs(fn, jobs, workers, on_result)`` calls ``fn(job)`` for every job and hands each result
+to ``on_result(job, result)`` as it finishes, so callers can cache and report progress as they
+go. With ``workers <= 1`` (or a single job) everything runs in this process, in order. Otherwise
+the jobs run in "spawn" processes (``fn`` and the jobs must be picklable) and results arrive in
+completion order. The pool fails loudly: a worker that dies raises ``BrokenProcessPool``
+instead of hanging, and an interrupt or error cancels the jobs still queued.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from typing import Any, TypeVar
+
+J = TypeVar("J")
+R = TypeVar("R")
+
+
+def run_jobs(
+    fn: Callable[[J], R],
+    jobs: Sequence[J],
+    workers: int,
+    on_result: Callable[[J, R], Any],
+    initializer: Callable[[], None] | None = None,
+) -> None:
+    """Run ``fn`` over ``jobs`` (see the module docstring); ``initializer`` runs once in each
+    worker process (not in this process)."""
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            on_result(job, fn(job))
+        return
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=initializer)
+    try:
+        futures = {pool.submit(fn, job): job for job in jobs}
+        for future in as_completed(futures):
+            on_result(futures[future], future.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+@contextmanager
+def torch_threads(count: int) -> Iterator[None]:
+    """Run the block with ``count`` torch threads, restoring the previous count after. Small
+    batches (F_d, the waypoint predictor at batch 1) are no faster on two threads here, and
+    many times slower when other processes compete for the cores."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(count)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+__all__ = ["run_jobs", "torch_threads"]
