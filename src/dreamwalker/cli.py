@@ -206,6 +206,38 @@ def train_distance(
     )
 
 
+@train_app.command("synthesizer")
+@friendly_errors
+def train_synthesizer(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    run_dir: Path | None = typer.Option(
+        None,
+        help="Folder for rendered data and training state (default runs/train_synthesizer_PRESET); a rerun resumes.",
+    ),
+    weights: Path | None = typer.Option(
+        None, help="Checkpoint to write (default RUN_DIR/synthesizer_PRESET.safetensors)."
+    ),
+    workers: int = typer.Option(2, help="Worker processes for rendering."),
+    epochs: int | None = typer.Option(None, help="Override the preset's number of epochs."),
+):
+    """Train the scene synthesizer (panorama at one pose -> imagined panorama at a neighbour)."""
+    from .commands.train_synthesizer import run_train_synthesizer
+
+    command = f"dreamwalker train synthesizer --preset {preset}"
+    if weights is not None:
+        command += f" --weights {weights}"
+    if epochs is not None:
+        command += f" --epochs {epochs}"
+    run_train_synthesizer(
+        preset=preset,
+        run_dir=run_dir,
+        weights=weights,
+        workers=workers,
+        command=command,
+        epochs=epochs,
+    )
+
+
 @experiments_app.command("waypoints")
 @friendly_errors
 def experiments_waypoints(

@@ -21,12 +21,15 @@ from .planning.distance_model import DistanceFunctionConfig
 from .training.distance import PAPER_LEARNING_RATE, DistanceTrainingConfig
 from .training.distance_data import DistanceDataConfig
 from .training.loop import OptimConfig
+from .training.synthesizer import SynthesizerTrainingConfig
+from .training.synthesizer_data import SynthesizerDataConfig
 from .training.waypoint_data import WaypointDataConfig
 from .training.waypoints import WaypointTrainingConfig
 from .world.env import EnvConfig
 from .world.house import HouseConfig
 from .world.render import RenderConfig
 from .world.scene import WorldConfig
+from .world_model.synthesizer import SynthesizerConfig
 
 PRESETS = ("paper", "cpu", "test")
 
@@ -44,6 +47,8 @@ class Config:
     """The waypoint predictor and its training (``dreamwalker train waypoints``)."""
     distance: DistanceTrainingConfig = field(default_factory=DistanceTrainingConfig)
     """The distance function F_d and its training (``dreamwalker train distance``)."""
+    synthesizer: SynthesizerTrainingConfig = field(default_factory=SynthesizerTrainingConfig)
+    """The scene synthesizer and its training (``dreamwalker train synthesizer``)."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
@@ -86,11 +91,28 @@ def _paper() -> Config:
             grad_clip=1.0,
         ),
     )
-    return Config("paper", world, EnvConfig(), benchmark, waypoints, distance)
+    synthesizer = SynthesizerTrainingConfig(
+        model=SynthesizerConfig(
+            height_px=256,
+            semantic_embedding=16,
+            structure_channels=(32, 64, 128, 256, 256),
+            image_channels=(32, 64, 128, 256, 256),
+        ),
+        optim=OptimConfig(epochs=30, batch_size=16, learning_rate=1e-3, weight_decay=1e-4),
+    )
+    return Config("paper", world, EnvConfig(), benchmark, waypoints, distance, synthesizer)
 
 
 def _cpu() -> Config:
-    return Config("cpu", WorldConfig(render=RenderConfig(view_size_px=64)), EnvConfig())
+    synthesizer = SynthesizerTrainingConfig(
+        optim=OptimConfig(epochs=4, batch_size=8, learning_rate=1e-3, weight_decay=1e-4)
+    )
+    return Config(
+        "cpu",
+        WorldConfig(render=RenderConfig(view_size_px=64)),
+        EnvConfig(),
+        synthesizer=synthesizer,
+    )
 
 
 def _test() -> Config:
@@ -131,7 +153,19 @@ def _test() -> Config:
             epochs=25, batch_size=8, learning_rate=3e-3, weight_decay=1e-2, grad_clip=1.0
         ),
     )
-    return Config("test", world, EnvConfig(), benchmark, waypoints, distance)
+    synthesizer = SynthesizerTrainingConfig(
+        model=SynthesizerConfig(
+            height_px=16,
+            semantic_embedding=4,
+            structure_channels=(8, 16, 16),
+            image_channels=(8, 16, 16),
+        ),
+        data=SynthesizerDataConfig(headings_per_node=1),
+        optim=OptimConfig(epochs=4, batch_size=8, learning_rate=3e-3, weight_decay=1e-4),
+        max_eval_houses=1,
+        eval_pairs=48,
+    )
+    return Config("test", world, EnvConfig(), benchmark, waypoints, distance, synthesizer)
 
 
 def preset(name: str = "cpu") -> Config:

@@ -1,0 +1,259 @@
+"""Training panoramas for the scene synthesizer, rendered from generated houses.
+
+At every viewpoint of a house's viewpoint graph, ``headings_per_node`` panoramas at random
+headings are rendered (12 views) and stored as equirectangular panoramas
+(``world_model.projection``). Training examples are walks along the viewpoint graph's edges no
+longer than ``max_pair_m`` (the waypoint predictor's reach):
+
+- a **pair** is one step: the panorama at a node imagines a neighbour's;
+- a **chain** of 2 to 6 steps imagines each node from the previous imagined panorama, and only
+  its last step is trained (the earlier steps run without gradients), so the model learns to
+  imagine from its own imaginations.
+
+Everything is seeded by ``(data_seed, house_seed)``; houses render in worker processes and are
+cached one ``.npz`` per house, so an interrupted run picks up the houses it already has.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..parallel import run_jobs
+from ..paths import atomic_write_bytes
+from ..world.scene import WorldConfig, house_scene_id, load_scene
+from ..world_model.projection import ViewEquirectMap
+from ..world_model.synthesizer import EquirectBatch
+
+
+@dataclass(frozen=True)
+class SynthesizerDataConfig:
+    """How panoramas are taken and walked."""
+
+    data_seed: int = 0
+    """Seeds headings and walks (mixed with each house's seed)."""
+    headings_per_node: int = 2
+    """Panoramas at random headings on each viewpoint."""
+    max_pair_m: float = 3.0
+    """Longest step of a pair or chain (planar metres)."""
+    chain_fraction: float = 0.3
+    """Share of training batches that are chains rather than pairs."""
+    min_chain_steps: int = 2
+    max_chain_steps: int = 6
+
+
+@dataclass(frozen=True)
+class PanoramaStore:
+    """Equirectangular panoramas of several houses, stacked.
+
+    rgb ``[N, H, W, 3]`` uint8; range_m ``[N, H, W]`` float16 metres (0 = nothing known);
+    semantic ``[N, H, W]`` uint8; position ``[N, 3]`` float64 floor positions (metres);
+    heading ``[N]`` float64 rad; node ``[N]`` int64 global viewpoint ids (unique across houses);
+    house ``[N]`` int64 house seeds; edges ``[E, 2]`` int64 pairs of global viewpoint ids no
+    further apart than ``max_pair_m``; covered ``[H, W]`` bool, the pixels the views observe.
+    """
+
+    rgb: np.ndarray
+    range_m: np.ndarray
+    semantic: np.ndarray
+    position: np.ndarray
+    heading: np.ndarray
+    node: np.ndarray
+    house: np.ndarray
+    edges: np.ndarray
+    covered: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.rgb.shape[0])
+
+    def batch(self, rows: Sequence[int] | np.ndarray) -> EquirectBatch:
+        """The panoramas at ``rows`` as a torch batch."""
+        rows = np.asarray(rows, dtype=np.int64)
+        n = len(rows)
+        return EquirectBatch(
+            rgb=torch.from_numpy(self.rgb[rows]).float() / 255.0,
+            range_m=torch.from_numpy(self.range_m[rows].astype(np.float32)),
+            semantic=torch.from_numpy(self.semantic[rows].astype(np.int64)),
+            valid=torch.from_numpy(self.covered).expand(n, *self.covered.shape).clone(),
+            position=torch.from_numpy(self.position[rows]).float(),
+            heading=torch.from_numpy(self.heading[rows]).float(),
+        )
+
+    def to_npz_bytes(self) -> bytes:
+        buffer = io.BytesIO()
+        np.savez(buffer, **{name: getattr(self, name) for name in _FIELDS})
+        return buffer.getvalue()
+
+    @staticmethod
+    def from_npz(path: Path) -> PanoramaStore:
+        with np.load(path, allow_pickle=False) as data:
+            return PanoramaStore(**{name: data[name] for name in _FIELDS})
+
+    @staticmethod
+    def concatenate(parts: Sequence[PanoramaStore]) -> PanoramaStore:
+        """Stack houses; viewpoint ids are renumbered so they stay unique."""
+        if not parts:
+            raise ValueError("no panoramas to concatenate")
+        nodes, edges, base = [], [], 0
+        for p in parts:
+            nodes.append(p.node + base)
+            edges.append(p.edges.reshape(-1, 2) + base)
+            base += int(max(p.node.max(initial=-1), p.edges.max(initial=-1))) + 1
+        return PanoramaStore(
+            rgb=np.concatenate([p.rgb for p in parts]),
+            range_m=np.concatenate([p.range_m for p in parts]),
+            semantic=np.concatenate([p.semantic for p in parts]),
+            position=np.concatenate([p.position for p in parts]),
+            heading=np.concatenate([p.heading for p in parts]),
+            node=np.concatenate(nodes),
+            house=np.concatenate([p.house for p in parts]),
+            edges=np.concatenate(edges),
+            covered=parts[0].covered,
+        )
+
+
+_FIELDS = tuple(PanoramaStore.__dataclass_fields__)
+
+
+def house_panoramas(
+    house_seed: int, world: WorldConfig, config: SynthesizerDataConfig, height_px: int
+) -> PanoramaStore:
+    """Every panorama of one house (``headings_per_node`` per viewpoint)."""
+    scene = load_scene(house_scene_id(house_seed), world)
+    graph = scene.viewpoint_graph
+    mapping = ViewEquirectMap.build(world.render.view_size_px, height_px)
+    rng = np.random.default_rng([config.data_seed, house_seed, 5])
+    rgb, rng_m, sem, pos, head, node = [], [], [], [], [], []
+    for i in range(graph.num_nodes):
+        position = np.asarray(graph.positions[i], dtype=np.float64)
+        for _ in range(config.headings_per_node):
+            heading = float(rng.uniform(-math.pi, math.pi))
+            panorama = scene.renderer.render(position, heading)
+            e_rgb, e_range, e_sem = mapping.views_to_equirect(
+                panorama.rgb, panorama.depth, panorama.semantic
+            )
+            rgb.append(e_rgb)
+            rng_m.append(e_range.astype(np.float16))
+            sem.append(e_sem.astype(np.uint8))
+            pos.append(position)
+            head.append(heading)
+            node.append(i)
+    lengths = np.asarray(graph.edge_lengths, dtype=np.float64)
+    edges = np.asarray(graph.edges, dtype=np.int64).reshape(-1, 2)[lengths <= config.max_pair_m]
+    w = 2 * height_px
+    return PanoramaStore(
+        rgb=np.stack(rgb) if rgb else np.zeros((0, height_px, w, 3), np.uint8),
+        range_m=np.stack(rng_m) if rng_m else np.zeros((0, height_px, w), np.float16),
+        semantic=np.stack(sem) if sem else np.zeros((0, height_px, w), np.uint8),
+        position=np.array(pos, dtype=np.float64).reshape(-1, 3),
+        heading=np.array(head, dtype=np.float64),
+        node=np.array(node, dtype=np.int64),
+        house=np.full(len(node), house_seed, dtype=np.int64),
+        edges=edges,
+        covered=mapping.covered.copy(),
+    )
+
+
+def _job(args) -> tuple[int, PanoramaStore]:
+    seed, world, config, height_px = args
+    return seed, house_panoramas(seed, world, config, height_px)
+
+
+def build_panoramas(
+    house_seeds: Sequence[int],
+    world: WorldConfig,
+    config: SynthesizerDataConfig,
+    height_px: int,
+    cache_dir: Path | None = None,
+    workers: int = 1,
+    on_house: Callable[[int, int], None] | None = None,
+) -> PanoramaStore:
+    """The panoramas of several houses, in ``house_seeds`` order, cached per house in
+    ``cache_dir`` (one folder per config) when given; ``on_house(done, total)`` reports."""
+    by_seed: dict[int, PanoramaStore] = {}
+    if cache_dir is not None:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        for seed in house_seeds:
+            path = cache_dir / f"house_{seed:05d}.npz"
+            if path.is_file():
+                by_seed[seed] = PanoramaStore.from_npz(path)
+    total = len(house_seeds)
+
+    def finished(job, result) -> None:
+        seed, store = result
+        by_seed[seed] = store
+        if cache_dir is not None:
+            atomic_write_bytes(cache_dir / f"house_{seed:05d}.npz", store.to_npz_bytes())
+        if on_house:
+            on_house(len(by_seed), total)
+
+    if on_house:
+        on_house(len(by_seed), total)
+    jobs = [(seed, world, config, height_px) for seed in house_seeds if seed not in by_seed]
+    run_jobs(_job, jobs, workers, finished)
+    return PanoramaStore.concatenate([by_seed[seed] for seed in house_seeds])
+
+
+class WalkSampler:
+    """Pairs and chains of panorama rows along a store's edges.
+
+    A walk is a list of panorama rows ``[r0, r1, ..., rL]`` whose viewpoints are joined by
+    edges, without revisiting a viewpoint; ``r0`` is the real source.
+    """
+
+    def __init__(self, store: PanoramaStore):
+        self.store = store
+        self.rows_of: dict[int, np.ndarray] = {}
+        for row, node in enumerate(store.node.tolist()):
+            self.rows_of.setdefault(node, []).append(row)  # type: ignore[attr-defined]
+        self.rows_of = {k: np.asarray(v) for k, v in self.rows_of.items()}
+        self.adjacent: dict[int, list[int]] = {}
+        for a, b in store.edges.tolist():
+            if a in self.rows_of and b in self.rows_of:
+                self.adjacent.setdefault(a, []).append(b)
+                self.adjacent.setdefault(b, []).append(a)
+        self.directed = np.array(
+            [(a, b) for a, ns in sorted(self.adjacent.items()) for b in ns], dtype=np.int64
+        ).reshape(-1, 2)
+
+    def row(self, node: int, rng: np.random.Generator) -> int:
+        rows = self.rows_of[node]
+        return int(rows[rng.integers(len(rows))])
+
+    def pairs(self, rng: np.random.Generator) -> np.ndarray:
+        """Every directed edge once, in random order, with random rows: ``[E, 2]``."""
+        order = rng.permutation(len(self.directed))
+        return np.array(
+            [[self.row(int(a), rng), self.row(int(b), rng)] for a, b in self.directed[order]],
+            dtype=np.int64,
+        ).reshape(-1, 2)
+
+    def chain(self, steps: int, rng: np.random.Generator, tries: int = 20) -> list[int] | None:
+        """A walk of ``steps`` steps from a random viewpoint, or None if none was found."""
+        starts = sorted(self.adjacent)
+        for _ in range(tries):
+            node = int(starts[rng.integers(len(starts))])
+            walk = [node]
+            while len(walk) <= steps:
+                options = [n for n in self.adjacent[walk[-1]] if n not in walk]
+                if not options:
+                    break
+                walk.append(int(options[rng.integers(len(options))]))
+            if len(walk) == steps + 1:
+                return [self.row(n, rng) for n in walk]
+        return None
+
+
+__all__ = [
+    "PanoramaStore",
+    "SynthesizerDataConfig",
+    "WalkSampler",
+    "build_panoramas",
+    "house_panoramas",
+]
