@@ -37,8 +37,9 @@ from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world_model.graph import EnvironmentGraph, StartFrame
 
 
-@pytest.fixture(autouse=True)
+@pytest.fixture(autouse=True, scope="module")
 def one_thread():
+    # Module scope, so that it also holds while the module-scoped fixtures train.
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     yield

@@ -180,6 +180,15 @@ def train_distance(
         None, help="Override the preset's AdamW learning rate (e.g. the paper's 2.5e-5)."
     ),
     epochs: int | None = typer.Option(None, help="Override the preset's number of epochs."),
+    init: Path | None = typer.Option(
+        None, help="Go on training this F_d checkpoint (the second phase) instead of a new one."
+    ),
+    imagined_fraction: float | None = typer.Option(
+        None, help="Share of visits observed through the scene synthesizer (second phase)."
+    ),
+    synthesizer: Path | None = typer.Option(
+        None, help="Scene synthesizer for imagined visits (default: the shipped one)."
+    ),
 ):
     """Train the distance function F_d (instruction + environment graph -> metres to the goal)."""
     from .commands.train_distance import run_train_distance
@@ -193,6 +202,12 @@ def train_distance(
         command += f" --learning-rate {learning_rate:g}"
     if epochs is not None:
         command += f" --epochs {epochs}"
+    if init is not None:
+        command += f" --init {init}"
+    if imagined_fraction is not None:
+        command += f" --imagined-fraction {imagined_fraction:g}"
+    if synthesizer is not None:
+        command += f" --synthesizer {synthesizer}"
     run_train_distance(
         preset=preset,
         data=data,
@@ -203,6 +218,9 @@ def train_distance(
         command=command,
         learning_rate=learning_rate,
         epochs=epochs,
+        init=init,
+        imagined_fraction=imagined_fraction,
+        synthesizer=synthesizer,
     )
 
 
@@ -278,6 +296,66 @@ def experiments_distance(
         workers=workers,
     )
     console.print(f"wrote {out}")
+
+
+@experiments_app.command("imagination")
+@friendly_errors
+def experiments_imagination(
+    data: Path = typer.Option(..., help="Benchmark folder (from `dreamwalker episodes`)."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    split: str = typer.Option("val_unseen", help="Split whose paths are imagined along."),
+    synthesizer: Path | None = typer.Option(
+        None, help="Synthesizer checkpoint (default: the shipped one of the preset)."
+    ),
+    out: Path = typer.Option(Path("docs/results/imagination.md"), help="Markdown to write."),
+    images: Path = typer.Option(Path("docs/images"), help="Folder for the pictures."),
+    max_steps: int = typer.Option(6, help="Imagined steps along each path."),
+    max_paths: int | None = typer.Option(None, help="Use only the first N paths."),
+):
+    """Fidelity of imagined panoramas against the prediction step (the paper's Fig. 5)."""
+    from .commands.imagination_report import run_imagination_report
+
+    run_imagination_report(
+        data=data,
+        preset=preset,
+        split=split,
+        synthesizer=synthesizer,
+        out=out,
+        images=images,
+        max_steps=max_steps,
+        max_paths=max_paths,
+    )
+
+
+@experiments_app.command("distance-imagined")
+@friendly_errors
+def experiments_distance_imagined(
+    data: Path = typer.Option(..., help="Benchmark folder (from `dreamwalker episodes`)."),
+    after: Path = typer.Option(..., help="F_d after the second phase (train distance --init)."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    before: Path | None = typer.Option(None, help="F_d before it (default: the shipped one)."),
+    synthesizer: Path | None = typer.Option(
+        None, help="Scene synthesizer (default: the shipped one of the preset)."
+    ),
+    fraction: float = typer.Option(0.5, help="Share of visits imagined in the imagined graphs."),
+    out: Path = typer.Option(Path("docs/results/distance_imagined.md"), help="Markdown to write."),
+    runs: Path = typer.Option(Path("runs"), help="Folder for the grown graphs (cached)."),
+    workers: int = typer.Option(2, help="Worker processes for growing graphs."),
+):
+    """F_d's error on real and imagined observations, before and after its second phase."""
+    from .commands.distance_imagined_report import run_distance_imagined_report
+
+    run_distance_imagined_report(
+        data=data,
+        preset=preset,
+        before=before,
+        after=after,
+        synthesizer=synthesizer,
+        fraction=fraction,
+        out=out,
+        runs=runs,
+        workers=workers,
+    )
 
 
 @experiments_app.command("baselines")

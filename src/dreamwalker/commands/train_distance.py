@@ -23,6 +23,7 @@ from ..errors import EpisodeFormatError
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
+from ..planning.distance_checkpoint import load_distance_function
 from ..training.distance import (
     evaluate_distance_function,
     label_mean,
@@ -30,6 +31,7 @@ from ..training.distance import (
     write_distance_checkpoint,
 )
 from ..training.distance_data import build_distance_samples
+from ..world_model.synthesizer_checkpoint import load_synthesizer, shipped_synthesizer_weights
 from .evaluate import benchmark_config, split_episodes
 from .progress import progress_bar, training_bar
 from .train import check_data_folder, format_value
@@ -79,6 +81,22 @@ def distance_table(metrics: dict) -> str:
     return "\n".join(rows) + "\n"
 
 
+def phase_two_table(phase_two: dict) -> str:
+    """F_d's mean absolute error on val_unseen graphs with real and with imagined observations,
+    before and after the second phase (markdown)."""
+    lines = [
+        "| F_d | real observations | some imagined |",
+        "|---|---:|---:|",
+    ]
+    for when in ("before", "after"):
+        row = phase_two[when]
+        lines.append(
+            f"| {when} the second phase | {row['real']['mae_m']:.3f} m | "
+            f"{row['imagined']['mae_m']:.3f} m |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def run_train_distance(
     *,
     preset: str,
@@ -90,9 +108,18 @@ def run_train_distance(
     command: str,
     learning_rate: float | None = None,
     epochs: int | None = None,
+    init: Path | None = None,
+    imagined_fraction: float | None = None,
+    synthesizer: Path | None = None,
 ) -> dict:
     """Train the preset's ``F_d`` (optionally with another learning rate or epoch count);
-    returns the final val_unseen metrics."""
+    returns the final val_unseen metrics.
+
+    The second phase (supplement): ``init`` is the first phase's checkpoint to go on from, and
+    ``imagined_fraction`` of the visits in the training graphs are observed through the scene
+    synthesizer (``synthesizer``, default the shipped one). Then val_unseen graphs are grown
+    both ways (real, and imagined at the same fraction) and ``F_d`` is scored on both, before
+    and after (``phase_two`` in ``metrics.json`` and on the card)."""
     console = Console()
     run_dir = ensure_output_dir(run_dir or Path("runs") / f"train_distance_{preset}")
     weights = weights or run_dir / f"distance_{preset}.safetensors"
@@ -107,6 +134,23 @@ def run_train_distance(
             epochs=training.optim.epochs if epochs is None else epochs,
         )
         training = replace(training, optim=optim)
+    if imagined_fraction is not None:
+        if not 0.0 <= imagined_fraction <= 1.0:
+            raise ValueError(f"--imagined-fraction must be in [0, 1], got {imagined_fraction}")
+        training = replace(
+            training, data=replace(training.data, imagined_fraction=imagined_fraction)
+        )
+    initial = None
+    if init is not None:
+        initial = load_distance_function(init, preset)
+        if asdict(initial.config) != asdict(training.model):
+            raise ValueError(f"{init}: its model config differs from preset {preset}'s")
+    synthesizer_weights = None
+    if training.data.imagined_fraction > 0:
+        synthesizer_weights = (
+            Path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
+        )
+        load_synthesizer(synthesizer_weights, preset)  # a bad checkpoint fails here
     waypoint_weights = Path(waypoints) if waypoints else shipped_waypoint_weights(preset)
     load_waypoint_predictor(waypoint_weights, preset)  # a bad checkpoint fails here, in one line
     train_file = folder / "train" / "train.json.gz"
@@ -129,22 +173,38 @@ def run_train_distance(
         "train_episodes_sha256": _file_sha256(train_file),
         "waypoints_sha256": _file_sha256(waypoint_weights),
     }
+    if synthesizer_weights is not None:
+        identity["synthesizer_sha256"] = _file_sha256(synthesizer_weights)
     check_data_folder(run_dir / "graphs", identity)
+    grown = [(split, training.data, episodes) for split, episodes in splits.items()]
+    if initial is not None and training.data.imagined_fraction > 0:
+        real = replace(training.data, imagined_fraction=0.0)
+        grown.append(("val_unseen_real", real, splits["val_unseen"]))
     samples = {}
-    for split, episodes in splits.items():
+    for name, grow, episodes in grown:
         scenes = len({e.scene_id for e in episodes})
-        with progress_bar(f"grow {split} graphs (houses)", scenes) as advance:
-            samples[split] = build_distance_samples(
+        with progress_bar(f"grow {name} graphs (houses)", scenes) as advance:
+            samples[name] = build_distance_samples(
                 episodes,
                 config.world,
-                training.data,
+                grow,
                 weights=waypoint_weights,
                 preset=preset,
-                cache_dir=run_dir / "graphs" / split,
+                synthesizer=synthesizer_weights,
+                cache_dir=run_dir / "graphs" / name,
                 workers=workers,
                 on_house=advance,
             )
     train_samples, eval_samples = samples["train"], samples["val_unseen"]
+    train_mean = label_mean(train_samples)
+    scored = {"imagined": eval_samples, "real": samples.get("val_unseen_real")}
+    before = {}
+    if "val_unseen_real" in samples:
+        with torch_threads(1):
+            before = {
+                k: evaluate_distance_function(initial, v, train_mean).to_dict()
+                for k, v in scored.items()
+            }
     console.print(
         f"{len(train_samples)} training graphs from {len(train_samples.path_ids)} paths, "
         f"{len(eval_samples)} val_unseen graphs from {len(eval_samples.path_ids)} paths "
@@ -154,9 +214,20 @@ def run_train_distance(
     bar = training_bar("train distance", steps, training.optim.epochs, "{:.3f} m²")
     with torch_threads(1), bar as on_step:
         model, history = train_distance_function(
-            training, vocab, train_samples, eval_samples, run_dir=run_dir, on_step=on_step
+            training,
+            vocab,
+            train_samples,
+            eval_samples,
+            run_dir=run_dir,
+            on_step=on_step,
+            init=initial,
         )
-        evaluation = evaluate_distance_function(model, eval_samples, label_mean(train_samples))
+        evaluation = evaluate_distance_function(model, eval_samples, train_mean)
+        phase_two = {}
+        if before:
+            after = {k: evaluate_distance_function(model, v, train_mean).to_dict()
+                     for k, v in scored.items()}  # fmt: skip
+            phase_two = {"before": before, "after": after, "init": str(init)}
     metrics = evaluation.to_dict()
     data_card = {
         "benchmark": str(folder),
@@ -168,17 +239,25 @@ def run_train_distance(
         "val_unseen_paths": len(eval_samples.path_ids),
         "val_unseen_graphs": len(eval_samples),
         "data_seed": training.data.data_seed,
-        "train_label_mean_m": label_mean(train_samples),
+        "train_label_mean_m": train_mean,
+        "init": None if init is None else str(init),
+        "synthesizer": None if synthesizer_weights is None else str(synthesizer_weights),
     }
+    if phase_two:
+        data_card["phase_two"] = phase_two
     write_distance_checkpoint(weights, model, training, evaluation, history, data_card, command)
     seconds = time.perf_counter() - started
     atomic_write_bytes(
         run_dir / "metrics.json",
-        json.dumps({"val_unseen": metrics, "seconds": seconds}, indent=2).encode(),
+        json.dumps(
+            {"val_unseen": metrics, "phase_two": phase_two, "seconds": seconds}, indent=2
+        ).encode(),
     )
     console.print(distance_table(metrics))
+    if phase_two:
+        console.print(phase_two_table(phase_two))
     console.print(f"wrote {weights} in {seconds / 60:.1f} min")
     return metrics
 
 
-__all__ = ["distance_table", "ensure_benchmark", "run_train_distance"]
+__all__ = ["distance_table", "ensure_benchmark", "phase_two_table", "run_train_distance"]

@@ -220,10 +220,12 @@ def train_distance_function(
     eval_samples: DistanceSamples,
     run_dir: Path | None = None,
     on_step: Callable[[int, int, float], None] | None = None,
+    init: DistanceFunction | None = None,
 ) -> tuple[DistanceFunction, list[dict[str, float]]]:
-    """Train ``F_d`` from scratch; evaluate on ``eval_samples`` after every epoch. Returns the
-    model (eval mode) and the per-epoch history."""
-    model = new_distance_function(config, vocab, train_samples)
+    """Train ``F_d`` from scratch, or go on training ``init`` (trained in place, keeping its
+    feature normalisation: the second phase); evaluate on ``eval_samples`` after every epoch.
+    Returns the model (eval mode) and the per-epoch history."""
+    model = init if init is not None else new_distance_function(config, vocab, train_samples)
     train_mean = label_mean(train_samples)
 
     def evaluate(m: DistanceFunction) -> dict[str, float]:

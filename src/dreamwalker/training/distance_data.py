@@ -15,7 +15,14 @@ For one episode, with the frozen waypoint predictor and the true world:
    nearer the goal than ``g`` itself, or after ``max_path_steps`` steps.
 
 Visits teleport: the panorama is rendered at the candidate's position (snapped onto the
-navigable area) with the heading from the predicting node toward it. Every recorded graph is a
+navigable area) with the heading from the predicting node toward it.
+
+**Imagined observations** (the supplement's second phase): with ``imagined_fraction > 0`` and a
+scene synthesizer, each visit after the start is, with that probability, *imagined* instead:
+its panorama is synthesized from the panorama of the node it was reached from (real or itself
+imagined), and its features and candidates come from the waypoint predictor on that imagined
+panorama, as they do when the planner walks the dream world. The node is marked imagined in the
+graph; its label is still the true distance. Every recorded graph is a
 sample; each of its nodes is labelled with the true geodesic distance (m) from its position to
 the goal, or NaN where that is unknown (a candidate more than the navigator's snap radius off
 the navigable area, or cut off from the goal). The loss skips NaN labels.
@@ -64,6 +71,9 @@ class DistanceDataConfig:
     """Stop growing once the ground-truth node is this close (geodesic m) to the goal."""
     node_features: NodeFeatureConfig = field(default_factory=NodeFeatureConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
+    imagined_fraction: float = 0.0
+    """Share of visits (after the start) observed through the scene synthesizer instead of the
+    world (F_d's second training phase); needs a synthesizer."""
 
 
 @dataclass(frozen=True)
@@ -263,23 +273,39 @@ def _facing(from_xz: np.ndarray, to_xz: np.ndarray) -> float:
 
 
 class _Grower:
-    """Grows one episode's graphs (see the module docstring)."""
+    """Grows one episode's graphs (see the module docstring). With ``imagination`` (a
+    ``world_model.imagination.Imagination``), ``config.imagined_fraction`` of the visits are
+    imagined."""
 
-    def __init__(self, scene, predictor: WaypointPredictor, config: DistanceDataConfig):
+    def __init__(
+        self, scene, predictor: WaypointPredictor, config: DistanceDataConfig, imagination=None
+    ):
         self.scene = scene
         self.navigator = scene.navigator
         self.predictor = predictor
         self.config = config
+        self.imagination = imagination if config.imagined_fraction > 0 else None
+        self.states: dict[int, object] = {}
+        self.memory: tuple = ()
 
-    def observe(self, position: np.ndarray, heading: float):
-        panorama = self.scene.renderer.render(position, heading)
-        (prediction,) = predict_waypoints(
-            self.predictor, {"rgb": panorama.rgb, "depth": panorama.depth}
-        )
-        semantic = panorama.semantic if self.config.node_features.use_semantics else None
+    def features(self, semantic: np.ndarray, prediction):
+        """``(node feature, candidates, candidate features)`` of one observed panorama."""
+        semantic = semantic if self.config.node_features.use_semantics else None
         views = view_descriptors(prediction.view_features, semantic, self.config.node_features)
         features = candidate_descriptors(views, prediction.candidates)
         return panorama_descriptor(views), prediction.candidates, features
+
+    def observe(self, position: np.ndarray, heading: float):
+        """Render and read the real panorama at a pose; returns the features and the dream
+        state (``None`` without imagination)."""
+        panorama = self.scene.renderer.render(position, heading)
+        observations = {"rgb": panorama.rgb, "depth": panorama.depth, "semantic": panorama.semantic}
+        if self.imagination is None:
+            (prediction,) = predict_waypoints(self.predictor, observations)
+            return self.features(panorama.semantic, prediction), None
+        state = self.imagination.observe(observations, position, heading, self.memory)
+        self.memory = state.memory
+        return self.features(panorama.semantic, state.prediction), state
 
     def label(self, world_xz: np.ndarray, goal: np.ndarray) -> float:
         point = np.array([world_xz[0], self.navigator.floor_y, world_xz[1]])
@@ -297,21 +323,36 @@ class _Grower:
         except OffNavigableError:
             return None
 
-    def visit(self, graph: EnvironmentGraph, node: int, came_from: int) -> EnvironmentGraph | None:
+    def visit(
+        self, graph: EnvironmentGraph, node: int, came_from: int, rng: np.random.Generator
+    ) -> EnvironmentGraph | None:
         target = self.stand_at(graph.world_position(node))
         if target is None:
             return None
         heading = _facing(graph.world_position(came_from), target[[0, 2]])
-        feature, candidates, features = self.observe(target, heading)
+        imagined = (
+            self.imagination is not None
+            and came_from in self.states
+            and rng.random() < self.config.imagined_fraction
+        )
+        if imagined:
+            _, state = self.imagination.imagine(self.states[came_from], target[[0, 2]])
+            found = self.features(state.views["semantic"], state.prediction)
+        else:
+            found, state = self.observe(target, heading)
+        feature, candidates, features = found
         graph, _ = graph.visit(
             node,
             target[[0, 2]],
             heading,
             feature,
             candidates,
+            imagined=imagined,
             came_from=came_from,
             candidate_features=features,
         )
+        if state is not None:
+            self.states[node] = state
         return graph
 
     def labels(self, graph: EnvironmentGraph, goal: np.ndarray, cache: dict) -> np.ndarray:
@@ -331,7 +372,10 @@ class _Grower:
         goal = np.asarray(episode.goal_position, dtype=np.float64)
         start = self.navigator.require_navigable(episode.start_position, "start", snap=True)
         heading = quaternion_to_heading(episode.start_rotation)
-        feature, candidates, features = self.observe(start, heading)
+        self.states, self.memory = {}, ()
+        (feature, candidates, features), state = self.observe(start, heading)
+        if state is not None:
+            self.states[0] = state
         frame = StartFrame(start[[0, 2]], heading)
         graph = EnvironmentGraph.start(
             frame, feature, candidates, heading, config.graph, candidate_features=features
@@ -354,10 +398,10 @@ class _Grower:
             others = [c for c in graph.candidate_ids if c != best]
             count = min(len(others), int(rng.integers(0, config.max_random_visits + 1)))
             for c in rng.permutation(others)[:count].tolist():
-                grown = self.visit(graph, int(c), graph.predictors(int(c))[0])
+                grown = self.visit(graph, int(c), graph.predictors(int(c))[0], rng)
                 if grown is not None:
                     graph = grown
-            grown = self.visit(graph, best, here)
+            grown = self.visit(graph, best, here, rng)
             if grown is None:
                 break
             graph = grown
@@ -371,6 +415,7 @@ def house_distance_samples(
     episodes: Sequence[Episode],
     predictor: WaypointPredictor,
     config: DistanceDataConfig,
+    imagination=None,
 ) -> DistanceSamples:
     """The recorded graphs of the paths of ``episodes`` (all in ``scene``), one path per
     ``trajectory_id`` in first-seen order, grown from its first episode's start."""
@@ -381,7 +426,9 @@ def house_distance_samples(
                 f"episode {episode.episode_id}: training graphs need the goal (not a test split)"
             )
         paths.setdefault(episode.trajectory_id, []).append(episode)
-    grower = _Grower(scene, predictor, config)
+    if config.imagined_fraction > 0 and imagination is None:
+        raise ValueError("imagined_fraction > 0 needs an imagination (a scene synthesizer)")
+    grower = _Grower(scene, predictor, config, imagination)
     graphs, texts, owners = [], [], []
     for row, members in enumerate(paths.values()):
         for arrays, labels, step in grower.grow(members[0]):
@@ -393,13 +440,21 @@ def house_distance_samples(
 
 
 def _job(args) -> tuple[str, DistanceSamples]:
-    scene_id, episodes, world, scene_dir, weights, preset, config = args
+    scene_id, episodes, world, scene_dir, weights, preset, config, synthesizer = args
     from ..perception.waypoint_checkpoint import load_waypoint_predictor
     from ..world.scene import load_scene
 
     predictor = load_waypoint_predictor(weights, preset)
     scene = load_scene(scene_id, world, scene_dir)
-    return scene_id, house_distance_samples(scene, episodes, predictor, config)
+    imagination = None
+    if config.imagined_fraction > 0:
+        from ..world_model.imagination import LearnedImagination
+        from ..world_model.synthesizer_checkpoint import load_synthesizer
+
+        imagination = LearnedImagination(
+            load_synthesizer(synthesizer, preset), predictor, world.render.view_size_px
+        )
+    return scene_id, house_distance_samples(scene, episodes, predictor, config, imagination)
 
 
 def _worker_init() -> None:
@@ -419,6 +474,7 @@ def build_distance_samples(
     *,
     weights: str | Path | None = None,
     preset: str = "cpu",
+    synthesizer: str | Path | None = None,
     scene_dir: Path | None = None,
     cache_dir: Path | None = None,
     workers: int = 1,
@@ -426,7 +482,9 @@ def build_distance_samples(
 ) -> DistanceSamples:
     """The recorded graphs of all ``episodes``, grouped by scene in first-seen order.
 
-    The waypoint predictor is ``weights`` (default: the shipped one of ``preset``). With
+    The waypoint predictor is ``weights`` (default: the shipped one of ``preset``); imagined
+    visits (``config.imagined_fraction``) use the scene synthesizer ``synthesizer`` (default:
+    the shipped one of ``preset``). With
     ``cache_dir``, each finished scene is saved there and reused on the next call (one folder per
     config and episode set). ``on_house(done, total)`` reports progress."""
     by_scene: dict[str, list[Episode]] = {}
@@ -451,7 +509,7 @@ def build_distance_samples(
     if on_house:
         on_house(len(done), total)
     jobs = [
-        (scene_id, tuple(eps), world, scene_dir, weights, preset, config)
+        (scene_id, tuple(eps), world, scene_dir, weights, preset, config, synthesizer)
         for scene_id, eps in by_scene.items()
         if scene_id not in done
     ]

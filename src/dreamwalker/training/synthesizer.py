@@ -172,12 +172,14 @@ def fidelity_by_step(
     walks: np.ndarray,
     batch_size: int = 16,
 ) -> dict[str, list[StepScores]]:
-    """Scores per variant for steps ``1 .. L`` of the walks ``[P, L + 1]`` (all the same length).
+    """Scores per variant for steps ``1 .. L`` of the walks ``[P, L + 1]`` (rows of ``store``;
+    a walk shorter than ``L`` steps is padded with -1 and counts only for its steps).
 
     ``learned`` imagines step k from its own step k - 1; ``reprojection`` is the real source's
     point cloud seen at step k's pose (holes left empty); ``copy_memory`` is the real source
     unchanged except turned to step k's heading (the nearest and only real panorama seen).
     """
+    walks = np.asarray(walks, dtype=np.int64)
     steps = walks.shape[1] - 1
     collected: dict[str, list[list[EquirectBatch]]] = {
         v: [[] for _ in range(steps)] for v in VARIANTS
@@ -188,12 +190,20 @@ def fidelity_by_step(
         rows = walks[start : start + batch_size]
         source = store.batch(rows[:, 0])
         current = source
+        active = np.arange(len(rows))
         for k in range(1, steps + 1):
-            target = store.batch(rows[:, k])
+            keep = rows[active, k] >= 0
+            if not keep.any():
+                break
+            current = current.index(torch.from_numpy(np.flatnonzero(keep)))
+            active = active[keep]
+            target = store.batch(rows[active, k])
             truths[k - 1].append(target)
             current = model.synthesize(current, target.position, target.heading)
             collected["learned"][k - 1].append(current)
-            inputs = model.prepare(source, target.position, target.heading)
+            inputs = model.prepare(
+                source.index(torch.from_numpy(active)), target.position, target.heading
+            )
             collected["reprojection"][k - 1].append(
                 guidance_panorama(inputs, target.position, target.heading)
             )
@@ -209,7 +219,8 @@ def fidelity_by_step(
             )
     c = model.config.num_classes
     return {
-        v: [score_panoramas(collected[v][k], truths[k], c) for k in range(steps)] for v in VARIANTS
+        v: [score_panoramas(collected[v][k], truths[k], c) for k in range(steps) if truths[k]]
+        for v in VARIANTS
     }
 
 

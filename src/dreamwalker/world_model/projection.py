@@ -18,8 +18,11 @@ back is unchanged on its covered pixels as long as it is not much finer than the
 Unprojection puts every pixel with a range at ``eye + range * direction`` in the world frame (the
 eye is the floor position plus the camera height). Reprojection maps every point to the target
 pixel its direction falls in and keeps, per pixel, the nearest point (z-buffer; ties go to the
-lower point index, so the result is deterministic). Reprojected at the pose it came from, a
-panorama equals itself wherever it had a range.
+lower point index, so the result is deterministic). Without splatting, a panorama reprojected at
+the pose it came from equals itself wherever it had a range. With ``splat_px`` a point is drawn
+as a square of that radius that occludes what lies behind it, so fewer far points show through
+the gaps between near ones when the target is nearer the surfaces than the source was; at the
+source pose each pixel then holds the nearest point of its neighbourhood.
 
 Everything here is batched torch (``float32``): the synthesizer trains and imagines through it.
 """
