@@ -52,6 +52,36 @@ def test_train_distance_writes_a_checkpoint_with_its_command(tmp_path, tiny_benc
     assert again.exit_code == 0, again.output
 
 
+def test_second_phase_goes_on_from_a_checkpoint_with_imagined_visits(tmp_path, tiny_benchmark):
+    first = tmp_path / "first"
+    common = ("--preset", "test", "--data", tiny_benchmark, "--workers", "1")
+    result = invoke("train", "distance", *common, "--run-dir", first, "--epochs", "1")
+    assert result.exit_code == 0, result.output
+    second = tmp_path / "second"
+    result = invoke(
+        "train", "distance", *common, "--run-dir", second, "--epochs", "1",
+        "--init", first / "distance_test.safetensors", "--imagined-fraction", "0.5",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    card = json.loads((second / "distance_test.json").read_text())
+    assert "--init" in card["command"] and "--imagined-fraction 0.5" in card["command"]
+    phase = card["data"]["phase_two"]
+    for when in ("before", "after"):
+        for kind in ("real", "imagined"):
+            assert phase[when][kind]["nodes"] > 0
+    # "before" is the first checkpoint itself, scored on the same real graphs the first run
+    # never saw differently: its real-graph error equals the first card's val_unseen error.
+    first_card = json.loads((first / "distance_test.json").read_text())
+    assert (
+        abs(phase["before"]["real"]["mae_m"] - first_card["metrics"]["val_unseen"]["mae_m"]) < 1e-4
+    )
+    bad = invoke(
+        "train", "distance", *common, "--run-dir", tmp_path / "bad",
+        "--imagined-fraction", "1.5",
+    )  # fmt: skip
+    assert bad.exit_code != 0 and "imagined-fraction" in bad.output
+
+
 def test_greedy_evaluates_and_swaps_instructions(tmp_path, tiny_benchmark):
     common = ("--data", tiny_benchmark, "--agent", "greedy", "--preset", "test", "--workers", "1")
     result = invoke("eval", *common, "--split", "val_unseen", "--out", tmp_path / "own")

@@ -250,3 +250,51 @@ def test_greedy_agent_follows_its_rule(trained, distance_benchmark, test_config)
                 checked += 1
             observations = env.step(action).observations
     assert checked >= 3
+
+
+# --- the second phase: imagined visits ----------------------------------------------------------
+
+
+def test_imagined_visits_change_the_graphs_but_not_the_start(
+    distance_benchmark, test_config, grown
+):
+    episodes = split_episodes(distance_benchmark, "val_seen")
+    data = replace(test_config.distance.data, imagined_fraction=1.0)
+    imagined = build_distance_samples(episodes, test_config.world, data, preset="test")
+    real = grown["val_seen"]
+    assert imagined.path_ids == real.path_ids
+    # Each path's first graph is the start alone: observed for real in both.
+    first = [int(np.flatnonzero(real.graph_path == p)[0]) for p in range(len(real.path_ids))]
+    for g in first:
+        h = int(np.flatnonzero(imagined.graph_path == real.graph_path[g])[0])
+        np.testing.assert_array_equal(imagined.graph(h).features, real.graph(g).features)
+    # Later visits are imagined: their features (and so the graphs) differ from the real ones.
+    later_real = np.concatenate(
+        [real.graph(g).features[real.graph(g).visited_mask][1:] for g in range(len(real))]
+    )
+    later_imagined = np.concatenate(
+        [
+            imagined.graph(g).features[imagined.graph(g).visited_mask][1:]
+            for g in range(len(imagined))
+        ]
+    )
+    assert len(later_imagined) > 0
+    assert not np.array_equal(later_real[: len(later_imagined)], later_imagined[: len(later_real)])
+    # Labels stay true geodesic distances.
+    known = imagined.labels[np.isfinite(imagined.labels)]
+    assert len(known) > 0 and np.all(known >= 0)
+    # Deterministic.
+    again = build_distance_samples(episodes, test_config.world, data, preset="test")
+    np.testing.assert_array_equal(again.features, imagined.features)
+
+
+def test_imagined_visits_need_an_imagination(distance_benchmark, test_config):
+    from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
+    from dreamwalker.training.distance_data import house_distance_samples
+    from dreamwalker.world.scene import load_scene
+
+    episodes = split_episodes(distance_benchmark, "val_seen")[:1]
+    scene = load_scene(episodes[0].scene_id, test_config.world)
+    data = replace(test_config.distance.data, imagined_fraction=0.5)
+    with pytest.raises(ValueError, match="needs an imagination"):
+        house_distance_samples(scene, episodes, load_waypoint_predictor(None, "test"), data)

@@ -15,17 +15,17 @@ For one episode, with the frozen waypoint predictor and the true world:
    nearer the goal than ``g`` itself, or after ``max_path_steps`` steps.
 
 Visits teleport: the panorama is rendered at the candidate's position (snapped onto the
-navigable area) with the heading from the predicting node toward it.
+navigable area) with the heading from the predicting node toward it. Every recorded graph is a
+sample; each of its nodes is labelled with the true geodesic distance (m) from its position to
+the goal, or NaN where that is unknown (a candidate more than the navigator's snap radius off
+the navigable area, or cut off from the goal). The loss skips NaN labels.
 
 **Imagined observations** (the supplement's second phase): with ``imagined_fraction > 0`` and a
 scene synthesizer, each visit after the start is, with that probability, *imagined* instead:
 its panorama is synthesized from the panorama of the node it was reached from (real or itself
 imagined), and its features and candidates come from the waypoint predictor on that imagined
 panorama, as they do when the planner walks the dream world. The node is marked imagined in the
-graph; its label is still the true distance. Every recorded graph is a
-sample; each of its nodes is labelled with the true geodesic distance (m) from its position to
-the goal, or NaN where that is unknown (a candidate more than the navigator's snap radius off
-the navigable area, or cut off from the goal). The loss skips NaN labels.
+graph; its label is still the true distance.
 
 Episodes that share a path (R2R gives each path three instructions) share its graphs: the
 graphs are grown once per path, seeded by ``(data_seed, trajectory_id)``, and a training batch
@@ -57,6 +57,7 @@ from ..perception.node_features import (
 )
 from ..perception.waypoints import WaypointPredictor, predict_waypoints
 from ..world_model.graph import EnvironmentGraph, GraphArrays, GraphConfig, StartFrame
+from ..world_model.imagination import facing
 
 
 @dataclass(frozen=True)
@@ -267,11 +268,6 @@ def path_rng(data_seed: int, path_id) -> np.random.Generator:
     return np.random.default_rng(np.frombuffer(digest, dtype=np.uint32).tolist())
 
 
-def _facing(from_xz: np.ndarray, to_xz: np.ndarray) -> float:
-    dx, dz = float(to_xz[0] - from_xz[0]), float(to_xz[1] - from_xz[1])
-    return math.atan2(-dx, -dz) if dx or dz else 0.0
-
-
 class _Grower:
     """Grows one episode's graphs (see the module docstring). With ``imagination`` (a
     ``world_model.imagination.Imagination``), ``config.imagined_fraction`` of the visits are
@@ -329,7 +325,7 @@ class _Grower:
         target = self.stand_at(graph.world_position(node))
         if target is None:
             return None
-        heading = _facing(graph.world_position(came_from), target[[0, 2]])
+        heading = facing(graph.world_position(came_from), target[[0, 2]])
         imagined = (
             self.imagination is not None
             and came_from in self.states

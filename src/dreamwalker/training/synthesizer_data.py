@@ -209,10 +209,10 @@ class WalkSampler:
 
     def __init__(self, store: PanoramaStore):
         self.store = store
-        self.rows_of: dict[int, np.ndarray] = {}
+        rows: dict[int, list[int]] = {}
         for row, node in enumerate(store.node.tolist()):
-            self.rows_of.setdefault(node, []).append(row)  # type: ignore[attr-defined]
-        self.rows_of = {k: np.asarray(v) for k, v in self.rows_of.items()}
+            rows.setdefault(node, []).append(row)
+        self.rows_of = {node: np.asarray(r) for node, r in rows.items()}
         self.adjacent: dict[int, list[int]] = {}
         for a, b in store.edges.tolist():
             if a in self.rows_of and b in self.rows_of:

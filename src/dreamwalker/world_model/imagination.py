@@ -24,7 +24,7 @@ travel from the state it came from.
 
 from __future__ import annotations
 
-import math
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from ..geometry import relative_heading
 from ..perception.waypoints import WaypointPrediction, WaypointPredictor, predict_waypoints
 from .projection import ViewEquirectMap, turn_equirect
 from .synthesizer import EquirectBatch, SceneSynthesizer
@@ -79,12 +80,14 @@ class DreamState:
 
 
 def facing(from_xz: np.ndarray, to_xz: np.ndarray) -> float:
-    """World heading (rad) that faces from one planar point toward another (0 if they meet)."""
-    dx, dz = float(to_xz[0] - from_xz[0]), float(to_xz[1] - from_xz[1])
-    return math.atan2(-dx, -dz) if dx or dz else 0.0
+    """World heading (rad) that faces from one planar point toward another
+    (``geometry.relative_heading``), 0 when they coincide."""
+    if float(to_xz[0] - from_xz[0]) == 0.0 and float(to_xz[1] - from_xz[1]) == 0.0:
+        return 0.0
+    return relative_heading(from_xz, to_xz)
 
 
-class Imagination:
+class Imagination(ABC):
     """Shared machinery: the view <-> equirect map and the waypoint predictor.
 
     Subclasses implement ``_panoramas(states, positions [N, 3], headings [N])`` returning the
@@ -173,8 +176,9 @@ class Imagination:
             {"rgb": rgb[i], "depth": depth[i], "semantic": semantic[i]} for i in range(len(rgb))
         ]
 
+    @abstractmethod
     def _panoramas(self, states, positions, headings):
-        raise NotImplementedError
+        """``(EquirectBatch at the targets, true views per target or None)``."""
 
 
 class LearnedImagination(Imagination):
