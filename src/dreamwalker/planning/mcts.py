@@ -1,0 +1,284 @@
+"""Monte Carlo Tree Search over world states (paper section 3.2, eq. 3-13), as a pure function.
+
+The search knows nothing of panoramas or networks: the caller injects a ``SearchModel`` that
+lists a state's actions, says which are visited waypoints, gives ``F_d`` for every node of a
+state's graph, and imagines the transition. A state is anything the model understands (the
+agent's is an environment graph plus the imagined panoramas that grew it).
+
+Actions and rewards (DESIGN.md; the paper's text, where its printed formulas disagree):
+
+- The actions at a state are all waypoints in its graph. An **unvisited** waypoint means "go
+  there" (an imagined transition ``s' = T(s, a)``) with reward ``R = D(s) - D(s')``, the
+  decrease of ``D(s) = min over visited nodes of F_d`` (the paper prints ``D(s') - D(s)`` but
+  calls it "the distance that a can bring the agent closer"). A **visited** waypoint means "go
+  there and stop": a terminal step with ``R = +stop_reward`` if ``F_d(a) <= stop_radius_m``,
+  else ``-stop_reward``.
+- Selection follows UCT (eq. 3-4): ``Q(s, a) + C sqrt(log N(s) / N(s, a))``; untried actions
+  come first, nearest ``F_d`` first (ties by action id).
+- Expansion imagines the selected untried action once; its child is a leaf with ``N = 1``.
+- Rollout (eq. 12-13) samples actions from a softmax of ``-F_d / temperature`` (the paper
+  prints a softmax of ``F_d``, where nearer must be likelier) until a visited waypoint is chosen
+  or the horizon is reached; ``V(leaf) = sum_k gamma^(k-1) R_k``.
+- Back-up (eq. 6): ``N(s, a) = N(s')``, ``Q(s, a) = R(s, a) + gamma V(s')``,
+  ``N(s) = 1 + sum_a N(s, a)``, and ``V(s) = (V_rollout(s) + sum_a N(s, a) Q(s, a)) / N(s)``:
+  the "1" in ``N(s)`` is the node's own rollout, so its value is averaged in (the printed eq. 6
+  counts it but leaves it out of the sum). A stop edge's child is terminal with ``V = 0``.
+- The **horizon** bounds the imagined transitions of one simulation (tree path plus rollout):
+  at depth ``horizon`` only stop actions remain. Horizon 0 imagines nothing; the search then
+  scores the root's actions greedily, ``Q(s0, a) = -F_d(a)``.
+- The answer is ``argmax_a Q(s0, a)`` over the tried root actions (ties: more visits, then the
+  lower action id).
+
+Deterministic for a seed. ``iterations`` simulations per call.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """The search's knobs (paper preset: 50 iterations, horizon 4, gamma 0.98, C 1.0)."""
+
+    iterations: int = 50
+    horizon: int = 4
+    """Most imagined transitions in one simulation; 0 = greedy."""
+    gamma: float = 0.98
+    exploration: float = 1.0
+    """UCT's constant C."""
+    rollout_temperature_m: float = 1.0
+    """Temperature (metres) of the rollout softmax over ``-F_d``."""
+    stop_radius_m: float = 3.0
+    stop_reward: float = 5.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise ValueError(f"iterations must be >= 1, got {self.iterations}")
+        if self.horizon < 0:
+            raise ValueError(f"horizon must be >= 0, got {self.horizon}")
+        if self.rollout_temperature_m <= 0:
+            raise ValueError("rollout_temperature_m must be > 0")
+
+
+class SearchModel(Protocol):
+    """What the search needs to know about states (injected; see the module docstring)."""
+
+    def actions(self, state: Any) -> Sequence[int]:
+        """The waypoints (node ids of the state's graph) one may choose at ``state``."""
+
+    def is_visited(self, state: Any, action: int) -> bool:
+        """Whether choosing ``action`` at ``state`` means "go there and stop"."""
+
+    def distances(self, state: Any) -> np.ndarray:
+        """``F_d`` (metres to the goal) of every node of the state's graph, ``[num_nodes]``."""
+
+    def visited_nodes(self, state: Any) -> Sequence[int]:
+        """The visited nodes of ``state`` (``D(s)`` is the minimum of ``F_d`` over them)."""
+
+    def transition(self, state: Any, action: int) -> Any:
+        """The imagined state after walking to the unvisited waypoint ``action``."""
+
+
+@dataclass
+class Edge:
+    """Statistics of taking ``action`` at a node: visits, mean return ``q``, reward, child."""
+
+    action: int
+    stop: bool
+    visits: int = 0
+    q: float = 0.0
+    reward: float = 0.0
+    child: Node | None = None
+
+
+@dataclass
+class Node:
+    """A state in the tree: visits ``N(s)``, value ``V(s)``, its own rollout value, depth (imagined
+    steps from the root), ``F_d`` of its nodes and ``D(s)``, and its edges once tried."""
+
+    state: Any
+    depth: int
+    distances: np.ndarray
+    d_value: float
+    visits: int = 0
+    value: float = 0.0
+    rollout_value: float = 0.0
+    edges: dict[int, Edge] = field(default_factory=dict)
+    terminal: bool = False
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The chosen root action, ``Q(s0, a)`` and ``N(s0, a)`` of every tried root action, the tree
+    (for pictures and tests) and how many transitions were imagined."""
+
+    action: int
+    q: dict[int, float]
+    visits: dict[int, int]
+    root: Node
+    transitions: int
+
+
+class _Search:
+    def __init__(self, model: SearchModel, config: SearchConfig):
+        self.model = model
+        self.config = config
+        self.rng = np.random.default_rng(config.seed)
+        self.transitions = 0
+
+    def node(self, state, depth: int) -> Node:
+        distances = np.asarray(self.model.distances(state), dtype=np.float64)
+        visited = list(self.model.visited_nodes(state))
+        d_value = float(distances[visited].min()) if visited else math.inf
+        return Node(state, depth, distances, d_value)
+
+    def stop_reward(self, node: Node, action: int) -> float:
+        c = self.config
+        return c.stop_reward if node.distances[action] <= c.stop_radius_m else -c.stop_reward
+
+    def allowed(self, node: Node) -> list[int]:
+        actions = [int(a) for a in self.model.actions(node.state)]
+        if node.depth >= self.config.horizon:
+            actions = [a for a in actions if self.model.is_visited(node.state, a)]
+        return actions
+
+    def imagine(self, node: Node, action: int) -> Node:
+        self.transitions += 1
+        return self.node(self.model.transition(node.state, action), node.depth + 1)
+
+    def rollout(self, node: Node) -> float:
+        """``V(leaf)`` by the softmax rollout policy (eq. 12-13)."""
+        c = self.config
+        total, discount, current = 0.0, 1.0, node
+        while True:
+            actions = self.allowed(current)
+            if not actions:
+                return total
+            logits = -current.distances[actions] / c.rollout_temperature_m
+            p = np.exp(logits - logits.max())
+            action = actions[int(self.rng.choice(len(actions), p=p / p.sum()))]
+            if self.model.is_visited(current.state, action):
+                return total + discount * self.stop_reward(current, action)
+            after = self.imagine(current, action)
+            total += discount * (current.d_value - after.d_value)
+            discount *= c.gamma
+            current = after
+
+    def select(self, node: Node) -> Edge | None:
+        """The edge UCT picks at ``node`` (an untried one first), or None without actions."""
+        actions = self.allowed(node)
+        untried = [a for a in actions if a not in node.edges]
+        if untried:
+            action = min(untried, key=lambda a: (node.distances[a], a))
+            edge = Edge(action, bool(self.model.is_visited(node.state, action)))
+            node.edges[action] = edge
+            return edge
+        if not actions:
+            return None
+        log_n = math.log(max(node.visits, 1))
+        c = self.config.exploration
+
+        def uct(a: int) -> tuple[float, int]:
+            e = node.edges[a]
+            return (e.q + c * math.sqrt(log_n / e.visits), -a)
+
+        return node.edges[max(actions, key=uct)]
+
+    def simulate(self, root: Node) -> None:
+        path: list[tuple[Node, Edge]] = []
+        node = root
+        while True:
+            edge = self.select(node)
+            if edge is None:  # nothing to do here: a dead end counts as its own rollout
+                break
+            path.append((node, edge))
+            if edge.stop:
+                if edge.child is None:
+                    edge.reward = self.stop_reward(node, edge.action)
+                    edge.child = Node(None, node.depth, node.distances, node.d_value, terminal=True)
+                    edge.child.visits = 0
+                edge.child.visits += 1
+                break
+            if edge.child is None:
+                child = self.imagine(node, edge.action)
+                edge.reward = node.d_value - child.d_value
+                edge.child = child
+                child.rollout_value = self.rollout(child)
+                child.visits = 1
+                child.value = child.rollout_value
+                break
+            node = edge.child
+        self.backup(path)
+
+    def backup(self, path: list[tuple[Node, Edge]]) -> None:
+        gamma = self.config.gamma
+        for node, edge in reversed(path):
+            child = edge.child
+            edge.visits = child.visits
+            edge.q = edge.reward + gamma * child.value
+            node.visits = 1 + sum(e.visits for e in node.edges.values())
+            weighted = sum(e.visits * e.q for e in node.edges.values())
+            node.value = (node.rollout_value + weighted) / node.visits
+
+
+def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchResult:
+    """Run ``config.iterations`` simulations from ``root_state``; return the best root action
+    (see the module docstring). Raises ``ValueError`` when the root has no action."""
+    run = _Search(model, config)
+    root = run.node(root_state, 0)
+    root.visits = 1
+    actions = [int(a) for a in model.actions(root_state)]
+    if not actions:
+        raise ValueError("the root state has no action to choose")
+    if config.horizon == 0:
+        q = {a: -float(root.distances[a]) for a in actions}
+        best = max(actions, key=lambda a: (q[a], -a))
+        return SearchResult(best, q, {a: 0 for a in actions}, root, 0)
+    for _ in range(config.iterations):
+        run.simulate(root)
+    q = {a: e.q for a, e in root.edges.items()}
+    visits = {a: e.visits for a, e in root.edges.items()}
+    best = max(q, key=lambda a: (q[a], visits[a], -a))
+    return SearchResult(best, q, visits, root, run.transitions)
+
+
+def tree_summary(node: Node, path: tuple[int, ...] = ()) -> list[dict[str, Any]]:
+    """Every tree node (depth first, actions in ascending order) as a plain dict: the action
+    path from the root, visits, value, and its edges' action, stop flag, visits, Q and reward
+    (rounded to 1e-9, for golden files)."""
+
+    def r(x: float) -> float:
+        return round(float(x), 9)
+
+    rows = [
+        {
+            "path": list(path),
+            "visits": node.visits,
+            "value": r(node.value),
+            "terminal": node.terminal,
+            "edges": [
+                {
+                    "action": a,
+                    "stop": e.stop,
+                    "visits": e.visits,
+                    "q": r(e.q),
+                    "reward": r(e.reward),
+                }
+                for a, e in sorted(node.edges.items())
+            ],
+        }
+    ]
+    for a, e in sorted(node.edges.items()):
+        if e.child is not None and not e.child.terminal:
+            rows += tree_summary(e.child, path + (a,))
+    return rows
+
+
+__all__ = ["Edge", "Node", "SearchConfig", "SearchModel", "SearchResult", "search", "tree_summary"]
