@@ -83,9 +83,12 @@ def test_one_step_of_horizon_cannot_see_past_the_trap():
     world = trap()
     result = search(world.start(), world, SearchConfig(iterations=30, horizon=1))
     assert result.action == 1
-    # Q(A) = (6 - 4) + gamma * V(A); at depth 1 only stops remain, and every stop is > 3 m.
-    assert result.q[1] == pytest.approx(2 - 0.98 * 5, abs=1e-9)
-    assert result.q[2] == pytest.approx(1 - 0.98 * 5, abs=1e-9)
+    # At depth 1 the rollout ends at once (V_rollout = 0) and only stops remain, all > 3 m
+    # (-5): so A and B differ by their move rewards, 6 - 4 = 2 against 6 - 5 = 1.
+    a, b = result.root.edges[1].child, result.root.edges[2].child
+    assert a.rollout_value == 0.0 and b.rollout_value == 0.0
+    assert all(e.stop and e.reward == -5.0 for n in (a, b) for e in n.edges.values())
+    assert result.q[1] > result.q[2]
 
 
 def test_rewards_have_the_texts_signs():

@@ -93,7 +93,7 @@ def evaluate(
     split: str = typer.Option("val_unseen", help="Split to evaluate."),
     agent: str = typer.Option(
         "oracle",
-        help="Agent: random, forward, oracle, perfect-distance (privileged) or greedy (F_d).",
+        help="Agent: random, forward, oracle, perfect-distance (privileged), greedy (F_d) or dreamwalker (MCTS in imagination).",
     ),
     out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
     workers: int = typer.Option(2, help="Worker processes."),
@@ -111,6 +111,14 @@ def evaluate(
     swap_instructions: bool = typer.Option(
         False, help="Language check: give every episode another path's instruction."
     ),
+    synthesizer: Path | None = typer.Option(
+        None, help="Scene synthesizer for dreamwalker (default: the shipped one)."
+    ),
+    imagination: str = typer.Option(
+        "learned", help="Dreamwalker's imagination: learned, copy_memory or perfect (oracle)."
+    ),
+    iterations: int | None = typer.Option(None, help="Dreamwalker: MCTS iterations per step."),
+    horizon: int | None = typer.Option(None, help="Dreamwalker: most imagined steps."),
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table."""
     from .commands.evaluate import run_eval
@@ -129,6 +137,10 @@ def evaluate(
         waypoints=waypoints,
         distance=distance,
         swap_instructions=swap_instructions,
+        synthesizer=synthesizer,
+        imagination=imagination,
+        iterations=iterations,
+        horizon=horizon,
     )
     console.print(summary, highlight=False)
 

@@ -67,11 +67,17 @@ def run_eval_summary(
     waypoints: Path | None = None,
     distance: Path | None = None,
     swap_instructions: bool = False,
+    synthesizer: Path | None = None,
+    imagination: str = "learned",
+    iterations: int | None = None,
+    horizon: int | None = None,
 ) -> str:
     """Evaluate one agent on one split; returns the runner's summary. Waypoint agents use the
     predictor in ``waypoints`` and distance agents the ``F_d`` in ``distance`` (default: the
     shipped checkpoints of ``preset``). ``swap_instructions`` gives every episode another path's
-    instruction (``evaluation.language_check``)."""
+    instruction (``evaluation.language_check``). Dreamwalker imagines with ``imagination``
+    (``learned`` with the synthesizer in ``synthesizer``, ``copy_memory`` or the oracle
+    ``perfect``) and searches with ``iterations`` and ``horizon`` (default: ``SearchConfig``'s)."""
     config = benchmark_config(data, preset)
     episodes = split_episodes(data, split)[:max_episodes]
     if swap_instructions:
@@ -82,6 +88,17 @@ def run_eval_summary(
         load_waypoint_predictor(waypoints, preset)  # a bad checkpoint fails here, in one line
     if agent in DISTANCE_AGENTS:
         load_distance_function(distance, preset)
+    options: dict = {} if distance is None else {"distance": str(distance)}
+    if agent == "dreamwalker":
+        from ..world_model.synthesizer_checkpoint import load_synthesizer
+
+        load_synthesizer(synthesizer, preset)  # a bad checkpoint fails here
+        search = {"iterations": iterations, "horizon": horizon}
+        options.update(
+            imagination=imagination,
+            search={k: v for k, v in search.items() if v is not None},
+            **({} if synthesizer is None else {"synthesizer": str(synthesizer)}),
+        )
     folder = ensure_output_dir(out)
     make_env = partial(VLNCEEnv, config.world, config.env, scene_dir)
     summary = run_evaluation(
@@ -92,7 +109,7 @@ def run_eval_summary(
             seed=seed,
             waypoints=None if waypoints is None else str(waypoints),
             preset=preset,
-            **({} if distance is None else {"distance": str(distance)}),
+            **options,
         ),
         folder,
         workers=workers,

@@ -14,11 +14,11 @@ from ..world.env import VLNCEEnv
 from ..world.follower import ShortestPathFollower
 from .baselines import ForwardAgent, OracleAgent, RandomAgent
 
-AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance", "greedy")
-WAYPOINT_AGENTS = ("perfect-distance", "greedy")
+AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance", "greedy", "dreamwalker")
+WAYPOINT_AGENTS = ("perfect-distance", "greedy", "dreamwalker")
 """Agents that need the waypoint predictor (``waypoints=`` a checkpoint path; default the
 shipped one)."""
-DISTANCE_AGENTS = ("greedy",)
+DISTANCE_AGENTS = ("greedy", "dreamwalker")
 """Agents that need the distance function (``distance=`` a checkpoint path; default the shipped
 one)."""
 
@@ -43,6 +43,46 @@ class SceneFollower:
         return int(self._follower.next_action(position, heading_rad, target))
 
 
+class SceneRenderer:
+    """``render(position, heading)`` of whatever scene the environment is in now, for the
+    perfect-imagination oracle; ``snap(position)`` puts a point on its navigable area."""
+
+    def __init__(self, env: VLNCEEnv):
+        self.env = env
+
+    def __call__(self, position, heading_rad: float):
+        return self.env.scene.renderer.render(position, heading_rad)
+
+    def snap(self, position):
+        from ..errors import OffNavigableError
+
+        try:
+            return self.env.scene.navigator.require_navigable(position, "waypoint", snap=True)
+        except OffNavigableError:
+            return position
+
+
+def build_imagination(variant: str, env: VLNCEEnv, predictor, preset: str, synthesizer):
+    """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``)."""
+    from ..world_model.imagination import (
+        CopyMemoryImagination,
+        LearnedImagination,
+        PerfectImagination,
+    )
+    from ..world_model.synthesizer_checkpoint import load_synthesizer
+
+    view = env.world.render.view_size_px
+    model = load_synthesizer(synthesizer, preset)
+    if variant == "learned":
+        return LearnedImagination(model, predictor, view)
+    if variant == "copy_memory":
+        return CopyMemoryImagination(predictor, view, model.config.height_px)
+    if variant == "perfect":
+        render = SceneRenderer(env)
+        return PerfectImagination(render, predictor, view, model.config.height_px, render.snap)
+    raise ValueError(f"unknown imagination {variant!r}; choose learned, copy_memory or perfect")
+
+
 def build_agent(
     name: str,
     env: VLNCEEnv,
@@ -51,10 +91,14 @@ def build_agent(
     waypoints: str | None = None,
     preset: str = "cpu",
     distance: str | None = None,
+    synthesizer: str | None = None,
+    imagination: str = "learned",
+    search: dict | None = None,
 ) -> Agent:
     """Build the named agent for ``env``; waypoint agents load the predictor in ``waypoints``
-    and distance agents the ``F_d`` in ``distance`` (default: the shipped checkpoints of
-    ``preset``)."""
+    and distance agents the ``F_d`` in ``distance``, Dreamwalker the scene synthesizer in
+    ``synthesizer`` (default: the shipped checkpoints of ``preset``), with the ``imagination``
+    variant and ``search`` overrides of ``SearchConfig`` fields."""
     if name == "random":
         return RandomAgent(seed=seed)
     if name == "forward":
@@ -73,6 +117,19 @@ def build_agent(
 
         return GreedyAgent(
             load_distance_function(distance, preset), load_waypoint_predictor(waypoints, preset)
+        )
+    if name == "dreamwalker":
+        from ..perception.waypoint_checkpoint import load_waypoint_predictor
+        from ..planning.distance_checkpoint import load_distance_function
+        from ..planning.dreamwalker_agent import DreamwalkerAgent
+        from ..planning.mcts import SearchConfig
+
+        predictor = load_waypoint_predictor(waypoints, preset)
+        return DreamwalkerAgent(
+            load_distance_function(distance, preset),
+            predictor,
+            build_imagination(imagination, env, predictor, preset, synthesizer),
+            SearchConfig(**{"seed": seed, **(search or {})}),
         )
     raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
 

@@ -107,9 +107,23 @@ def candidate_descriptors(descriptors: np.ndarray, candidates: Sequence[Waypoint
     return np.stack([direction_descriptor(descriptors, w.angle_rad) for w in candidates])
 
 
+def observed_node_features(
+    view_features: np.ndarray,
+    semantic: np.ndarray | None,
+    candidates: Sequence[Waypoint],
+    config: NodeFeatureConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """What a visit adds to the environment graph: the visited node's feature ``[F]`` and its
+    candidates' features ``[K, F]``, from the waypoint encoder's ``view_features [12, D]`` and
+    the panorama's ``semantic [12, H, W]`` (ignored when the config leaves semantics out)."""
+    views = view_descriptors(view_features, semantic if config.use_semantics else None, config)
+    return panorama_descriptor(views), candidate_descriptors(views, candidates)
+
+
 __all__ = [
     "NodeFeatureConfig",
     "candidate_descriptors",
+    "observed_node_features",
     "direction_descriptor",
     "panorama_descriptor",
     "semantic_histograms",

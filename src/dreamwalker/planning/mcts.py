@@ -18,13 +18,15 @@ Actions and rewards (DESIGN.md; the paper's text, where its printed formulas dis
 - Expansion imagines the selected untried action once; its child is a leaf with ``N = 1``.
 - Rollout (eq. 12-13) samples actions from a softmax of ``-F_d / temperature`` (the paper
   prints a softmax of ``F_d``, where nearer must be likelier) until a visited waypoint is chosen
-  or the horizon is reached; ``V(leaf) = sum_k gamma^(k-1) R_k``.
+  (its stop reward ends the sum) or the horizon is reached (the sum just ends);
+  ``V(leaf) = sum_k gamma^(k-1) R_k``.
 - Back-up (eq. 6): ``N(s, a) = N(s')``, ``Q(s, a) = R(s, a) + gamma V(s')``,
   ``N(s) = 1 + sum_a N(s, a)``, and ``V(s) = (V_rollout(s) + sum_a N(s, a) Q(s, a)) / N(s)``:
   the "1" in ``N(s)`` is the node's own rollout, so its value is averaged in (the printed eq. 6
   counts it but leaves it out of the sum). A stop edge's child is terminal with ``V = 0``.
 - The **horizon** bounds the imagined transitions of one simulation (tree path plus rollout):
-  at depth ``horizon`` only stop actions remain. Horizon 0 imagines nothing; the search then
+  at depth ``horizon`` the tree offers only stop actions (they imagine nothing) and the rollout
+  ends. Horizon 0 imagines nothing; the search then
   scores the root's actions greedily, ``Q(s0, a) = -F_d(a)``.
 - The answer is ``argmax_a Q(s0, a)`` over the tried root actions (ties: more visits, then the
   lower action id).
@@ -154,10 +156,11 @@ class _Search:
         return self.node(self.model.transition(node.state, action), node.depth + 1)
 
     def rollout(self, node: Node) -> float:
-        """``V(leaf)`` by the softmax rollout policy (eq. 12-13)."""
+        """``V(leaf)`` by the softmax rollout policy (eq. 12-13); it ends at a stop or when the
+        horizon is reached (without a stop reward then)."""
         c = self.config
         total, discount, current = 0.0, 1.0, node
-        while True:
+        while current.depth < c.horizon:
             actions = self.allowed(current)
             if not actions:
                 return total
@@ -170,6 +173,7 @@ class _Search:
             total += discount * (current.d_value - after.d_value)
             discount *= c.gamma
             current = after
+        return total
 
     def select(self, node: Node) -> Edge | None:
         """The edge UCT picks at ``node`` (an untried one first), or None without actions."""

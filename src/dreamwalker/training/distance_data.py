@@ -49,12 +49,7 @@ from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading
 from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
-from ..perception.node_features import (
-    NodeFeatureConfig,
-    candidate_descriptors,
-    panorama_descriptor,
-    view_descriptors,
-)
+from ..perception.node_features import NodeFeatureConfig, observed_node_features
 from ..perception.waypoints import WaypointPredictor, predict_waypoints
 from ..world_model.graph import EnvironmentGraph, GraphArrays, GraphConfig, StartFrame
 from ..world_model.imagination import facing
@@ -286,10 +281,10 @@ class _Grower:
 
     def features(self, semantic: np.ndarray, prediction):
         """``(node feature, candidates, candidate features)`` of one observed panorama."""
-        semantic = semantic if self.config.node_features.use_semantics else None
-        views = view_descriptors(prediction.view_features, semantic, self.config.node_features)
-        features = candidate_descriptors(views, prediction.candidates)
-        return panorama_descriptor(views), prediction.candidates, features
+        feature, features = observed_node_features(
+            prediction.view_features, semantic, prediction.candidates, self.config.node_features
+        )
+        return feature, prediction.candidates, features
 
     def observe(self, position: np.ndarray, heading: float):
         """Render and read the real panorama at a pose; returns the features and the dream

@@ -1,0 +1,111 @@
+"""The Dreamwalker agent on the tiny test preset: it plans by MCTS in imagination at every
+decision, follows the search's answer, stops where the answer is a visited node, and runs with
+each imagination variant."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from dreamwalker.commands.evaluate import split_episodes
+from dreamwalker.evaluation.agents import build_agent
+from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
+from dreamwalker.planning.distance_checkpoint import load_distance_function
+from dreamwalker.planning.dream_world import DreamWorld, WorldState
+from dreamwalker.planning.mcts import SearchConfig
+from dreamwalker.world.env import VLNCEEnv
+from dreamwalker.world_model.imagination import LearnedImagination
+from dreamwalker.world_model.synthesizer_checkpoint import load_synthesizer
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def run_episode(agent, env, episode):
+    observations = env.reset(episode)
+    agent.reset(episode)
+    while not env.episode_over:
+        observations = env.step(agent.act(observations)).observations
+    return env
+
+
+@pytest.mark.parametrize("variant", ["learned", "copy_memory", "perfect"])
+def test_dreamwalker_plans_every_decision_and_follows_the_search(
+    variant, tiny_benchmark, test_config
+):
+    env = VLNCEEnv(test_config.world, test_config.env)
+    agent = build_agent(
+        "dreamwalker", env, preset="test", imagination=variant,
+        search={"iterations": 6, "horizon": 2},
+    )  # fmt: skip
+    agent.keep_trees = True
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    run_episode(agent, env, episode)
+    assert env.episode_over
+    assert len(agent.records) == len(agent.searches) >= 1
+    for record, result in zip(agent.records, agent.searches, strict=True):
+        assert record.decision.node == result.action
+        assert result.action in result.q
+        assert result.root.visits == 7  # 1 + iterations
+    # A stop is always at a visited node.
+    for record in agent.records:
+        if record.decision.stop:
+            assert agent.graph.is_visited(record.decision.node)
+    imagined = sum(r.transitions for r in agent.searches)
+    assert imagined > 0  # it did imagine
+
+
+def test_dream_world_caches_transitions_and_marks_imagined_nodes(tiny_benchmark, test_config):
+    env = VLNCEEnv(test_config.world, test_config.env)
+    predictor = load_waypoint_predictor(None, "test")
+    distance = load_distance_function(None, "test")
+    imagination = LearnedImagination(load_synthesizer(None, "test"), predictor, 16)
+    agent = build_agent("greedy", env, preset="test")  # builds the graph the same way
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    observations = env.reset(episode)
+    agent.reset(episode)
+    agent.act(observations)  # observes the start and decides once
+    graph = agent.graph
+    pose = observations["pose"]
+    start = imagination.observe(
+        {k: observations[k] for k in ("rgb", "depth", "semantic")},
+        np.asarray(pose["position"]),
+        float(pose["heading"]),
+    )
+    world = DreamWorld(
+        imagination,
+        distance,
+        distance.sentence(episode.instruction.instruction_text),
+        distance.config.node_features,
+    )
+    root = WorldState(graph, {graph.current: start})
+    candidates = [a for a in world.actions(root) if not world.is_visited(root, a)]
+    assert candidates, "the start should predict some waypoints"
+    child = world.transition(root, candidates[0])
+    assert world.transition(root, candidates[0]) is child  # cached: imagined once
+    assert world.imagined == 1
+    assert child.graph.is_visited(candidates[0]) and child.graph.is_imagined(candidates[0])
+    assert not root.graph.is_visited(candidates[0])  # the parent graph is unchanged
+    assert candidates[0] in child.dreams and child.dreams[candidates[0]].imagined
+    d_root, d_child = world.distances_of([root, child])
+    assert d_root.shape == (root.graph.num_nodes,) and d_child.shape == (child.graph.num_nodes,)
+    with pytest.raises(ValueError, match="visited"):
+        world.transition(root, graph.current)
+
+
+def test_horizon_zero_is_greedy_selection_by_f_d(tiny_benchmark, test_config):
+    env = VLNCEEnv(test_config.world, test_config.env)
+    agent = build_agent("dreamwalker", env, preset="test", search={"horizon": 0})
+    agent.keep_trees = True
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    run_episode(agent, env, episode)
+    for result in agent.searches:
+        assert result.transitions == 0
+        assert result.action == max(result.q, key=lambda a: (result.q[a], -a))
+    assert isinstance(agent.search_config, SearchConfig)
