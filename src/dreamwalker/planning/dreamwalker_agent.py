@@ -98,10 +98,5 @@ class DreamwalkerAgent(WaypointAgent):
             self.searches.append(result)
         return Decision(result.action, stop=graph.is_visited(result.action))
 
-    @property
-    def last_transitions(self) -> int:
-        """Panoramas imagined at the last decision."""
-        return 0 if self._world is None else self._world.imagined
-
 
 __all__ = ["DreamwalkerAgent"]
