@@ -31,16 +31,12 @@ from __future__ import annotations
 
 import functools
 import json
-import statistics
 import sys
-import time
-import weakref
 
 import numpy as np
 import torch
-from torch.utils._python_dispatch import TorchDispatchMode
-from torch.utils._pytree import tree_flatten
 
+from dreamwalker.benchmarking import PeakTensorBytes, median_ms
 from dreamwalker.planning.distance import DistanceNetConfig, DistanceNetwork, collate_graphs
 from dreamwalker.world_model.graph import GraphArrays
 
@@ -89,52 +85,9 @@ def _unit(rng: np.random.Generator, count: int) -> np.ndarray:
     return np.stack([np.cos(angle), np.sin(angle)], 1)
 
 
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1000.0 * statistics.median(times)
-
-
-class _PeakTensorBytes(TorchDispatchMode):
-    """Tracks the bytes of the storages operators create while active: ``live`` now and its
-    maximum ``peak``. Views and in-place results (sharing an argument's storage) are not new."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.live = 0
-        self.peak = 0
-        self._sizes: dict[int, int] = {}
-
-    def _free(self, key: int) -> None:
-        self.live -= self._sizes.pop(key, 0)
-
-    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-        out = func(*args, **(kwargs or {}))
-        inputs = {
-            a.untyped_storage().data_ptr()
-            for a in tree_flatten((args, kwargs))[0]
-            if isinstance(a, torch.Tensor)
-        }
-        for t in tree_flatten(out)[0]:
-            if not isinstance(t, torch.Tensor):
-                continue
-            storage = t.untyped_storage()
-            key, size = storage.data_ptr(), storage.nbytes()
-            if size == 0 or key in inputs or key in self._sizes:
-                continue
-            self._sizes[key] = size
-            self.live += size
-            self.peak = max(self.peak, self.live)
-            weakref.finalize(storage, self._free, key)
-        return out
-
-
 def _peak_forward_bytes(model: DistanceNetwork, batch, sentence: torch.Tensor) -> int:
     with torch.no_grad():
-        tracker = _PeakTensorBytes()
+        tracker = PeakTensorBytes()
         with tracker:
             out = model(batch, sentence)
         del out
@@ -167,16 +120,16 @@ def run(quick: bool = False) -> dict:
             chosen = graphs[:count]
             batch = collate_graphs(chosen)
             reps = max(3, repeats // 4) if count == max(BATCHES) else repeats
-            results[f"collate_{count}_graphs_ms"] = _median_ms(
+            results[f"collate_{count}_graphs_ms"] = median_ms(
                 lambda chosen=chosen: collate_graphs(chosen), repeats
             )
             forward = functools.partial(model, batch, sentence)
             forward()  # warm up
-            results[f"forward_{count}_graphs_ms"] = _median_ms(forward, reps)
+            results[f"forward_{count}_graphs_ms"] = median_ms(forward, reps)
             try:
                 torch.set_num_threads(1)
                 forward()
-                results[f"forward_{count}_graphs_1_thread_ms"] = _median_ms(forward, reps)
+                results[f"forward_{count}_graphs_1_thread_ms"] = median_ms(forward, reps)
             finally:
                 torch.set_num_threads(threads)
             results[f"forward_{count}_graphs_peak_tensor_bytes"] = _peak_forward_bytes(

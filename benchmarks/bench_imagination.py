@@ -43,16 +43,12 @@ Reports, for B = 1 and 16 (source, target) pairs per batch:
 from __future__ import annotations
 
 import json
-import statistics
 import sys
-import time
-import weakref
 
 import numpy as np
 import torch
-from torch.utils._python_dispatch import TorchDispatchMode
-from torch.utils._pytree import tree_flatten
 
+from dreamwalker.benchmarking import PeakTensorBytes, median_ms
 from dreamwalker.config import preset
 from dreamwalker.parallel import torch_threads
 from dreamwalker.perception.waypoints import WaypointPredictor
@@ -65,49 +61,6 @@ VIEW_SIZE_PX = 64
 NUM_CLASSES = 32
 MIB = float(2**20)
 STATES = 4
-
-
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1000.0 * statistics.median(times)
-
-
-class _PeakTensorBytes(TorchDispatchMode):
-    """Tracks the bytes of the storages operators create while active: ``live`` now and its
-    maximum ``peak``. Views and in-place results (sharing an argument's storage) are not new."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.live = 0
-        self.peak = 0
-        self._sizes: dict[int, int] = {}
-
-    def _free(self, key: int) -> None:
-        self.live -= self._sizes.pop(key, 0)
-
-    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-        out = func(*args, **(kwargs or {}))
-        inputs = {
-            a.untyped_storage().data_ptr()
-            for a in tree_flatten((args, kwargs))[0]
-            if isinstance(a, torch.Tensor)
-        }
-        for t in tree_flatten(out)[0]:
-            if not isinstance(t, torch.Tensor):
-                continue
-            storage = t.untyped_storage()
-            key, size = storage.data_ptr(), storage.nbytes()
-            if size == 0 or key in inputs or key in self._sizes:
-                continue
-            self._sizes[key] = size
-            self.live += size
-            self.peak = max(self.peak, self.live)
-            weakref.finalize(storage, self._free, key)
-        return out
 
 
 def _unit(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -154,7 +107,7 @@ def _observation(rng: np.random.Generator) -> dict[str, np.ndarray]:
 
 
 def _peak_synthesize_bytes(model: SceneSynthesizer, source, position, heading) -> int:
-    tracker = _PeakTensorBytes()
+    tracker = PeakTensorBytes()
     with tracker:
         out = model.synthesize(source, position, heading)
     del out
@@ -202,15 +155,15 @@ def run(quick: bool = False) -> dict:
             _peak_synthesize_bytes(synthesizer, source, position_t, heading_t) / MIB
         )
         inputs = prepare()
-        results[f"prepare_{count}_ms"] = _median_ms(prepare, repeats)
+        results[f"prepare_{count}_ms"] = median_ms(prepare, repeats)
         with torch.no_grad():
-            results[f"forward_{count}_ms"] = _median_ms(lambda i=inputs: synthesizer(i), repeats)
-        total = _median_ms(synthesize, repeats)
+            results[f"forward_{count}_ms"] = median_ms(lambda i=inputs: synthesizer(i), repeats)
+        total = median_ms(synthesize, repeats)
         results[f"synthesize_{count}_ms"] = total
         results[f"per_panorama_{count}_ms"] = total / count
         with torch_threads(1):
             synthesize()  # warm up
-            results[f"synthesize_{count}_1_thread_ms"] = _median_ms(synthesize, repeats)
+            results[f"synthesize_{count}_1_thread_ms"] = median_ms(synthesize, repeats)
 
         chosen = [states[i % STATES] for i in range(count)]
         positions = np.stack([s.position for s in chosen])
@@ -220,7 +173,7 @@ def run(quick: bool = False) -> dict:
             return imagination.imagine_many(chosen, waypoints)
 
         imagine()  # warm up
-        results[f"imagine_{count}_ms"] = _median_ms(imagine, repeats)
+        results[f"imagine_{count}_ms"] = median_ms(imagine, repeats)
     return results
 
 

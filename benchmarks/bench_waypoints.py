@@ -10,28 +10,18 @@ NMS alone, and the predictor's parameter count. Run as ``python benchmarks/bench
 from __future__ import annotations
 
 import json
-import statistics
 import sys
-import time
 
 import numpy as np
 import torch
 
+from dreamwalker.benchmarking import median_ms
 from dreamwalker.config import preset
 from dreamwalker.errors import CheckpointError
 from dreamwalker.perception.nms import non_max_suppression
 from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.perception.waypoints import WaypointPredictor, predict_waypoints
 from dreamwalker.world.scene import house_scene_id, load_scene
-
-
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1000.0 * statistics.median(times)
 
 
 def run(quick: bool = False) -> dict:
@@ -50,14 +40,14 @@ def run(quick: bool = False) -> dict:
         panorama = scene.renderer.render(graph.positions[i % graph.num_nodes], 0.4 * i)
         observations.append({"rgb": panorama.rgb, "depth": panorama.depth})
     predict_waypoints(model, observations[:2])  # warm up
-    one = _median_ms(lambda: predict_waypoints(model, observations[0]), repeats)
-    sixteen = _median_ms(lambda: predict_waypoints(model, observations), max(3, repeats // 4))
+    one = median_ms(lambda: predict_waypoints(model, observations[0]), repeats)
+    sixteen = median_ms(lambda: predict_waypoints(model, observations), max(3, repeats // 4))
     rgb = torch.from_numpy(observations[0]["rgb"])[None]
     depth = torch.from_numpy(observations[0]["depth"])[None]
     with torch.no_grad():
-        encoder = _median_ms(lambda: model.encoder(rgb, depth), repeats)
+        encoder = median_ms(lambda: model.encoder(rgb, depth), repeats)
     (prediction,) = predict_waypoints(model, observations[0])
-    nms = _median_ms(lambda: non_max_suppression(prediction.heatmap, model.config.nms), repeats * 5)
+    nms = median_ms(lambda: non_max_suppression(prediction.heatmap, model.config.nms), repeats * 5)
     return {
         "model": source,
         "parameters": int(sum(p.numel() for p in model.parameters())),
