@@ -9,9 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import from_dict
-from ..errors import CheckpointError
-from ..training.checkpoint import load_weights, read_card
+from ..training.checkpoint import card_config, load_weights, read_card, resolve_checkpoint
 from .waypoints import WaypointPredictor, WaypointPredictorConfig
 
 KIND = "waypoint_predictor"
@@ -31,19 +29,13 @@ def load_waypoint_predictor(
     Raises ``CheckpointError`` naming the file when it is missing, corrupt, of another kind or does
     not match the config on its card.
     """
-    path = Path(weights) if weights is not None else shipped_waypoint_weights(preset)
-    if not path.is_file():
-        hint = (
-            ""
-            if weights is not None
-            else f" (train one with `dreamwalker train waypoints --preset {preset}`)"
-        )
-        raise CheckpointError(f"{path}: waypoint checkpoint not found{hint}")
-    card = read_card(path, KIND)
-    try:
-        config = from_dict(WaypointPredictorConfig, card["config"])
-    except (TypeError, ValueError) as error:
-        raise CheckpointError(f"{path}: field 'config': {error}") from None
+    path = resolve_checkpoint(
+        weights,
+        shipped_waypoint_weights(preset),
+        "waypoint",
+        f"dreamwalker train waypoints --preset {preset}",
+    )
+    config = card_config(path, read_card(path, KIND), WaypointPredictorConfig)
     model = WaypointPredictor(config)
     load_weights(path, model)
     return model.eval()

@@ -14,7 +14,7 @@ from ..config import from_dict
 from ..data.schema import Vocabulary
 from ..errors import CheckpointError
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
-from ..training.checkpoint import load_weights, read_card
+from ..training.checkpoint import load_weights, read_card, resolve_checkpoint
 from .distance_model import DistanceFunction, DistanceFunctionConfig
 
 KIND = "distance_function"
@@ -32,14 +32,12 @@ def load_distance_function(
 
     Raises ``CheckpointError`` naming the file when it is missing, corrupt, of another kind or
     does not match the config, vocabulary or feature width on its card."""
-    path = Path(weights) if weights is not None else shipped_distance_weights(preset)
-    if not path.is_file():
-        hint = (
-            ""
-            if weights is not None
-            else f" (train one with `dreamwalker train distance --preset {preset}`)"
-        )
-        raise CheckpointError(f"{path}: distance-function checkpoint not found{hint}")
+    path = resolve_checkpoint(
+        weights,
+        shipped_distance_weights(preset),
+        "distance-function",
+        f"dreamwalker train distance --preset {preset}",
+    )
     card = read_card(path, KIND)
     for name in ("config", "vocabulary", "feature_dim"):
         if name not in card:

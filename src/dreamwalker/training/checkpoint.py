@@ -88,6 +88,29 @@ def read_card(weights: Path, kind: str) -> dict[str, Any]:
     return card
 
 
+def resolve_checkpoint(
+    weights: str | Path | None, shipped: Path, what: str, train_command: str
+) -> Path:
+    """``weights``, or the ``shipped`` checkpoint when it is None; a ``CheckpointError`` naming
+    the file when it does not exist (for the shipped one, with the command that makes it)."""
+    path = Path(weights) if weights is not None else shipped
+    if not path.is_file():
+        hint = "" if weights is not None else f" (train one with `{train_command}`)"
+        raise CheckpointError(f"{path}: {what} checkpoint not found{hint}")
+    return path
+
+
+def card_config(path: Path, card: dict[str, Any], config_class):
+    """The card's ``config`` rebuilt as ``config_class``; a ``CheckpointError`` naming the file
+    and the field when it does not fit."""
+    from ..config import from_dict
+
+    try:
+        return from_dict(config_class, card["config"])
+    except (TypeError, ValueError) as error:
+        raise CheckpointError(f"{path}: field 'config': {error}") from None
+
+
 def load_weights(weights: Path, model: nn.Module) -> None:
     """Load ``weights`` into ``model`` strictly; every mismatch is a ``CheckpointError``."""
     weights = Path(weights)
@@ -115,4 +138,12 @@ def load_weights(weights: Path, model: nn.Module) -> None:
         model.load_state_dict(state, strict=True)
 
 
-__all__ = ["card_path", "git_revision", "load_weights", "read_card", "save_checkpoint"]
+__all__ = [
+    "card_config",
+    "card_path",
+    "git_revision",
+    "load_weights",
+    "read_card",
+    "resolve_checkpoint",
+    "save_checkpoint",
+]

@@ -9,10 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import from_dict
-from ..errors import CheckpointError
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
-from ..training.checkpoint import load_weights, read_card
+from ..training.checkpoint import card_config, load_weights, read_card, resolve_checkpoint
 from ..training.synthesizer import KIND
 from .synthesizer import SceneSynthesizer, SynthesizerConfig
 
@@ -29,19 +27,13 @@ def load_synthesizer(weights: str | Path | None = None, preset: str = "cpu") -> 
     Raises ``CheckpointError`` naming the file when it is missing, corrupt, of another kind or
     does not match the config on its card.
     """
-    path = Path(weights) if weights is not None else shipped_synthesizer_weights(preset)
-    if not path.is_file():
-        hint = (
-            ""
-            if weights is not None
-            else f" (train one with `dreamwalker train synthesizer --preset {preset}`)"
-        )
-        raise CheckpointError(f"{path}: synthesizer checkpoint not found{hint}")
-    card = read_card(path, KIND)
-    try:
-        config = from_dict(SynthesizerConfig, card["config"])
-    except (TypeError, ValueError) as error:
-        raise CheckpointError(f"{path}: field 'config': {error}") from None
+    path = resolve_checkpoint(
+        weights,
+        shipped_synthesizer_weights(preset),
+        "synthesizer",
+        f"dreamwalker train synthesizer --preset {preset}",
+    )
+    config = card_config(path, read_card(path, KIND), SynthesizerConfig)
     model = SceneSynthesizer(config)
     load_weights(path, model)
     return model.eval()
