@@ -11,8 +11,22 @@ import pytest
 from data_helpers import read_raw
 from dreamwalker.config import preset
 from dreamwalker.data.generate import write_benchmark
+from dreamwalker.parallel import torch_threads
 
 SAMPLE_SPLIT = Path("r2r_ce_sample") / "val_seen"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def module_torch_threads(request):
+    """A module that sets ``TORCH_THREADS = n`` runs with n torch threads: the tiny ops of the
+    networks are far slower with two threads on a loaded machine. Module scope, so that it also
+    holds while the module's own module-scoped fixtures train."""
+    count = getattr(request.module, "TORCH_THREADS", None)
+    if count is None:
+        yield
+        return
+    with torch_threads(count):
+        yield
 
 
 @pytest.fixture(scope="session")

@@ -25,13 +25,8 @@ D, T = 6, 10
 SMALL = DistanceNetConfig(hidden_dim=32, heads=4, num_layers=2, mlp_hidden=64)
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """One torch thread: these tiny ops are far slower with two threads on a loaded machine."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
 def edge_features(positions: np.ndarray, edge_index: np.ndarray) -> np.ndarray:

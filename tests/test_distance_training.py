@@ -9,7 +9,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import torch
 
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.generate import write_benchmark
@@ -36,14 +35,8 @@ from dreamwalker.training.loop import OptimConfig
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world_model.graph import EnvironmentGraph, StartFrame
 
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    # Module scope, so that it also holds while the module-scoped fixtures train.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
 # --- node features ----------------------------------------------------------------------------

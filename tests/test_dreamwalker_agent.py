@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import torch
 
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
@@ -18,13 +17,8 @@ from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world_model.imagination import LearnedImagination
 from dreamwalker.world_model.synthesizer_checkpoint import load_synthesizer
 
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
 def run_episode(agent, env, episode):

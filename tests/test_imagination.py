@@ -26,13 +26,8 @@ from dreamwalker.world_model.imagination import (
 from dreamwalker.world_model.projection import turn_equirect
 from dreamwalker.world_model.synthesizer_checkpoint import load_synthesizer
 
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
 @pytest.fixture(scope="module")

@@ -51,13 +51,8 @@ H = 16
 W = 2 * H
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    # Module scope, so that it also holds while the module's fixtures train.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
 @pytest.fixture(scope="module")
@@ -586,3 +581,8 @@ def test_fidelity_by_step_counts_padded_walks_only_for_their_steps(trained, eval
     for v in VARIANTS:
         assert scores[v][1].depth_error_m == pytest.approx(full[v][1].depth_error_m, rel=1e-6)
         assert scores[v][1].psnr_db == pytest.approx(full[v][1].psnr_db, rel=1e-6)
+
+
+def test_the_module_runs_on_one_torch_thread(trained):
+    # conftest.module_torch_threads honours TORCH_THREADS, also while module fixtures train.
+    assert torch.get_num_threads() == 1

@@ -22,13 +22,8 @@ from dreamwalker.world_model.synthesizer_checkpoint import (
 )
 from test_cli import invoke, one_line_error
 
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
 def train_command(run, weights, epochs):
