@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -101,17 +101,24 @@ def run_eval_summary(
         )
     folder = ensure_output_dir(out)
     make_env = partial(VLNCEEnv, config.world, config.env, scene_dir)
+    agent_kwargs = {
+        "seed": seed,
+        "preset": preset,
+        **({} if waypoints is None else {"waypoints": str(waypoints)}),
+        **options,
+    }
     summary = run_evaluation(
         episodes,
         make_env,
-        agent_factory(
-            agent,
-            seed=seed,
-            waypoints=None if waypoints is None else str(waypoints),
-            preset=preset,
-            **options,
-        ),
+        agent_factory(agent, **agent_kwargs),
         folder,
+        agent_kwargs=agent_kwargs,
+        benchmark={
+            "data": str(data),
+            "preset": preset,
+            "scene_dir": None if scene_dir is None else str(scene_dir),
+            "swap_instructions": swap_instructions,
+        },
         workers=workers,
         resume=resume,
         progress=True,
@@ -126,3 +133,71 @@ def run_eval(**kwargs) -> str:
     """Evaluate (arguments as ``run_eval_summary``) and return the summary as a markdown table."""
     summary = run_eval_summary(**kwargs)
     return results_table_markdown({kwargs["agent"]: summary.metrics})
+
+
+@dataclass(frozen=True)
+class RunSetup:
+    """What ``dreamwalker eval`` recorded in a results folder, rebuilt: the benchmark folder,
+    split, preset-and-benchmark ``config``, the agent's name and keyword arguments (for
+    ``evaluation.agents.build_agent``), the split's episodes (scoring goals included) and the
+    folder the scenes are under."""
+
+    run_dir: Path
+    data: Path
+    split: str
+    config: Config
+    agent: str
+    agent_kwargs: dict
+    episodes: list[Episode]
+    scene_dir: Path | None
+
+    def episode(self, episode_id: str) -> Episode:
+        """The episode with this id; ``KeyError`` naming the run and split when it is not there."""
+        for episode in self.episodes:
+            if str(episode.episode_id) == str(episode_id):
+                return episode
+        raise KeyError(
+            f"{self.run_dir}: split {self.split!r} of {self.data} has no episode {episode_id!r}"
+        )
+
+    def make_env(self) -> VLNCEEnv:
+        return VLNCEEnv(self.config.world, self.config.env, self.scene_dir)
+
+
+def load_run(run_dir: Path) -> RunSetup:
+    """Rebuild the setting of a ``dreamwalker eval`` results folder from its ``config.json``.
+    Raises ``FileNotFoundError`` / ``ValueError`` naming the file and the field when the folder
+    was not written by ``dreamwalker eval`` (or by a version that did not record it)."""
+    path = Path(run_dir) / "config.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir} is not a results folder: {path} does not exist")
+    try:
+        recorded = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: not valid JSON ({error})") from None
+    benchmark = recorded.get("benchmark") or {}
+    if "data" not in benchmark:
+        raise ValueError(
+            f"{path}: field 'benchmark.data' is missing (the run predates it, or was not written "
+            "by `dreamwalker eval`); rerun the evaluation"
+        )
+    for field_name in ("split", "agent", "agent_kwargs"):
+        if field_name not in recorded:
+            raise ValueError(f"{path}: field {field_name!r} is missing")
+    data = Path(benchmark["data"])
+    preset = str(benchmark.get("preset", "cpu"))
+    scene_dir = benchmark.get("scene_dir")
+    split = str(recorded["split"])
+    episodes = split_episodes(data, split)
+    if benchmark.get("swap_instructions"):
+        episodes = language_check.swap_instructions(episodes)
+    return RunSetup(
+        run_dir=Path(run_dir),
+        data=data,
+        split=split,
+        config=benchmark_config(data, preset),
+        agent=str(recorded["agent"]),
+        agent_kwargs=dict(recorded["agent_kwargs"]),
+        episodes=episodes,
+        scene_dir=None if scene_dir is None else Path(scene_dir),
+    )

@@ -61,6 +61,9 @@ class EvalConfig:
     output_dir: results folder. workers: worker processes (1 = run in this process).
     resume: keep and skip the episodes already in ``episodes.jsonl`` (False starts afresh).
     max_episodes: evaluate only the first this many episodes (``None``: all).
+    benchmark: where the episodes came from (recorded, e.g. ``{"data": folder, "preset":
+    "cpu", "scene_dir": None, "swap_instructions": False}`` from ``dreamwalker eval``), so a
+    run can be rebuilt (``commands.evaluate.load_run``).
     """
 
     split: str = "val_unseen"
@@ -70,6 +73,7 @@ class EvalConfig:
     workers: int = 1
     resume: bool = True
     max_episodes: int | None = None
+    benchmark: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.workers < 1:
@@ -181,6 +185,7 @@ def run_evaluation(
     split: str = "unknown",
     agent: str = "agent",
     agent_kwargs: Mapping[str, Any] | None = None,
+    benchmark: Mapping[str, Any] | None = None,
     ground_truth: Mapping[str, GroundTruth] | None = None,
 ) -> EvalSummary:
     """Evaluate an agent on ``episodes`` and write the results folder (see the module doc).
@@ -193,7 +198,7 @@ def run_evaluation(
         workers: worker processes; 1 runs everything in this process.
         resume: keep the episodes already in ``episodes.jsonl`` and run only the others.
         progress: show a rich progress bar.
-        split, agent, agent_kwargs: recorded in ``config.json`` and the summaries.
+        split, agent, agent_kwargs, benchmark: recorded in ``config.json`` and the summaries.
         ground_truth: ``{str(episode_id): GroundTruth}``; its dense ``locations`` are then the
             nDTW reference (as VLN-CE), else the episode's ``reference_path`` is.
     """
@@ -205,6 +210,7 @@ def run_evaluation(
         workers=workers,
         resume=resume,
         max_episodes=max_episodes,
+        benchmark=dict(benchmark or {}),
     )
     wanted = list(episodes if max_episodes is None else episodes[:max_episodes])
     _check_unique(wanted)
@@ -297,6 +303,7 @@ def run_from_config(
         split=config.split,
         agent=config.agent,
         agent_kwargs=config.agent_kwargs,
+        benchmark=config.benchmark,
         ground_truth=ground_truth,
     )
 
