@@ -103,3 +103,28 @@ def test_horizon_zero_is_greedy_selection_by_f_d(tiny_benchmark, test_config):
         assert result.transitions == 0
         assert result.action == max(result.q, key=lambda a: (result.q[a], -a))
     assert isinstance(agent.search_config, SearchConfig)
+
+
+def test_reuse_across_decisions_saves_imaginations_and_changes_no_decision(
+    tiny_benchmark, test_config
+):
+    """The caches and batches (``reuse``) are only speed: the straightforward world model makes
+    the same decisions, imagining more."""
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    runs = {}
+    for reuse in (True, False):
+        env = VLNCEEnv(test_config.world, test_config.env)
+        agent = build_agent(
+            "dreamwalker", env, preset="test", search={"iterations": 8, "horizon": 3}
+        )
+        agent.reuse = reuse
+        run_episode(agent, env, episode)
+        runs[reuse] = (agent, env.trajectory())
+    fast, slow = runs[True][0], runs[False][0]
+    assert [r.decision for r in fast.records] == [r.decision for r in slow.records]
+    np.testing.assert_array_equal(runs[True][1], runs[False][1])
+    assert len(fast.records) >= 2, "the episode should take several decisions"
+    assert sum(fast.decision_imagined) < sum(slow.decision_imagined)
+    info = fast.episode_info()
+    assert info["decisions"] == len(fast.records)
+    assert info["imagined"] == sum(fast.decision_imagined) and info["search_seconds"] > 0

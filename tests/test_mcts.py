@@ -174,3 +174,60 @@ def test_rollout_prefers_the_nearer_waypoint():
         world.start(), world, SearchConfig(iterations=8, horizon=2, rollout_temperature_m=0.05)
     )
     assert math.isfinite(cold.q[2]) and cold.action == 2
+
+
+def _expanded_moves(node) -> int:
+    """Non-stop edges with a child in the tree below ``node`` (each one imagined transition)."""
+    return sum(
+        (not e.stop) + _expanded_moves(e.child)
+        for e in node.edges.values()
+        if e.child is not None and not e.child.terminal
+    )
+
+
+def test_fast_rollouts_imagine_nothing_and_imagined_ones_do():
+    config = SearchConfig(iterations=20, horizon=3, seed=1)
+    fast_world, slow_world = trap(), trap()
+    fast = search(fast_world.start(), fast_world, config)
+    slow = search(
+        slow_world.start(), slow_world, SearchConfig(**{**vars(config), "rollout": "imagined"})
+    )
+    # A fast search imagines only the tree's own expansions; the imagined rollouts add more.
+    assert fast.transitions == fast_world.calls == _expanded_moves(fast.root)
+    assert slow.transitions > _expanded_moves(slow.root)
+    assert fast.action == slow.action == 2
+    with pytest.raises(ValueError, match="rollout"):
+        SearchConfig(rollout="slow")
+
+
+def test_a_fast_rollout_walks_the_leafs_graph():
+    # The leaf A (depth 1) knows S (6 m) and A (4 m), visited, and B and C (5 m each). Going to
+    # B or C leaves D = min(4, 5) = 4 (reward 0); stopping anywhere (> 3 m) is -5. G is only a
+    # neighbour of B, revealed by really visiting B, so a fast rollout never finds it.
+    world = PlaceWorld([(0, 1), (0, 2), (1, 3), (2, 4)], [6.0, 4.0, 5.0, 5.0, 1.0])
+    result = search(world.start(), world, SearchConfig(iterations=2, horizon=3, seed=0))
+    a = result.root.edges[1].child
+    assert a.rollout_value <= 0.0  # no move can beat 4 m, and a stop there (> 3 m) is -5
+
+
+class PrefetchWorld(PlaceWorld):
+    """A toy world that records what the search asks it to prefetch."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.prefetched: list[list[int]] = []
+
+    def prefetch(self, state, actions):
+        self.prefetched.append(list(actions))
+
+
+def test_prefetch_gets_exactly_the_root_moves_the_budget_expands():
+    edges = [(0, i) for i in range(1, 7)]
+    estimate = [6.0, 5.0, 3.0, 4.0, 7.0, 2.5, 8.0]
+    plain, fetching = PlaceWorld(edges, estimate), PrefetchWorld(edges, estimate)
+    config = SearchConfig(iterations=4, horizon=2, seed=2)
+    a, b = search(plain.start(), plain, config), search(fetching.start(), fetching, config)
+    assert tree_summary(a.root) == tree_summary(b.root)  # same tree with or without it
+    (asked,) = fetching.prefetched
+    # The 4 nearest root actions are 5 (2.5), 2 (3), 3 (4) and 1 (5); none is visited.
+    assert asked == [5, 2, 3, 1] and sorted(asked) == sorted(b.root.edges)

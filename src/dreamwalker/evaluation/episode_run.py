@@ -1,7 +1,8 @@
 """Drive one episode with an agent in an environment and build its JSONL record.
 
 The record is plain JSON: ``episode_id, scene_id, stopped, metrics, trajectory`` (positions in
-metres rounded to mm), ``actions, seconds``. ``metrics`` is ``None`` on a split without goals.
+metres rounded to mm), ``actions, seconds``, and ``agent_info`` when the agent reports on its
+episode (an ``episode_info()`` method, e.g. Dreamwalker's planning time). ``metrics`` is ``None`` on a split without goals.
 """
 
 from __future__ import annotations
@@ -90,6 +91,8 @@ def run_episode(
     actions = _drive(env, agent, episode)
     positions = np.asarray(env.trajectory(), dtype=np.float64)
     metrics = _episode_metrics(env, episode, positions, actions, reference)
+    info = getattr(agent, "episode_info", None)
+    extra = {} if info is None else {"agent_info": info()}
     return {
         "episode_id": episode.episode_id,
         "scene_id": episode.scene_id,
@@ -98,6 +101,7 @@ def run_episode(
         "trajectory": np.round(positions, 3).tolist(),
         "actions": [int(a) for a in actions],
         "seconds": round(time.perf_counter() - start, 4),
+        **extra,
     }
 
 

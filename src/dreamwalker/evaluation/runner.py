@@ -4,8 +4,8 @@ Output folder layout:
 
 - ``episodes.jsonl``: one JSON object per finished episode, appended and flushed as it finishes
   (``episode_id, scene_id, stopped, metrics, trajectory`` (positions in metres rounded to mm),
-  ``actions, seconds``). The parent process is its only writer; with several workers the lines
-  come in completion order.
+  ``actions, seconds``, and the agent's ``agent_info`` if it has one). The parent process is
+  its only writer; with several workers the lines come in completion order.
 - ``config.json``: the resolved ``EvalConfig``.
 - ``summary.json``: aggregate metrics over the requested episodes, their count, split, agent
   and config.
@@ -14,7 +14,8 @@ Output folder layout:
 A killed run resumes where it stopped: the lines already in ``episodes.jsonl`` are kept, a last
 line without its newline (a process killed mid-write) is cut off, and only the episodes not yet
 there are run, so none is lost or repeated. Agents and environments are deterministic per
-episode, so resumed, parallel and serial runs give the same lines (``seconds`` aside).
+episode, so resumed, parallel and serial runs give the same lines (``seconds`` and the
+timings in ``agent_info`` aside).
 
 Workers are ``multiprocessing`` processes started with "spawn": ``make_env`` and ``make_agent``
 must be picklable (top-level functions or ``functools.partial`` of them). Each worker builds its

@@ -11,14 +11,23 @@ imagination, with the panoramas (real or imagined) behind their visited nodes.
   features and candidates read from the imagined panorama, as a real visit would;
 - ``distances(s)`` is ``F_d`` over the state's graph with the episode's instruction.
 
-Transitions and distances are cached per state for one search (``reset`` between decisions):
-a transition from the same state is imagined once however often the search or its rollouts
-take it. Graphs are persistent values, so a child graph shares all but its new nodes with its
-parent.
+Speed (``reuse=True``, the default; ``reuse=False`` is the straightforward version the
+benchmark compares with, and gives the same states):
+
+- within one search (``reset`` between decisions), a transition and ``F_d`` are computed once
+  per state, however often the tree or its rollouts take them;
+- across the decisions of an episode, an imagined panorama is kept by (the ``DreamState`` it
+  was imagined from, the target point): the next search, rooted at a new real graph, imagines
+  again only what grew from the new real observation (at most ``cache_size`` kept, least
+  recently used dropped);
+- ``prefetch`` (called by the search with the root actions it is about to expand) imagines
+  them in one synthesizer and predictor batch and runs ``F_d`` on their graphs in one batch;
+- graphs are persistent values, so a child graph shares all but its new nodes with its parent.
 """
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -49,6 +58,8 @@ class DreamWorld:
         distance: ``F_d`` (eval mode).
         sentence: the instruction's sentence encoding ``[1, 2H]`` (``DistanceFunction.sentence``).
         node_features: the node-feature config ``F_d`` was trained with.
+        reuse: cache and batch (see the module docstring); False recomputes everything.
+        cache_size: imagined panoramas kept across decisions.
     """
 
     def __init__(
@@ -57,18 +68,27 @@ class DreamWorld:
         distance: DistanceFunction,
         sentence: torch.Tensor,
         node_features: NodeFeatureConfig,
+        reuse: bool = True,
+        cache_size: int = 256,
     ):
         self.imagination = imagination
         self.distance = distance
         self.sentence = sentence
         self.node_features = node_features
+        self.reuse = reuse
+        self.cache_size = cache_size
         self._children: dict[tuple[int, int], WorldState] = {}
         self._distances: dict[int, np.ndarray] = {}
         self._alive: list[WorldState] = []
+        self._panoramas: OrderedDict[tuple[int, int, int], tuple[DreamState, DreamState]] = (
+            OrderedDict()
+        )
         self.imagined = 0
+        """Panoramas imagined (fresh, not from a cache) since the last ``reset``."""
 
     def reset(self) -> None:
-        """Forget the caches (call before each decision)."""
+        """Forget the per-search caches (call before each decision); imagined panoramas are
+        kept for the next decisions."""
         self._children.clear()
         self._distances.clear()
         self._alive.clear()
@@ -86,6 +106,9 @@ class DreamWorld:
         return state.graph.visited_ids
 
     def distances(self, state: WorldState) -> np.ndarray:
+        if not self.reuse:
+            (d,) = self.distance.predict([state.graph.arrays()], self.sentence)
+            return d.astype(np.float64)
         key = id(state)
         if key not in self._distances:
             self.distances_of([state])
@@ -102,26 +125,76 @@ class DreamWorld:
         return [self._distances[id(s)] for s in states]
 
     def transition(self, state: WorldState, action: int) -> WorldState:
-        key = (id(state), int(action))
+        action = int(action)
+        if not self.reuse:
+            source = self._source(state, action)
+            _, dream = self.imagination.imagine(
+                state.dreams[source], state.graph.world_position(action)
+            )
+            self.imagined += 1
+            return self._visit(state, action, source, dream)
+        key = (id(state), action)
         if key not in self._children:
-            self._keep(state)
-            self._children[key] = self._imagine(state, int(action))
+            self.prefetch(state, [action])
         return self._children[key]
+
+    def prefetch(self, state: WorldState, actions: Sequence[int]) -> None:
+        """Make the transitions ``state -> a`` for ``actions`` (unvisited candidates): the
+        panoramas not cached are imagined in one batch, and ``F_d`` of the new states runs in
+        one batch. A no-op without ``reuse``."""
+        if not self.reuse:
+            return
+        todo = [int(a) for a in dict.fromkeys(actions) if (id(state), int(a)) not in self._children]
+        if not todo:
+            return
+        self._keep(state)
+        sources = [self._source(state, a) for a in todo]
+        targets = [state.graph.world_position(a) for a in todo]
+        keys = [
+            self._panorama_key(state.dreams[p], xz) for p, xz in zip(sources, targets, strict=True)
+        ]
+        missing = [i for i, k in enumerate(keys) if k not in self._panoramas]
+        imagined = self.imagination.imagine_many(
+            [state.dreams[sources[i]] for i in missing], [targets[i] for i in missing]
+        )
+        self.imagined += len(missing)
+        for i, (_, dream) in zip(missing, imagined, strict=True):
+            self._panoramas[keys[i]] = (state.dreams[sources[i]], dream)
+        children = []
+        for action, source, key in zip(todo, sources, keys, strict=True):
+            self._panoramas.move_to_end(key)
+            child = self._visit(state, action, source, self._panoramas[key][1])
+            self._children[(id(state), action)] = child
+            children.append(child)
+        while len(self._panoramas) > self.cache_size:
+            self._panoramas.popitem(last=False)
+        self.distances_of(children)
 
     # --- internals ---------------------------------------------------------------------------
     def _keep(self, state: WorldState) -> None:
         # Cache keys are ids: keep the states alive so that an id is never reused in a search.
         self._alive.append(state)
 
-    def _imagine(self, state: WorldState, action: int) -> WorldState:
+    @staticmethod
+    def _panorama_key(source: DreamState, target_xz) -> tuple[int, int, int]:
+        # The source is kept alive beside its entry, so its id is not reused while cached.
+        x, z = (int(round(float(v) * 1000.0)) for v in target_xz)
+        return (id(source), x, z)
+
+    @staticmethod
+    def _source(state: WorldState, action: int) -> int:
+        """The visited node whose panorama candidate ``action`` is imagined from."""
         graph = state.graph
         if graph.is_visited(action):
             raise ValueError(f"node {action} is visited: choosing it means stopping there")
         source = next((p for p in graph.predictors(action) if p in state.dreams), None)
         if source is None:
             raise ValueError(f"candidate {action} has no visited predictor with a panorama")
-        _, dream = self.imagination.imagine(state.dreams[source], graph.world_position(action))
-        self.imagined += 1
+        return source
+
+    def _visit(self, state: WorldState, action: int, source: int, dream: DreamState) -> WorldState:
+        """The child state: ``action`` visited (imagined) with ``dream``'s panorama."""
+        graph = state.graph
         feature, features = observed_node_features(
             dream.prediction.view_features,
             dream.views["semantic"],

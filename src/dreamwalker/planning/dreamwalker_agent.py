@@ -9,12 +9,16 @@ visited nodes when needed), or a visited node, walked to and stopped at (the pap
 a visited waypoint, the agent will move to this waypoint and choose stop"). Candidates the
 controller failed to reach are left out of the search's actions.
 
+Each decision's search time (s) and fresh imaginations are kept (``decision_seconds``,
+``decision_imagined``) and summed by ``episode_info`` into the runner's episode record.
+
 ``variant`` names the imagination: ``learned`` (the scene synthesizer, the paper's agent),
 ``copy_memory`` or ``perfect`` (an oracle: it reads the simulator; ablation only).
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -40,6 +44,8 @@ class DreamwalkerAgent(WaypointAgent):
         search_config: iterations, horizon, gamma, C, rollout temperature, seed.
         config: loop rules (node features are set to ``distance``'s).
         keep_trees: keep every decision's ``SearchResult`` in ``searches`` (for reports).
+        reuse: cache and batch in the world model (``DreamWorld``); False is the
+            straightforward version (same decisions, slower), for the speed benchmark.
     """
 
     def __init__(
@@ -50,6 +56,7 @@ class DreamwalkerAgent(WaypointAgent):
         search_config: SearchConfig | None = None,
         config: WaypointAgentConfig | None = None,
         keep_trees: bool = False,
+        reuse: bool = True,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
@@ -57,7 +64,10 @@ class DreamwalkerAgent(WaypointAgent):
         self.imagination = imagination
         self.search_config = search_config or SearchConfig()
         self.keep_trees = keep_trees
+        self.reuse = reuse
         self.searches: list[SearchResult] = []
+        self.decision_seconds: list[float] = []
+        self.decision_imagined: list[int] = []
         self._world: DreamWorld | None = None
         self._dreams: dict[int, DreamState] = {}
         self._memory: tuple = ()
@@ -66,11 +76,13 @@ class DreamwalkerAgent(WaypointAgent):
         super().reset(episode)
         sentence = self.distance.sentence(episode.instruction.instruction_text)
         self._world = DreamWorld(
-            self.imagination, self.distance, sentence, self.config.node_features
+            self.imagination, self.distance, sentence, self.config.node_features, self.reuse
         )
         self._dreams = {}
         self._memory = ()
         self.searches = []
+        self.decision_seconds = []
+        self.decision_imagined = []
 
     def _observe(self, observations, position, heading, node: int | None) -> None:
         super()._observe(observations, position, heading, node)
@@ -92,11 +104,22 @@ class DreamwalkerAgent(WaypointAgent):
         excluded = frozenset(c for c in graph.candidate_ids if c not in selectable)
         root = WorldState(graph, dict(self._dreams), excluded)
         seed = self.search_config.seed * 1_000_003 + len(self.records)
+        start = time.perf_counter()
         with torch.no_grad():
             result = search(root, world, replace(self.search_config, seed=seed))
+        self.decision_seconds.append(time.perf_counter() - start)
+        self.decision_imagined.append(world.imagined)
         if self.keep_trees:
             self.searches.append(result)
         return Decision(result.action, stop=graph.is_visited(result.action))
+
+    def episode_info(self) -> dict[str, float]:
+        """This episode's planning cost: decisions, search seconds and fresh imaginations."""
+        return {
+            "decisions": len(self.decision_seconds),
+            "search_seconds": round(float(sum(self.decision_seconds)), 4),
+            "imagined": int(sum(self.decision_imagined)),
+        }
 
 
 __all__ = ["DreamwalkerAgent"]

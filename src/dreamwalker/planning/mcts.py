@@ -19,7 +19,15 @@ Actions and rewards (DESIGN.md; the paper's text, where its printed formulas dis
 - Rollout (eq. 12-13) samples actions from a softmax of ``-F_d / temperature`` (the paper
   prints a softmax of ``F_d``, where nearer must be likelier) until a visited waypoint is chosen
   (its stop reward ends the sum) or the horizon is reached (the sum just ends);
-  ``V(leaf) = sum_k gamma^(k-1) R_k``.
+  ``V(leaf) = sum_k gamma^(k-1) R_k``. Two kinds (``SearchConfig.rollout``):
+
+  - ``"fast"`` (default; the paper's "quick rollout", "fast playout" with ``F_d`` as the
+    policy): the rollout walks the leaf's own graph with the leaf's ``F_d`` and imagines
+    nothing. Going to a candidate ``a`` marks it visited, so ``D`` becomes
+    ``min(D, F_d(a))`` (reward ``D - min(D, F_d(a))``) and choosing it again later stops there;
+    no new candidates appear.
+  - ``"imagined"``: every rollout step is an imagined transition (new panorama, new candidates,
+    ``F_d`` of the new graph), as the tree's own steps are; many times slower.
 - Back-up (eq. 6): ``N(s, a) = N(s')``, ``Q(s, a) = R(s, a) + gamma V(s')``,
   ``N(s) = 1 + sum_a N(s, a)``, and ``V(s) = (V_rollout(s) + sum_a N(s, a) Q(s, a)) / N(s)``:
   the "1" in ``N(s)`` is the node's own rollout, so its value is averaged in (the printed eq. 6
@@ -30,6 +38,10 @@ Actions and rewards (DESIGN.md; the paper's text, where its printed formulas dis
   scores the root's actions greedily, ``Q(s0, a) = -F_d(a)``.
 - The answer is ``argmax_a Q(s0, a)`` over the tried root actions (ties: more visits, then the
   lower action id).
+- Since untried actions come first, the first simulations expand the root's actions in a known
+  order; a model with a ``prefetch(state, actions)`` method is handed exactly those (the ones
+  the budget will expand, unvisited, nearest first) before the first simulation, so it can
+  imagine them in one batch. The tree is the same with or without it.
 
 Deterministic for a seed. ``iterations`` simulations per call.
 """
@@ -42,6 +54,8 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+
+ROLLOUTS = ("fast", "imagined")
 
 
 @dataclass(frozen=True)
@@ -58,9 +72,14 @@ class SearchConfig:
     """Temperature (metres) of the rollout softmax over ``-F_d``."""
     stop_radius_m: float = 3.0
     stop_reward: float = 5.0
+    rollout: str = "fast"
+    """``"fast"``: rollouts walk the leaf's graph by ``F_d`` without imagining; ``"imagined"``:
+    every rollout step is an imagined transition (see the module docstring)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
+        if self.rollout not in ROLLOUTS:
+            raise ValueError(f"rollout must be one of {', '.join(ROLLOUTS)}, got {self.rollout!r}")
         if self.iterations < 1:
             raise ValueError(f"iterations must be >= 1, got {self.iterations}")
         if self.horizon < 0:
@@ -155,18 +174,49 @@ class _Search:
         self.transitions += 1
         return self.node(self.model.transition(node.state, action), node.depth + 1)
 
+    def sample(self, distances: np.ndarray, actions: list[int]) -> int:
+        """An action drawn from the rollout policy, a softmax of ``-F_d / temperature``."""
+        logits = -distances[actions] / self.config.rollout_temperature_m
+        p = np.exp(logits - logits.max())
+        return actions[int(self.rng.choice(len(actions), p=p / p.sum()))]
+
     def rollout(self, node: Node) -> float:
         """``V(leaf)`` by the softmax rollout policy (eq. 12-13); it ends at a stop or when the
         horizon is reached (without a stop reward then)."""
+        if self.config.rollout == "fast":
+            return self.fast_rollout(node)
+        return self.imagined_rollout(node)
+
+    def fast_rollout(self, node: Node) -> float:
+        """A rollout on the leaf's own graph and ``F_d`` (nothing imagined): a chosen candidate
+        becomes visited and lowers ``D`` to at most its ``F_d``; a visited one stops."""
+        c = self.config
+        distances = node.distances
+        visited = {int(v) for v in self.model.visited_nodes(node.state)}
+        actions = [int(a) for a in self.model.actions(node.state)]
+        total, discount, d_value = 0.0, 1.0, node.d_value
+        for _ in range(c.horizon - node.depth):
+            if not actions:
+                break
+            action = self.sample(distances, actions)
+            if action in visited:
+                return total + discount * self.stop_reward(node, action)
+            after = min(d_value, float(distances[action]))
+            total += discount * (d_value - after)
+            discount *= c.gamma
+            d_value = after
+            visited.add(action)
+        return total
+
+    def imagined_rollout(self, node: Node) -> float:
+        """A rollout whose every step is an imagined transition."""
         c = self.config
         total, discount, current = 0.0, 1.0, node
         while current.depth < c.horizon:
             actions = self.allowed(current)
             if not actions:
                 return total
-            logits = -current.distances[actions] / c.rollout_temperature_m
-            p = np.exp(logits - logits.max())
-            action = actions[int(self.rng.choice(len(actions), p=p / p.sum()))]
+            action = self.sample(current.distances, actions)
             if self.model.is_visited(current.state, action):
                 return total + discount * self.stop_reward(current, action)
             after = self.imagine(current, action)
@@ -245,6 +295,10 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
         q = {a: -float(root.distances[a]) for a in actions}
         best = max(actions, key=lambda a: (q[a], -a))
         return SearchResult(best, q, {a: 0 for a in actions}, root, 0)
+    prefetch = getattr(model, "prefetch", None)
+    if prefetch is not None:
+        first = sorted(actions, key=lambda a: (root.distances[a], a))[: config.iterations]
+        prefetch(root_state, [a for a in first if not model.is_visited(root_state, a)])
     for _ in range(config.iterations):
         run.simulate(root)
     q = {a: e.q for a, e in root.edges.items()}
@@ -285,4 +339,4 @@ def tree_summary(node: Node, path: tuple[int, ...] = ()) -> list[dict[str, Any]]
     return rows
 
 
-__all__ = ["Edge", "Node", "SearchConfig", "SearchModel", "SearchResult", "search", "tree_summary"]
+__all__ = ["ROLLOUTS", "Edge", "Node", "SearchConfig", "SearchModel", "SearchResult", "search", "tree_summary"]
