@@ -339,4 +339,13 @@ def tree_summary(node: Node, path: tuple[int, ...] = ()) -> list[dict[str, Any]]
     return rows
 
 
-__all__ = ["ROLLOUTS", "Edge", "Node", "SearchConfig", "SearchModel", "SearchResult", "search", "tree_summary"]
+__all__ = [
+    "ROLLOUTS",
+    "Edge",
+    "Node",
+    "SearchConfig",
+    "SearchModel",
+    "SearchResult",
+    "search",
+    "tree_summary",
+]
