@@ -119,6 +119,15 @@ def evaluate(
     ),
     iterations: int | None = typer.Option(None, help="Dreamwalker: MCTS iterations per step."),
     horizon: int | None = typer.Option(None, help="Dreamwalker: most imagined steps."),
+    rollout: str | None = typer.Option(
+        None, help="Dreamwalker's rollouts: fast (default) or imagined (every step imagined)."
+    ),
+    true_distance_fraction: float = typer.Option(
+        0.0, help="Dreamwalker, Fig. 3 probe: share of F_d replaced by true distances (oracle)."
+    ),
+    spread: bool = typer.Option(
+        False, help="With --max-episodes: spread the episodes over the split, not the first N."
+    ),
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table."""
     from .commands.evaluate import run_eval
@@ -141,6 +150,9 @@ def evaluate(
         imagination=imagination,
         iterations=iterations,
         horizon=horizon,
+        rollout=rollout,
+        true_distance_fraction=true_distance_fraction,
+        spread=spread,
     )
     console.print(summary, highlight=False)
 
@@ -384,6 +396,64 @@ def experiments_baselines(
 
     run_baselines(data=data, out=out, runs=runs, workers=workers, preset=preset)
     console.print(f"wrote {out}")
+
+
+@experiments_app.command("paper")
+@friendly_errors
+def experiments_paper(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: Path | None = typer.Option(
+        None,
+        help="Benchmark folder (default runs/bench_PRESET; generated there first if missing).",
+    ),
+    runs: Path | None = typer.Option(
+        None, help="Folder for the per-run results (default runs/paper_PRESET)."
+    ),
+    out: Path = typer.Option(Path("docs/results/paper.md"), help="Markdown to write."),
+    images: Path = typer.Option(Path("docs/images"), help="Folder for the plots."),
+    workers: int = typer.Option(2, help="Worker processes."),
+    only: list[str] | None = typer.Option(
+        None, help="Run only these tables (table1, table2, table3, table4, fig3); repeatable."
+    ),
+):
+    """The paper's Tables 1-4 and Fig. 3 on the benchmark (resumable; rewrites the page after
+    every run)."""
+    from .commands.paper_experiments import run_paper_experiments
+
+    data = data or Path("runs") / f"bench_{preset}"
+    if not (data / "benchmark.json").is_file():
+        from .commands.episodes import run_episodes
+
+        console.print(f"no benchmark in {data}: generating the {preset} benchmark there first")
+        run_episodes(out=data, preset=preset, seed=0, workers=workers)
+    run_paper_experiments(
+        data=data,
+        preset=preset,
+        runs=runs or Path("runs") / f"paper_{preset}",
+        out=out,
+        images=images,
+        workers=workers,
+        only=only,
+    )
+
+
+@app.command()
+@friendly_errors
+def report(
+    run: Path = typer.Argument(
+        ..., help="Results folder of `dreamwalker eval --agent dreamwalker`."
+    ),
+    episode: str = typer.Argument(..., help="Episode id (from the run's episodes.jsonl)."),
+    out: Path | None = typer.Option(
+        None, help="HTML file to write (default RUN/report/episode_ID.html)."
+    ),
+):
+    """An HTML page of how Dreamwalker planned one episode: map with its and the greedy agent's
+    paths, every decision's search tree (V and Q), imagined vs real panoramas."""
+    from .commands.report import write_episode_report
+
+    page = write_episode_report(run, episode, out)
+    console.print(f"wrote {page}")
 
 
 @app.command()

@@ -44,3 +44,10 @@ class CheckpointError(DreamwalkerError):
 
 class OutputFolderError(DreamwalkerError):
     """An output folder cannot be created or written."""
+
+
+class UnknownEpisodeError(DreamwalkerError, KeyError):
+    """An episode id that the split does not have (a ``KeyError`` too, for lookups)."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""

@@ -7,13 +7,16 @@ from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
+import numpy as np
+
 from ..config import Config, from_dict
 from ..config import preset as get_preset
 from ..data.io import read_episodes, read_ground_truth
 from ..data.schema import Episode
+from ..errors import UnknownEpisodeError
 from ..evaluation import language_check
 from ..evaluation.agents import DISTANCE_AGENTS, WAYPOINT_AGENTS, agent_factory
-from ..evaluation.runner import run_evaluation
+from ..evaluation.runner import EvalSummary, run_evaluation
 from ..evaluation.tables import results_table_markdown
 from ..paths import ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor
@@ -46,6 +49,18 @@ def split_episodes(data: Path, split: str) -> list[Episode]:
     return list(read_episodes(path).episodes)
 
 
+def spread_episodes(episodes: list[Episode], count: int | None) -> list[Episode]:
+    """``count`` episodes spread evenly over ``episodes`` (all of them when ``count`` is None or
+    not smaller), in their order. Splits list a path's instructions together, so with fewer
+    episodes than paths this takes one instruction of every few paths, from every house."""
+    if count is None or count >= len(episodes):
+        return list(episodes)
+    if count <= 0:
+        return []
+    picks = np.unique(np.floor(np.arange(count) * len(episodes) / count).astype(int))
+    return [episodes[i] for i in picks]
+
+
 def split_ground_truth(data: Path, split: str) -> dict | None:
     """The split's ground truth (dense reference locations for nDTW), if the folder has it."""
     path = Path(data) / split / f"{split}_gt.json.gz"
@@ -71,15 +86,22 @@ def run_eval_summary(
     imagination: str = "learned",
     iterations: int | None = None,
     horizon: int | None = None,
-) -> str:
+    rollout: str | None = None,
+    true_distance_fraction: float = 0.0,
+    spread: bool = False,
+) -> EvalSummary:
     """Evaluate one agent on one split; returns the runner's summary. Waypoint agents use the
     predictor in ``waypoints`` and distance agents the ``F_d`` in ``distance`` (default: the
     shipped checkpoints of ``preset``). ``swap_instructions`` gives every episode another path's
     instruction (``evaluation.language_check``). Dreamwalker imagines with ``imagination``
     (``learned`` with the synthesizer in ``synthesizer``, ``copy_memory`` or the oracle
-    ``perfect``) and searches with ``iterations`` and ``horizon`` (default: ``SearchConfig``'s)."""
+    ``perfect``) and searches with ``iterations``, ``horizon`` and ``rollout`` (default:
+    ``SearchConfig``'s); ``true_distance_fraction`` is the Fig. 3 probe. ``max_episodes`` takes
+    the first episodes, or with ``spread`` that many spread evenly over the split (one per
+    path where it can, across all houses)."""
     config = benchmark_config(data, preset)
-    episodes = split_episodes(data, split)[:max_episodes]
+    episodes = split_episodes(data, split)
+    episodes = spread_episodes(episodes, max_episodes) if spread else episodes[:max_episodes]
     if swap_instructions:
         episodes = language_check.swap_instructions(episodes)
     for scene_id in sorted({episode.scene_id for episode in episodes}):
@@ -93,7 +115,9 @@ def run_eval_summary(
         from ..world_model.synthesizer_checkpoint import load_synthesizer
 
         load_synthesizer(synthesizer, preset)  # a bad checkpoint fails here
-        search = {"iterations": iterations, "horizon": horizon}
+        search = {"iterations": iterations, "horizon": horizon, "rollout": rollout}
+        if true_distance_fraction:
+            options["true_distance_fraction"] = float(true_distance_fraction)
         options.update(
             imagination=imagination,
             search={k: v for k, v in search.items() if v is not None},
@@ -118,6 +142,8 @@ def run_eval_summary(
             "preset": preset,
             "scene_dir": None if scene_dir is None else str(scene_dir),
             "swap_instructions": swap_instructions,
+            "episodes": "spread" if spread else "first",
+            "max_episodes": max_episodes,
         },
         workers=workers,
         resume=resume,
@@ -152,11 +178,12 @@ class RunSetup:
     scene_dir: Path | None
 
     def episode(self, episode_id: str) -> Episode:
-        """The episode with this id; ``KeyError`` naming the run and split when it is not there."""
+        """The episode with this id; ``UnknownEpisodeError`` (a ``KeyError``) naming the run and
+        split when it is not there."""
         for episode in self.episodes:
             if str(episode.episode_id) == str(episode_id):
                 return episode
-        raise KeyError(
+        raise UnknownEpisodeError(
             f"{self.run_dir}: split {self.split!r} of {self.data} has no episode {episode_id!r}"
         )
 

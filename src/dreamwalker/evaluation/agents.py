@@ -94,11 +94,13 @@ def build_agent(
     synthesizer: str | None = None,
     imagination: str = "learned",
     search: dict | None = None,
+    true_distance_fraction: float = 0.0,
 ) -> Agent:
     """Build the named agent for ``env``; waypoint agents load the predictor in ``waypoints``
     and distance agents the ``F_d`` in ``distance``, Dreamwalker the scene synthesizer in
     ``synthesizer`` (default: the shipped checkpoints of ``preset``), with the ``imagination``
-    variant and ``search`` overrides of ``SearchConfig`` fields."""
+    variant and ``search`` overrides of ``SearchConfig`` fields; ``true_distance_fraction`` is
+    the Fig. 3 probe (``F_d`` replaced by true distances with that probability; privileged)."""
     if name == "random":
         return RandomAgent(seed=seed)
     if name == "forward":
@@ -130,6 +132,8 @@ def build_agent(
             predictor,
             build_imagination(imagination, env, predictor, preset, synthesizer),
             SearchConfig(**{"seed": seed, **(search or {})}),
+            true_distance_fraction=true_distance_fraction,
+            env=env,
         )
     raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
 

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -146,6 +147,7 @@ class GreedyAgent(WaypointAgent):
         self._sentence: torch.Tensor | None = None
         self._best = math.inf
         self._stalled = 0
+        self._decision_seconds: list[float] = []
         self.last_distances: np.ndarray | None = None
         """``[N]`` metres: ``F_d`` of every node at the last decision (for reports)."""
 
@@ -155,8 +157,24 @@ class GreedyAgent(WaypointAgent):
         self._best = math.inf
         self._stalled = 0
         self.last_distances = None
+        self._decision_seconds = []
+
+    def episode_info(self) -> dict[str, float]:
+        """This episode's decision cost, as Dreamwalker reports it: decisions, seconds spent
+        deciding (``F_d`` and the rule) and imaginations (none)."""
+        return {
+            "decisions": len(self._decision_seconds),
+            "search_seconds": round(float(sum(self._decision_seconds)), 4),
+            "imagined": 0,
+        }
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
+        start = time.perf_counter()
+        decision = self._decide(graph)
+        self._decision_seconds.append(time.perf_counter() - start)
+        return decision
+
+    def _decide(self, graph: EnvironmentGraph) -> Decision:
         assert self._sentence is not None, "reset() first"
         (predicted,) = self.distance.predict([graph.arrays()], self._sentence)
         self.last_distances = predicted

@@ -28,7 +28,7 @@ benchmark compares with, and gives the same states):
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,6 +60,8 @@ class DreamWorld:
         node_features: the node-feature config ``F_d`` was trained with.
         reuse: cache and batch (see the module docstring); False recomputes everything.
         cache_size: imagined panoramas kept across decisions.
+        adjust: ``(graph, F_d [N]) -> [N]`` applied to every ``F_d`` result (the Fig. 3 probe,
+            ``true_distance_mix.TrueDistanceMix``); None leaves ``F_d`` as it is.
     """
 
     def __init__(
@@ -70,6 +72,7 @@ class DreamWorld:
         node_features: NodeFeatureConfig,
         reuse: bool = True,
         cache_size: int = 256,
+        adjust: Callable[[EnvironmentGraph, np.ndarray], np.ndarray] | None = None,
     ):
         self.imagination = imagination
         self.distance = distance
@@ -77,6 +80,7 @@ class DreamWorld:
         self.node_features = node_features
         self.reuse = reuse
         self.cache_size = cache_size
+        self.adjust = adjust
         self._children: dict[tuple[int, int], WorldState] = {}
         self._distances: dict[int, np.ndarray] = {}
         self._alive: list[WorldState] = []
@@ -108,7 +112,7 @@ class DreamWorld:
     def distances(self, state: WorldState) -> np.ndarray:
         if not self.reuse:
             (d,) = self.distance.predict([state.graph.arrays()], self.sentence)
-            return d.astype(np.float64)
+            return self._adjusted(state, d)
         key = id(state)
         if key not in self._distances:
             self.distances_of([state])
@@ -121,7 +125,7 @@ class DreamWorld:
             predicted = self.distance.predict([s.graph.arrays() for s in todo], self.sentence)
             for s, d in zip(todo, predicted, strict=True):
                 self._keep(s)
-                self._distances[id(s)] = d.astype(np.float64)
+                self._distances[id(s)] = self._adjusted(s, d)
         return [self._distances[id(s)] for s in states]
 
     def transition(self, state: WorldState, action: int) -> WorldState:
@@ -171,6 +175,10 @@ class DreamWorld:
         self.distances_of(children)
 
     # --- internals ---------------------------------------------------------------------------
+    def _adjusted(self, state: WorldState, d: np.ndarray) -> np.ndarray:
+        d = d.astype(np.float64)
+        return d if self.adjust is None else self.adjust(state.graph, d)
+
     def _keep(self, state: WorldState) -> None:
         # Cache keys are ids: keep the states alive so that an id is never reused in a search.
         self._alive.append(state)

@@ -18,6 +18,7 @@ Each decision's search time (s) and fresh imaginations are kept (``decision_seco
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 
@@ -25,12 +26,15 @@ import numpy as np
 import torch
 
 from ..data.schema import Episode
+from ..errors import OffNavigableError
 from ..perception.waypoints import WaypointPredictor
+from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
 from ..world_model.imagination import DreamState, Imagination
 from .distance_model import DistanceFunction
 from .dream_world import DreamWorld, WorldState
 from .mcts import SearchConfig, SearchResult, search
+from .true_distance_mix import TrueDistanceMix
 from .waypoint_agent import Decision, WaypointAgent, WaypointAgentConfig
 
 
@@ -46,6 +50,10 @@ class DreamwalkerAgent(WaypointAgent):
         keep_trees: keep every decision's ``SearchResult`` in ``searches`` (for reports).
         reuse: cache and batch in the world model (``DreamWorld``); False is the
             straightforward version (same decisions, slower), for the speed benchmark.
+        true_distance_fraction: the Fig. 3 probe: each node's ``F_d`` is replaced by its true
+            geodesic distance with this probability (``TrueDistanceMix``); above 0 the agent
+            is privileged (it reads the goal) and needs ``env``.
+        env: the environment, for the probe's geodesics.
     """
 
     def __init__(
@@ -57,6 +65,8 @@ class DreamwalkerAgent(WaypointAgent):
         config: WaypointAgentConfig | None = None,
         keep_trees: bool = False,
         reuse: bool = True,
+        true_distance_fraction: float = 0.0,
+        env: NavigationEnv | None = None,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
@@ -65,6 +75,16 @@ class DreamwalkerAgent(WaypointAgent):
         self.search_config = search_config or SearchConfig()
         self.keep_trees = keep_trees
         self.reuse = reuse
+        if not 0.0 <= true_distance_fraction <= 1.0:
+            raise ValueError(
+                f"true_distance_fraction must be in [0, 1], got {true_distance_fraction}"
+            )
+        if true_distance_fraction > 0 and env is None:
+            raise ValueError("replacing F_d by true distances needs the environment (env=)")
+        self.true_distance_fraction = float(true_distance_fraction)
+        self.privileged = self.true_distance_fraction > 0
+        self.env = env
+        self._goal: np.ndarray | None = None
         self.searches: list[SearchResult] = []
         self.decision_seconds: list[float] = []
         self.decision_imagined: list[int] = []
@@ -76,13 +96,37 @@ class DreamwalkerAgent(WaypointAgent):
         super().reset(episode)
         sentence = self.distance.sentence(episode.instruction.instruction_text)
         self._world = DreamWorld(
-            self.imagination, self.distance, sentence, self.config.node_features, self.reuse
+            self.imagination,
+            self.distance,
+            sentence,
+            self.config.node_features,
+            self.reuse,
+            adjust=self._true_distance_mix(episode),
         )
         self._dreams = {}
         self._memory = ()
         self.searches = []
         self.decision_seconds = []
         self.decision_imagined = []
+
+    def _true_distance_mix(self, episode: Episode) -> TrueDistanceMix | None:
+        if not self.privileged:
+            return None
+        if episode.goal_position is None:
+            raise ValueError(
+                f"episode {episode.episode_id}: replacing F_d by true distances needs the goal"
+            )
+        goal = np.asarray(episode.goal_position, dtype=np.float64)
+        env = self.env
+        assert env is not None
+
+        def true_distance(graph: EnvironmentGraph, node: int) -> float:
+            try:
+                return float(env.geodesic_distance(self.world_point(graph, node), goal))
+            except OffNavigableError:
+                return math.inf
+
+        return TrueDistanceMix(self.true_distance_fraction, true_distance, self.search_config.seed)
 
     def _observe(self, observations, position, heading, node: int | None) -> None:
         super()._observe(observations, position, heading, node)

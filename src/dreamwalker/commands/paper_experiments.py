@@ -1,0 +1,239 @@
+"""``dreamwalker experiments paper``: the paper's Tables 1-4 and Fig. 3 on our benchmark.
+
+One command runs every evaluation the tables need, one results folder per run under
+``runs``, and rewrites ``docs/results/paper.md`` (with ``paper.json`` and two plots) after each
+run, so a killed command resumes where it stopped (finished runs are skipped, a half-done run
+goes on from its last episode) and the page shows what is done so far.
+
+- Table 1: random, forward, greedy selection and Dreamwalker on val_seen, val_unseen and test
+  (test scored with its held-back goals): NE, TL, SR, OR, SPL.
+- Table 2: Dreamwalker, Perfect Imagination (an oracle), Copy Memory and Greedy Selection.
+- Tables 3 and 4: search iterations and planning horizons, with the planning time per decision
+  (``agent_info.search_seconds / decisions``, each worker on one thread). Horizon 0 is the
+  greedy selection agent: the paper's horizon-0 row is its Greedy Selection row, number for
+  number (a search that imagines nothing has no way to judge a stop but ``F_d`` alone).
+- Fig. 3: SR as ``F_d``'s estimates are replaced by true distances with probability p
+  (``planning.true_distance_mix``).
+
+The ablations run on one split (val_unseen). Episode counts come from the preset
+(``PAPER_EXPERIMENTS``): ``paper`` runs whole splits; ``cpu`` takes 96 episodes spread over each split
+(on val_unseen and test: one instruction of every path, every house), so that the whole set
+runs in about an hour on two cores; ``test`` is tiny, for the tests. The page gives each SR with its binomial
+standard error, so differences smaller than that are read as noise.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from rich.console import Console
+
+from ..evaluation.results_file import SUMMARY_JSON
+from ..evaluation.runner import load_results
+from .evaluate import run_eval_summary
+from .paper_tables import paper_markdown, save_paper_plots
+
+
+@dataclass(frozen=True)
+class PaperExperimentsConfig:
+    """What ``experiments paper`` runs. ``None`` episodes: the whole split."""
+
+    table1_episodes: int | None = None
+    ablation_episodes: int | None = None
+    ablation_split: str = "val_unseen"
+    splits: tuple[str, ...] = ("val_seen", "val_unseen", "test")
+    iterations: tuple[int, ...] = (10, 30, 50, 70)
+    horizons: tuple[int, ...] = (0, 2, 4, 6)
+    true_distance_fractions: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+    default_iterations: int = 50
+    default_horizon: int = 4
+
+    def __post_init__(self) -> None:
+        if self.default_iterations not in self.iterations:
+            raise ValueError("the iteration sweep must include the default iterations")
+        if self.default_horizon not in self.horizons:
+            raise ValueError("the horizon sweep must include the default horizon")
+        if 0.0 not in self.true_distance_fractions:
+            raise ValueError("the true-distance sweep must include 0 (the learned F_d)")
+
+
+PAPER_EXPERIMENTS: dict[str, PaperExperimentsConfig] = {
+    "paper": PaperExperimentsConfig(),
+    "cpu": PaperExperimentsConfig(table1_episodes=96, ablation_episodes=96),
+    "test": PaperExperimentsConfig(
+        table1_episodes=1,
+        ablation_episodes=1,
+        splits=("val_unseen",),
+        iterations=(2, 4),
+        horizons=(0, 2),
+        true_distance_fractions=(0.0, 1.0),
+        default_iterations=4,
+        default_horizon=2,
+    ),
+}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One evaluation: agent, split and episode count, Dreamwalker's imagination and search,
+    and the Fig. 3 fraction. ``key`` names its results folder."""
+
+    agent: str
+    split: str
+    episodes: int | None
+    imagination: str = "learned"
+    iterations: int | None = None
+    horizon: int | None = None
+    true_distance_fraction: float = 0.0
+
+    @property
+    def key(self) -> str:
+        name = self.agent
+        if self.agent == "dreamwalker":
+            name += f"_{self.imagination}_it{self.iterations}_h{self.horizon}"
+            if self.true_distance_fraction:
+                name += f"_true{self.true_distance_fraction:g}"
+        count = "all" if self.episodes is None else str(self.episodes)
+        return f"{name}_{self.split}_{count}"
+
+
+def plan_runs(config: PaperExperimentsConfig) -> dict[str, list[RunSpec]]:
+    """Every table's runs (a run shared by several tables appears in each)."""
+    dw = RunSpec(
+        "dreamwalker",
+        config.ablation_split,
+        config.ablation_episodes,
+        iterations=config.default_iterations,
+        horizon=config.default_horizon,
+    )
+    greedy = RunSpec("greedy", config.ablation_split, config.ablation_episodes)
+    table1 = []
+    for split in config.splits:
+        for agent in ("random", "forward", "greedy"):
+            table1.append(RunSpec(agent, split, config.table1_episodes))
+        table1.append(replace(dw, split=split, episodes=config.table1_episodes))
+    return {
+        "table2": [
+            dw,
+            replace(dw, imagination="perfect"),
+            replace(dw, imagination="copy_memory"),
+            greedy,
+        ],
+        "table3": [replace(dw, iterations=n) for n in config.iterations],
+        "table4": [greedy if k == 0 else replace(dw, horizon=k) for k in config.horizons],
+        "fig3": [replace(dw, true_distance_fraction=p) for p in config.true_distance_fractions],
+        "table1": table1,
+    }
+
+
+def run_order(plan: dict[str, list[RunSpec]]) -> list[RunSpec]:
+    """Each run once, the ablations' Dreamwalker and greedy first, Table 1's other splits last."""
+    order: dict[str, RunSpec] = {}
+    for table in ("table2", "table3", "table4", "fig3", "table1"):
+        for spec in plan[table]:
+            order.setdefault(spec.key, spec)
+    return list(order.values())
+
+
+def finished_summary(folder: Path, spec: RunSpec, split_size: int) -> dict | None:
+    """The run's summary with its planning time per decision, if all its episodes are done."""
+    path = folder / SUMMARY_JSON
+    if not path.is_file():
+        return None
+    summary = json.loads(path.read_text(encoding="utf-8"))
+    wanted = split_size if spec.episodes is None else min(spec.episodes, split_size)
+    if summary.get("count") != wanted:
+        return None
+    metrics = dict(summary["metrics"])
+    infos = [r["agent_info"] for r in load_results(folder) if r.get("agent_info")]
+    decisions = sum(i["decisions"] for i in infos)
+    if decisions:
+        metrics["s_per_step"] = sum(i["search_seconds"] for i in infos) / decisions
+        metrics["imagined_per_step"] = sum(i["imagined"] for i in infos) / decisions
+    return metrics
+
+
+def run_paper_experiments(
+    *,
+    data: Path,
+    preset: str,
+    runs: Path,
+    out: Path,
+    images: Path,
+    workers: int,
+    experiments: PaperExperimentsConfig | None = None,
+    only: Sequence[str] | None = None,
+) -> str:
+    """Run what is not done yet (all tables, or the ``only`` ones), rewriting the page after
+    every run; return the markdown."""
+    from .evaluate import split_episodes
+
+    console = Console()
+    experiments = experiments or PAPER_EXPERIMENTS[preset]
+    plan = plan_runs(experiments)
+    if only:
+        unknown = sorted(set(only) - set(plan))
+        if unknown:
+            raise ValueError(f"unknown table {unknown[0]!r}; choose from {', '.join(plan)}")
+        plan = {table: (specs if table in only else []) for table, specs in plan.items()}
+    sizes = {
+        split: len(split_episodes(data, split))
+        for split in {s.split for specs in plan.values() for s in specs}
+    }
+    order = run_order(plan)
+
+    def rewrite() -> str:
+        done = {
+            spec.key: summary
+            for spec in order
+            if (summary := finished_summary(runs / spec.key, spec, sizes[spec.split])) is not None
+        }
+        markdown = paper_markdown(plan, done, experiments, data, preset, images, out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(markdown, encoding="utf-8")
+        (out.with_suffix(".json")).write_text(
+            json.dumps({"config": asdict(experiments), "runs": done}, indent=1) + "\n",
+            encoding="utf-8",
+        )
+        save_paper_plots(plan, done, images)
+        return markdown
+
+    markdown = rewrite()
+    for number, spec in enumerate(order, 1):
+        folder = runs / spec.key
+        if finished_summary(folder, spec, sizes[spec.split]) is not None:
+            continue
+        console.print(f"[bold]run {number}/{len(order)}[/]: {spec.key}")
+        run_eval_summary(
+            data=data,
+            split=spec.split,
+            agent=spec.agent,
+            out=folder,
+            workers=workers,
+            resume=True,
+            max_episodes=spec.episodes,
+            seed=0,
+            scene_dir=None,
+            preset=preset,
+            imagination=spec.imagination,
+            iterations=spec.iterations,
+            horizon=spec.horizon,
+            true_distance_fraction=spec.true_distance_fraction,
+            spread=True,
+        )
+        markdown = rewrite()
+    console.print(f"wrote {out}, {out.with_suffix('.json')} and the plots in {images}")
+    return markdown
+
+
+__all__ = [
+    "PAPER_EXPERIMENTS",
+    "PaperExperimentsConfig",
+    "RunSpec",
+    "plan_runs",
+    "run_order",
+    "run_paper_experiments",
+]
