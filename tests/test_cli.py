@@ -151,9 +151,11 @@ def test_experiments_baselines_writes_a_table_per_split(tmp_path, tiny_benchmark
 def test_demo_runs_from_nothing(tmp_path):
     result = invoke("demo", "--out", tmp_path, "--episodes", 3, "--workers", 1)
     assert result.exit_code == 0, result.output
-    assert "oracle" in result.output and "random" in result.output
-    for name in ("results.md", "episode_map.png", "panorama.png"):
+    for agent in ("dreamwalker", "greedy", "oracle", "random"):
+        assert f"| {agent} |" in (tmp_path / "results.md").read_text()
+    for name in ("results.md", "episode_map.png", "panorama.png", "report.html"):
         assert (tmp_path / name).is_file()
+    assert "Decision 1" in (tmp_path / "report.html").read_text()
 
 
 def test_eval_on_real_r2r_ce_episodes_without_their_scenes_is_one_line(tmp_path, sample_dir):

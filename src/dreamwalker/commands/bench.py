@@ -75,6 +75,21 @@ def write_results(path: Path, markdown: str) -> None:
     path.write_text(text)
 
 
+def recorded_results(path: Path) -> dict[str, dict[str, str]]:
+    """The rows already between the bench markers of ``path``: ``{benchmark: {measure: value
+    text}}`` (empty when there are none)."""
+    text = path.read_text() if path.is_file() else ""
+    if START not in text or END not in text:
+        return {}
+    section = text.split(START, 1)[1].split(END, 1)[0]
+    rows: dict[str, dict[str, str]] = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and line.startswith("|") and cells[0] not in ("benchmark", "---"):
+            rows.setdefault(cells[0], {})[cells[1]] = cells[2]
+    return rows
+
+
 def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, dict]:
     console = Console()
     folder = find_benchmarks()
@@ -93,6 +108,8 @@ def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, d
             table.add_row(name, key, f"{value:.4g}" if isinstance(value, float) else str(value))
     console.print(table)
     if out is not None:
-        write_results(out, results_markdown(results, machine_description()))
+        # With --only, the other benchmarks' rows already in the file are kept as they were.
+        merged = {**recorded_results(out), **results} if only else results
+        write_results(out, results_markdown(dict(sorted(merged.items())), machine_description()))
         console.print(f"wrote {out}")
     return results

@@ -1,16 +1,18 @@
-"""``dreamwalker demo``: from nothing to a results table and pictures in a couple of minutes.
+"""``dreamwalker demo``: from nothing to a results table, pictures and a planning report in a
+few minutes.
 
 Builds a tiny benchmark (full-size ``cpu`` houses, but only a handful: the ``test`` preset's
-counts), runs the oracle, perfect-distance (shipped waypoint predictor), forward and random
-agents on the first val_unseen episodes, prints the table and writes a top-down map of one
-episode with every agent's path and the panorama at its start.
+counts), runs Dreamwalker (MCTS in imagination, the shipped ``cpu`` checkpoints, the paper's
+50 iterations and horizon 4) beside the greedy-selection agent, the oracle and the
+perfect-distance, forward and random agents on the first val_unseen episodes, prints the
+table, writes a top-down map of one episode with every agent's path and the panorama at its
+start, and the interpretability report (``dreamwalker report``) of Dreamwalker on that episode.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import replace
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -18,19 +20,19 @@ from rich.console import Console
 
 from ..config import preset as get_preset
 from ..data.generate import house_jobs, write_benchmark
-from ..data.io import read_episodes, read_ground_truth
-from ..evaluation.agents import agent_factory
-from ..evaluation.runner import load_results, run_evaluation
+from ..data.io import read_episodes
+from ..evaluation.runner import load_results
 from ..evaluation.tables import results_table_markdown
 from ..geometry import quaternion_to_heading
 from ..paths import ensure_output_dir
-from ..world.env import VLNCEEnv
 from ..world.render import save_panorama_png
 from ..world.scene import load_scene
 from ..world.topdown import save_png, topdown_map
+from .evaluate import run_eval_summary
 from .progress import progress_bar
+from .report import write_episode_report
 
-DEMO_AGENTS = ("oracle", "perfect-distance", "forward", "random")
+DEMO_AGENTS = ("dreamwalker", "greedy", "oracle", "perfect-distance", "forward", "random")
 
 
 def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
@@ -45,28 +47,32 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
         write_benchmark(data, benchmark, world, workers=workers, on_house=advance)
     episodes = list(read_episodes(data / "val_unseen" / "val_unseen.json.gz").episodes)
     episodes = episodes[:num_episodes]
-    truth = read_ground_truth(data / "val_unseen" / "val_unseen_gt.json.gz")
     rows = {}
     for agent in DEMO_AGENTS:
-        summary = run_evaluation(
-            episodes,
-            partial(VLNCEEnv, world, config.env),
-            agent_factory(agent, seed=0),
-            folder / "runs" / agent,
-            workers=workers,
-            resume=False,
-            progress=True,
+        console.print(f"[bold]{agent}[/]")
+        summary = run_eval_summary(
+            data=data,
             split="val_unseen",
             agent=agent,
-            ground_truth=truth,
+            out=folder / "runs" / agent,
+            workers=workers,
+            resume=False,
+            max_episodes=num_episodes,
+            seed=0,
+            scene_dir=None,
+            preset="cpu",
         )
         rows[agent] = summary.metrics
     table = results_table_markdown(rows)
     (folder / "results.md").write_text(table)
     _episode_pictures(folder, episodes[0], world)
+    console.print("[bold]report[/] of Dreamwalker's planning on the first episode")
+    report = write_episode_report(
+        folder / "runs" / "dreamwalker", str(episodes[0].episode_id), folder / "report.html"
+    )
     console.print(table, highlight=False)
     console.print(
-        f"wrote {folder}/results.md, episode_map.png and panorama.png "
+        f"wrote {folder}/results.md, episode_map.png, panorama.png and {report.name} "
         f"in {time.perf_counter() - started:.0f} s"
     )
     return table
