@@ -7,7 +7,9 @@ goes on from its last episode) and the page shows what is done so far.
 
 - Table 1: random, forward, greedy selection and Dreamwalker on val_seen, val_unseen and test
   (test scored with its held-back goals): NE, TL, SR, OR, SPL.
-- Table 2: Dreamwalker, Perfect Imagination (an oracle), Copy Memory and Greedy Selection.
+- Table 2: Dreamwalker, Perfect Imagination (an oracle), Copy Memory and Greedy Selection;
+  where the preset ships an ``F_d`` from the paper's second training phase (on imagined
+  observations, ``distance_PRESET_imagined``), also Dreamwalker with that ``F_d``.
 - Tables 3 and 4: search iterations and planning horizons, with the planning time per decision
   (``agent_info.search_seconds / decisions``, each worker on one thread). Horizon 0 is the
   greedy selection agent: the paper's horizon-0 row is its Greedy Selection row, number for
@@ -33,6 +35,7 @@ from rich.console import Console
 
 from ..evaluation.results_file import SUMMARY_JSON
 from ..evaluation.runner import load_results
+from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
 from .evaluate import run_eval_summary
 from .paper_tables import paper_markdown, save_paper_plots
 
@@ -88,6 +91,9 @@ class RunSpec:
     iterations: int | None = None
     horizon: int | None = None
     true_distance_fraction: float = 0.0
+    distance: str | None = None
+    """An ``F_d`` checkpoint other than the shipped first-phase one (its file stem joins the
+    key)."""
 
     @property
     def key(self) -> str:
@@ -96,12 +102,18 @@ class RunSpec:
             name += f"_{self.imagination}_it{self.iterations}_h{self.horizon}"
             if self.true_distance_fraction:
                 name += f"_true{self.true_distance_fraction:g}"
+        if self.distance is not None:
+            name += f"_{Path(self.distance).stem}"
         count = "all" if self.episodes is None else str(self.episodes)
         return f"{name}_{self.split}_{count}"
 
 
-def plan_runs(config: PaperExperimentsConfig) -> dict[str, list[RunSpec]]:
-    """Every table's runs (a run shared by several tables appears in each)."""
+def plan_runs(
+    config: PaperExperimentsConfig, second_phase_distance: str | None = None
+) -> dict[str, list[RunSpec]]:
+    """Every table's runs (a run shared by several tables appears in each). With
+    ``second_phase_distance`` (an ``F_d`` checkpoint fine-tuned on imagined observations, the
+    paper's second phase), Table 2 also runs Dreamwalker with it."""
     dw = RunSpec(
         "dreamwalker",
         config.ablation_split,
@@ -115,13 +127,11 @@ def plan_runs(config: PaperExperimentsConfig) -> dict[str, list[RunSpec]]:
         for agent in ("random", "forward", "greedy"):
             table1.append(RunSpec(agent, split, config.table1_episodes))
         table1.append(replace(dw, split=split, episodes=config.table1_episodes))
+    table2 = [dw, replace(dw, imagination="perfect"), replace(dw, imagination="copy_memory")]
+    if second_phase_distance is not None:
+        table2.append(replace(dw, distance=second_phase_distance))
     return {
-        "table2": [
-            dw,
-            replace(dw, imagination="perfect"),
-            replace(dw, imagination="copy_memory"),
-            greedy,
-        ],
+        "table2": [*table2, greedy],
         "table3": [replace(dw, iterations=n) for n in config.iterations],
         "table4": [greedy if k == 0 else replace(dw, horizon=k) for k in config.horizons],
         "fig3": [replace(dw, true_distance_fraction=p) for p in config.true_distance_fractions],
@@ -173,7 +183,8 @@ def run_paper_experiments(
 
     console = Console()
     experiments = experiments or PAPER_EXPERIMENTS[preset]
-    plan = plan_runs(experiments)
+    second_phase = CHECKPOINT_DIR / f"distance_{preset}_imagined.safetensors"
+    plan = plan_runs(experiments, str(second_phase) if second_phase.is_file() else None)
     if only:
         unknown = sorted(set(only) - set(plan))
         if unknown:
@@ -222,6 +233,7 @@ def run_paper_experiments(
             iterations=spec.iterations,
             horizon=spec.horizon,
             true_distance_fraction=spec.true_distance_fraction,
+            distance=None if spec.distance is None else Path(spec.distance),
             spread=True,
         )
         markdown = rewrite()

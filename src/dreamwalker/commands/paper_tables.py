@@ -101,7 +101,11 @@ def findings(plan: Mapping[str, Sequence], done: Mapping[str, Mapping]) -> list[
             + "; ".join(greedy_vs)
             + "."
         )
-    variants = {s.imagination if s.agent == "dreamwalker" else "greedy": s for s in plan["table2"]}
+    variants = {
+        s.imagination if s.agent == "dreamwalker" else "greedy": s
+        for s in plan["table2"]
+        if s.distance is None
+    }
     srs = {k: _sr(done, s) for k, s in variants.items()}
     if all(v is not None for v in srs.values()):
         order = sorted(srs, key=lambda k: -srs[k])
@@ -188,10 +192,15 @@ def paper_markdown(
     for s in plan["table2"]:
         variant = s.imagination if s.agent == "dreamwalker" else "greedy"
         name = VARIANT_NAMES.get(variant, "Greedy Selection")
-        rows.append([name, *_cells(done.get(s.key)), f"{PAPER_VAL_UNSEEN_SR['table2'][variant]}"])
+        paper = f"{PAPER_VAL_UNSEEN_SR['table2'][variant]}"
+        if s.distance is not None:
+            name, paper = f"Dreamwalker, F_d after its second phase (`{Path(s.distance).stem}`)", ""
+        rows.append([name, *_cells(done.get(s.key)), paper])
     parts.append(
         f"## Table 2: imagination variants ({ablation.split})\n\n"
-        + _table([*header, "paper SR"], rows)
+        "Every Dreamwalker row but the second-phase one plans with the shipped first-phase "
+        "`F_d` (trained on real observations only), as every other table does; the paper's "
+        "Dreamwalker used `F_d` after both phases.\n\n" + _table([*header, "paper SR"], rows)
     )
     for table, field, title in (
         ("table3", "iterations", "Table 3: search iterations"),
