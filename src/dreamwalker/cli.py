@@ -122,6 +122,9 @@ def evaluate(
     rollout: str | None = typer.Option(
         None, help="Dreamwalker's rollouts: fast (default) or imagined (every step imagined)."
     ),
+    stop_radius: float | None = typer.Option(
+        None, help="Dreamwalker: F_d radius (m) within which stopping is rewarded (default 3)."
+    ),
     true_distance_fraction: float = typer.Option(
         0.0, help="Dreamwalker, Fig. 3 probe: share of F_d replaced by true distances (oracle)."
     ),
@@ -151,6 +154,7 @@ def evaluate(
         iterations=iterations,
         horizon=horizon,
         rollout=rollout,
+        stop_radius_m=stop_radius,
         true_distance_fraction=true_distance_fraction,
         spread=spread,
     )
@@ -413,7 +417,7 @@ def experiments_paper(
     images: Path = typer.Option(Path("docs/images"), help="Folder for the plots."),
     workers: int = typer.Option(2, help="Worker processes."),
     only: list[str] | None = typer.Option(
-        None, help="Run only these tables (table1, table2, table3, table4, fig3); repeatable."
+        None, help="Run only these tables (table1-4, fig3, stop); repeatable."
     ),
 ):
     """The paper's Tables 1-4 and Fig. 3 on the benchmark (resumable; rewrites the page after

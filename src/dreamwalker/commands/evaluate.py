@@ -87,6 +87,7 @@ def run_eval_summary(
     iterations: int | None = None,
     horizon: int | None = None,
     rollout: str | None = None,
+    stop_radius_m: float | None = None,
     true_distance_fraction: float = 0.0,
     spread: bool = False,
 ) -> EvalSummary:
@@ -95,8 +96,8 @@ def run_eval_summary(
     shipped checkpoints of ``preset``). ``swap_instructions`` gives every episode another path's
     instruction (``evaluation.language_check``). Dreamwalker imagines with ``imagination``
     (``learned`` with the synthesizer in ``synthesizer``, ``copy_memory`` or the oracle
-    ``perfect``) and searches with ``iterations``, ``horizon`` and ``rollout`` (default:
-    ``SearchConfig``'s); ``true_distance_fraction`` is the Fig. 3 probe. ``max_episodes`` takes
+    ``perfect``) and searches with ``iterations``, ``horizon``, ``rollout`` and
+    ``stop_radius_m`` (default: ``SearchConfig``'s); ``true_distance_fraction`` is the Fig. 3 probe. ``max_episodes`` takes
     the first episodes, or with ``spread`` that many spread evenly over the split (one per
     path where it can, across all houses)."""
     config = benchmark_config(data, preset)
@@ -115,7 +116,12 @@ def run_eval_summary(
         from ..world_model.synthesizer_checkpoint import load_synthesizer
 
         load_synthesizer(synthesizer, preset)  # a bad checkpoint fails here
-        search = {"iterations": iterations, "horizon": horizon, "rollout": rollout}
+        search = {
+            "iterations": iterations,
+            "horizon": horizon,
+            "rollout": rollout,
+            "stop_radius_m": stop_radius_m,
+        }
         if true_distance_fraction:
             options["true_distance_fraction"] = float(true_distance_fraction)
         options.update(

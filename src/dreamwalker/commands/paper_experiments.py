@@ -16,6 +16,9 @@ goes on from its last episode) and the page shows what is done so far.
   number (a search that imagines nothing has no way to judge a stop but ``F_d`` alone).
 - Fig. 3: SR as ``F_d``'s estimates are replaced by true distances with probability p
   (``planning.true_distance_mix``).
+- Beyond the paper: the stop reward's radius (``SearchConfig.stop_radius_m``), because our
+  ``F_d`` overestimates near the goal (docs/planning.md), with the share of episodes that ran
+  out of actions.
 
 The ablations run on one split (val_unseen). Episode counts come from the preset
 (``PAPER_EXPERIMENTS``): ``paper`` runs whole splits; ``cpu`` takes 96 episodes spread over each split
@@ -33,11 +36,15 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..actions import MAX_EPISODE_ACTIONS
 from ..evaluation.results_file import SUMMARY_JSON
 from ..evaluation.runner import load_results
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
+from ..planning.mcts import SearchConfig
 from .evaluate import run_eval_summary
 from .paper_tables import paper_markdown, save_paper_plots
+
+STOP_RADIUS_M = SearchConfig().stop_radius_m
 
 
 @dataclass(frozen=True)
@@ -51,6 +58,8 @@ class PaperExperimentsConfig:
     iterations: tuple[int, ...] = (10, 30, 50, 70)
     horizons: tuple[int, ...] = (0, 2, 4, 6)
     true_distance_fractions: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+    stop_radii_m: tuple[float, ...] = (3.0, 4.5, 6.0)
+    """Beyond the paper: the stop reward's radius (3 m is the paper's and the default)."""
     default_iterations: int = 50
     default_horizon: int = 4
 
@@ -73,6 +82,7 @@ PAPER_EXPERIMENTS: dict[str, PaperExperimentsConfig] = {
         iterations=(2, 4),
         horizons=(0, 2),
         true_distance_fractions=(0.0, 1.0),
+        stop_radii_m=(3.0, 6.0),
         default_iterations=4,
         default_horizon=2,
     ),
@@ -94,6 +104,8 @@ class RunSpec:
     distance: str | None = None
     """An ``F_d`` checkpoint other than the shipped first-phase one (its file stem joins the
     key)."""
+    stop_radius_m: float | None = None
+    """The stop reward's radius, when not the default 3 m."""
 
     @property
     def key(self) -> str:
@@ -104,6 +116,8 @@ class RunSpec:
                 name += f"_true{self.true_distance_fraction:g}"
         if self.distance is not None:
             name += f"_{Path(self.distance).stem}"
+        if self.stop_radius_m is not None:
+            name += f"_stop{self.stop_radius_m:g}"
         count = "all" if self.episodes is None else str(self.episodes)
         return f"{name}_{self.split}_{count}"
 
@@ -136,13 +150,18 @@ def plan_runs(
         "table4": [greedy if k == 0 else replace(dw, horizon=k) for k in config.horizons],
         "fig3": [replace(dw, true_distance_fraction=p) for p in config.true_distance_fractions],
         "table1": table1,
+        "stop": [
+            dw if radius == STOP_RADIUS_M else replace(dw, stop_radius_m=radius)
+            for radius in config.stop_radii_m
+        ],
     }
 
 
 def run_order(plan: dict[str, list[RunSpec]]) -> list[RunSpec]:
-    """Each run once, the ablations' Dreamwalker and greedy first, Table 1's other splits last."""
+    """Each run once: the ablations' Dreamwalker and greedy first, then the ablations, Table 1's
+    other splits, and last the stop-radius probe (beyond the paper)."""
     order: dict[str, RunSpec] = {}
-    for table in ("table2", "table3", "table4", "fig3", "table1"):
+    for table in ("table2", "table3", "table4", "fig3", "table1", "stop"):
         for spec in plan[table]:
             order.setdefault(spec.key, spec)
     return list(order.values())
@@ -158,7 +177,12 @@ def finished_summary(folder: Path, spec: RunSpec, split_size: int) -> dict | Non
     if summary.get("count") != wanted:
         return None
     metrics = dict(summary["metrics"])
-    infos = [r["agent_info"] for r in load_results(folder) if r.get("agent_info")]
+    records = load_results(folder)
+    metrics["out_of_actions"] = sum(
+        len(r["actions"]) >= MAX_EPISODE_ACTIONS for r in records
+    ) / max(len(records), 1)
+    metrics["stopped"] = sum(bool(r["stopped"]) for r in records) / max(len(records), 1)
+    infos = [r["agent_info"] for r in records if r.get("agent_info")]
     decisions = sum(i["decisions"] for i in infos)
     if decisions:
         metrics["s_per_step"] = sum(i["search_seconds"] for i in infos) / decisions
@@ -234,6 +258,7 @@ def run_paper_experiments(
             horizon=spec.horizon,
             true_distance_fraction=spec.true_distance_fraction,
             distance=None if spec.distance is None else Path(spec.distance),
+            stop_radius_m=spec.stop_radius_m,
             spread=True,
         )
         markdown = rewrite()

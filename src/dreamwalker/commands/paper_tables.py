@@ -236,6 +236,24 @@ def paper_markdown(
         + _table(["p", *header[1:]], rows)
         + f"\n![SR against the share of true distances]({image_dir}/paper_fig3.png)\n"
     )
+    rows = []
+    for s in plan.get("stop", []):
+        metrics = done.get(s.key)
+        radius = 3.0 if s.stop_radius_m is None else s.stop_radius_m
+        extra = (
+            ["", ""]
+            if metrics is None
+            else [f"{100 * metrics['stopped']:.0f}", f"{100 * metrics['out_of_actions']:.0f}"]
+        )
+        rows.append([f"{radius:g}", *_cells(metrics), *extra])
+    if rows:
+        parts.append(
+            f"## Beyond the paper: the stop radius ({ablation.split})\n\n"
+            "The stop reward is +5 when `F_d` at the node is within this radius, else −5 (the "
+            "paper: 3 m). Our `F_d` overestimates short distances (it is compressed toward its "
+            "mean), so with 3 m the search seldom sees a rewarded stop and walks on.\n\n"
+            + _table(["radius (m)", *header[1:], "stopped %", "out of actions %"], rows)
+        )
     parts.append(
         "## Fig. 5: imagination fidelity\n\n"
         "From `dreamwalker experiments imagination`: [imagination.md](imagination.md).\n"
