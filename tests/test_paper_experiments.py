@@ -57,7 +57,7 @@ def test_standard_error_and_findings_judge_differences_against_noise():
         if s.agent == "dreamwalker":
             done[s.key] = metrics(0.6)
     lines = " ".join(findings(plan, done))
-    assert "val_unseen 60.0 vs 30.0 (yes)" in lines
+    assert "val_unseen 60.0 vs 30.0 (yes, by more than one standard error)" in lines
     done[plan["table2"][1].key] = metrics(0.1)  # perfect imagination below learned
     assert "does not hold" in " ".join(findings(plan, done))
     greedy = next(s for s in plan["table1"] if s.agent == "greedy")

@@ -417,7 +417,7 @@ def experiments_paper(
     images: Path = typer.Option(Path("docs/images"), help="Folder for the plots."),
     workers: int = typer.Option(2, help="Worker processes."),
     only: list[str] | None = typer.Option(
-        None, help="Run only these tables (table1-4, fig3, stop); repeatable."
+        None, help="Run only these tables (table1-4, fig3, stop, rollout); repeatable."
     ),
 ):
     """The paper's Tables 1-4 and Fig. 3 on the benchmark (resumable; rewrites the page after

@@ -18,7 +18,7 @@ goes on from its last episode) and the page shows what is done so far.
   (``planning.true_distance_mix``).
 - Beyond the paper: the stop reward's radius (``SearchConfig.stop_radius_m``), because our
   ``F_d`` overestimates near the goal (docs/planning.md), with the share of episodes that ran
-  out of actions.
+  out of actions; and fast rollouts against rollouts that imagine every step.
 
 The ablations run on one split (val_unseen). Episode counts come from the preset
 (``PAPER_EXPERIMENTS``): ``paper`` runs whole splits; ``cpu`` takes 96 episodes spread over each split
@@ -106,6 +106,8 @@ class RunSpec:
     key)."""
     stop_radius_m: float | None = None
     """The stop reward's radius, when not the default 3 m."""
+    rollout: str | None = None
+    """The rollout kind, when not the default (fast)."""
 
     @property
     def key(self) -> str:
@@ -118,6 +120,8 @@ class RunSpec:
             name += f"_{Path(self.distance).stem}"
         if self.stop_radius_m is not None:
             name += f"_stop{self.stop_radius_m:g}"
+        if self.rollout is not None:
+            name += f"_{self.rollout}_rollouts"
         count = "all" if self.episodes is None else str(self.episodes)
         return f"{name}_{self.split}_{count}"
 
@@ -154,14 +158,15 @@ def plan_runs(
             dw if radius == STOP_RADIUS_M else replace(dw, stop_radius_m=radius)
             for radius in config.stop_radii_m
         ],
+        "rollout": [dw, replace(dw, rollout="imagined")],
     }
 
 
 def run_order(plan: dict[str, list[RunSpec]]) -> list[RunSpec]:
     """Each run once: the ablations' Dreamwalker and greedy first, then the ablations, Table 1's
-    other splits, and last the stop-radius probe (beyond the paper)."""
+    other splits, and last the probes beyond the paper (stop radius, rollout kind)."""
     order: dict[str, RunSpec] = {}
-    for table in ("table2", "table3", "table4", "fig3", "table1", "stop"):
+    for table in ("table2", "table3", "table4", "fig3", "table1", "stop", "rollout"):
         for spec in plan[table]:
             order.setdefault(spec.key, spec)
     return list(order.values())
@@ -259,6 +264,7 @@ def run_paper_experiments(
             true_distance_fraction=spec.true_distance_fraction,
             distance=None if spec.distance is None else Path(spec.distance),
             stop_radius_m=spec.stop_radius_m,
+            rollout=spec.rollout,
             spread=True,
         )
         markdown = rewrite()

@@ -93,7 +93,11 @@ def findings(plan: Mapping[str, Sequence], done: Mapping[str, Mapping]) -> list[
         a, b = _sr(done, spec), _sr(done, greedy)
         if a is not None and b is not None:
             noise = max(_se(done, spec), _se(done, greedy))
-            verdict = "yes" if a - b > noise else ("no" if b - a > noise else "within noise")
+            verdict = (
+                "yes, by more than one standard error"
+                if a - b > noise
+                else ("no" if b - a > noise else "within noise")
+            )
             greedy_vs.append(f"{spec.split} {a:.1f} vs {b:.1f} ({verdict})")
     if greedy_vs:
         lines.append(
@@ -253,6 +257,17 @@ def paper_markdown(
             "paper: 3 m). Our `F_d` overestimates short distances (it is compressed toward its "
             "mean), so with 3 m the search seldom sees a rewarded stop and walks on.\n\n"
             + _table(["radius (m)", *header[1:], "stopped %", "out of actions %"], rows)
+        )
+    rows = []
+    for s in plan.get("rollout", []):
+        metrics = done.get(s.key)
+        rows.append([s.rollout or "fast", *_cells(metrics), *_runtime(metrics)])
+    if rows:
+        parts.append(
+            f"## Beyond the paper: fast or imagined rollouts ({ablation.split})\n\n"
+            "Fast rollouts (the default) walk the leaf's graph by `F_d` and imagine nothing; "
+            "imagined ones imagine every rollout step, as the tree's steps are.\n\n"
+            + _table(["rollout", *header[1:], "s/step", "imagined/step"], rows)
         )
     parts.append(
         "## Fig. 5: imagination fidelity\n\n"
