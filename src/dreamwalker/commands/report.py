@@ -23,7 +23,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
 from ..actions import MAX_EPISODE_ACTIONS
 from ..evaluation.agents import build_agent
-from ..evaluation.episode_run import _reference_path, run_episode
+from ..evaluation.episode_run import reference_path, run_episode
 from ..evaluation.results_file import load_results
 from ..parallel import torch_threads
 from ..planning.mcts import Edge, Node, SearchResult
@@ -135,7 +135,7 @@ def _recorded_record(run_dir: Path, episode_id) -> dict | None:
 def _rebuild(setup: RunSetup, episode, recorded: dict | None, bar) -> _EpisodeRun:
     """Run the episode again with the run's Dreamwalker (keeping its trees) and the greedy
     agent."""
-    reference = _reference_path(episode, split_ground_truth(setup.data, setup.split))
+    reference = reference_path(episode, split_ground_truth(setup.data, setup.split))
     env = setup.make_env()
     agent = build_agent(setup.agent, env, **setup.agent_kwargs)
     agent.keep_trees = True
@@ -292,7 +292,7 @@ def _branch_html(
         note = f"a stop at node {edge.action} (Q={edge.q:.3f}): nothing is imagined"
         return f'<div class="branch">{head}<p>{escape(note)}</p></div>'
     cells = []
-    for k, step in enumerate(_branch(edge, root, run.agent._dreams), start=1):
+    for k, step in enumerate(_branch(edge, root, run.agent.observed), start=1):
         imagined = step.dream.imagined_steps
         caption = (
             f"step {k}: node {step.edge.action}, Q={step.edge.q:.3f}, V={step.node.value:.3f}, "

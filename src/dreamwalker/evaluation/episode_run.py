@@ -20,7 +20,7 @@ from ..protocols import Agent, NavigationEnv
 from .errors import EvaluationError
 
 
-def _reference_path(
+def reference_path(
     episode: Episode, ground_truth: Mapping[str, GroundTruth] | None
 ) -> np.ndarray | None:
     """nDTW reference ``[R, 3]``: the ground truth's dense locations when given (as VLN-CE),
@@ -105,4 +105,4 @@ def run_episode(
     }
 
 
-__all__ = ["run_episode"]
+__all__ = ["reference_path", "run_episode"]

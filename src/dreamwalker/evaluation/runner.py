@@ -37,7 +37,7 @@ from typing import Any
 
 from ..data.schema import Episode, GroundTruth
 from ..metrics import EpisodeMetrics, aggregate
-from .episode_run import _reference_path, run_episode
+from .episode_run import reference_path, run_episode
 from .errors import EvaluationError
 from .results_file import (
     CONFIG_JSON,
@@ -162,9 +162,7 @@ def _pending_tasks(
     done: set[str],
     ground_truth: Mapping[str, GroundTruth] | None,
 ) -> list[Task]:
-    return [
-        (e, _reference_path(e, ground_truth)) for e in episodes if str(e.episode_id) not in done
-    ]
+    return [(e, reference_path(e, ground_truth)) for e in episodes if str(e.episode_id) not in done]
 
 
 def _check_unique(episodes: Sequence[Episode]) -> None:

@@ -157,6 +157,11 @@ class DreamwalkerAgent(WaypointAgent):
             self.searches.append(result)
         return Decision(result.action, stop=graph.is_visited(result.action))
 
+    @property
+    def observed(self) -> dict[int, DreamState]:
+        """The real panorama (as a ``DreamState``) behind each visited graph node, by node id."""
+        return dict(self._dreams)
+
     def episode_info(self) -> dict[str, float]:
         """This episode's planning cost: decisions, search seconds and fresh imaginations."""
         return {
