@@ -128,3 +128,27 @@ def test_reuse_across_decisions_saves_imaginations_and_changes_no_decision(
     info = fast.episode_info()
     assert info["decisions"] == len(fast.records)
     assert info["imagined"] == sum(fast.decision_imagined) and info["search_seconds"] > 0
+
+
+def test_patience_stops_at_the_best_visited_node_once_f_d_stops_improving(
+    tiny_benchmark, test_config
+):
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    env = VLNCEEnv(test_config.world, test_config.env)
+    agent = build_agent(
+        "dreamwalker", env, preset="test", search={"iterations": 6, "horizon": 2}, patience=1
+    )
+    agent.keep_trees = True
+    run_episode(agent, env, episode)
+    last, result = agent.records[-1], agent.searches[-1]
+    assert last.decision.stop
+    d_values = [s.root.d_value for s in agent.searches]
+    if len(d_values) >= 2 and d_values[-1] >= min(d_values[:-1]):
+        # It stopped for patience: at the visited node of least F_d, whatever the search said.
+        graph = result.root.state.graph
+        best = min(graph.visited_ids, key=lambda v: (result.root.distances[v], v))
+        assert last.decision.node == best
+    # Every earlier decision lowered D(s0) (patience 1 allows no stall).
+    assert all(b < a for a, b in zip(d_values[:-2], d_values[1:-1], strict=True))
+    with pytest.raises(ValueError, match="patience"):
+        build_agent("dreamwalker", env, preset="test", patience=0)

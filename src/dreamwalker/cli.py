@@ -131,6 +131,9 @@ def evaluate(
     spread: bool = typer.Option(
         False, help="With --max-episodes: spread the episodes over the split, not the first N."
     ),
+    patience: int | None = typer.Option(
+        None, help="Dreamwalker: stop after N decisions without F_d progress (beyond the paper)."
+    ),
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table."""
     from .commands.evaluate import run_eval
@@ -156,6 +159,7 @@ def evaluate(
         rollout=rollout,
         stop_radius_m=stop_radius,
         true_distance_fraction=true_distance_fraction,
+        patience=patience,
         spread=spread,
     )
     console.print(summary, highlight=False)
@@ -417,7 +421,7 @@ def experiments_paper(
     images: Path = typer.Option(Path("docs/images"), help="Folder for the plots."),
     workers: int = typer.Option(2, help="Worker processes."),
     only: list[str] | None = typer.Option(
-        None, help="Run only these tables (table1-4, fig3, stop, rollout); repeatable."
+        None, help="Run only these tables (table1-4, fig3, stop, rollout, patience); repeatable."
     ),
 ):
     """The paper's Tables 1-4 and Fig. 3 on the benchmark (resumable; rewrites the page after

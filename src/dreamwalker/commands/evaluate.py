@@ -89,6 +89,7 @@ def run_eval_summary(
     rollout: str | None = None,
     stop_radius_m: float | None = None,
     true_distance_fraction: float = 0.0,
+    patience: int | None = None,
     spread: bool = False,
 ) -> EvalSummary:
     """Evaluate one agent on one split; returns the runner's summary. Waypoint agents use the
@@ -97,7 +98,8 @@ def run_eval_summary(
     instruction (``evaluation.language_check``). Dreamwalker imagines with ``imagination``
     (``learned`` with the synthesizer in ``synthesizer``, ``copy_memory`` or the oracle
     ``perfect``) and searches with ``iterations``, ``horizon``, ``rollout`` and
-    ``stop_radius_m`` (default: ``SearchConfig``'s); ``true_distance_fraction`` is the Fig. 3 probe. ``max_episodes`` takes
+    ``stop_radius_m`` (default: ``SearchConfig``'s); ``true_distance_fraction`` is the Fig. 3 probe and ``patience``
+    Dreamwalker's optional greedy-style stop. ``max_episodes`` takes
     the first episodes, or with ``spread`` that many spread evenly over the split (one per
     path where it can, across all houses)."""
     config = benchmark_config(data, preset)
@@ -124,6 +126,8 @@ def run_eval_summary(
         }
         if true_distance_fraction:
             options["true_distance_fraction"] = float(true_distance_fraction)
+        if patience is not None:
+            options["patience"] = int(patience)
         options.update(
             imagination=imagination,
             search={k: v for k, v in search.items() if v is not None},

@@ -18,7 +18,9 @@ goes on from its last episode) and the page shows what is done so far.
   (``planning.true_distance_mix``).
 - Beyond the paper: the stop reward's radius (``SearchConfig.stop_radius_m``), because our
   ``F_d`` overestimates near the goal (docs/planning.md), with the share of episodes that ran
-  out of actions; and fast rollouts against rollouts that imagine every step.
+  out of actions; fast rollouts against rollouts that imagine every step; and Dreamwalker with
+  the greedy agent's patience stop (stop at the best visited node after two decisions without
+  progress), on every split.
 
 The ablations run on one split (val_unseen). Episode counts come from the preset
 (``PAPER_EXPERIMENTS``): ``paper`` runs whole splits; ``cpu`` takes 96 episodes spread over each split
@@ -108,6 +110,8 @@ class RunSpec:
     """The stop reward's radius, when not the default 3 m."""
     rollout: str | None = None
     """The rollout kind, when not the default (fast)."""
+    patience: int | None = None
+    """Dreamwalker's greedy-style stop after this many decisions without progress."""
 
     @property
     def key(self) -> str:
@@ -122,6 +126,8 @@ class RunSpec:
             name += f"_stop{self.stop_radius_m:g}"
         if self.rollout is not None:
             name += f"_{self.rollout}_rollouts"
+        if self.patience is not None:
+            name += f"_patience{self.patience}"
         count = "all" if self.episodes is None else str(self.episodes)
         return f"{name}_{self.split}_{count}"
 
@@ -159,14 +165,23 @@ def plan_runs(
             for radius in config.stop_radii_m
         ],
         "rollout": [dw, replace(dw, rollout="imagined")],
+        "patience": [
+            spec
+            for split in config.splits
+            for spec in (
+                RunSpec("greedy", split, config.table1_episodes),
+                replace(dw, split=split, episodes=config.table1_episodes),
+                replace(dw, split=split, episodes=config.table1_episodes, patience=2),
+            )
+        ],
     }
 
 
 def run_order(plan: dict[str, list[RunSpec]]) -> list[RunSpec]:
     """Each run once: the ablations' Dreamwalker and greedy first, then the ablations, Table 1's
-    other splits, and last the probes beyond the paper (stop radius, rollout kind)."""
+    other splits, and last the probes beyond the paper (stop radius, rollout kind, patience)."""
     order: dict[str, RunSpec] = {}
-    for table in ("table2", "table3", "table4", "fig3", "table1", "stop", "rollout"):
+    for table in ("table2", "table3", "table4", "fig3", "table1", "stop", "rollout", "patience"):
         for spec in plan[table]:
             order.setdefault(spec.key, spec)
     return list(order.values())
@@ -265,6 +280,7 @@ def run_paper_experiments(
             distance=None if spec.distance is None else Path(spec.distance),
             stop_radius_m=spec.stop_radius_m,
             rollout=spec.rollout,
+            patience=spec.patience,
             spread=True,
         )
         markdown = rewrite()

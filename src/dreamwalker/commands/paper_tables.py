@@ -255,7 +255,8 @@ def paper_markdown(
             f"## Beyond the paper: the stop radius ({ablation.split})\n\n"
             "The stop reward is +5 when `F_d` at the node is within this radius, else −5 (the "
             "paper: 3 m). Our `F_d` overestimates short distances (it is compressed toward its "
-            "mean), so with 3 m the search seldom sees a rewarded stop and walks on.\n\n"
+            "mean), so with 3 m the search seldom sees a rewarded stop; a larger radius lets it "
+            "see one sooner. Whether that helps is what this table tests.\n\n"
             + _table(["radius (m)", *header[1:], "stopped %", "out of actions %"], rows)
         )
     rows = []
@@ -268,6 +269,24 @@ def paper_markdown(
             "Fast rollouts (the default) walk the leaf's graph by `F_d` and imagine nothing; "
             "imagined ones imagine every rollout step, as the tree's steps are.\n\n"
             + _table(["rollout", *header[1:], "s/step", "imagined/step"], rows)
+        )
+    rows = []
+    for s in plan.get("patience", []):
+        metrics = done.get(s.key)
+        name = AGENT_NAMES[s.agent] + ("" if s.patience is None else f" + patience {s.patience}")
+        extra = (
+            ["", ""]
+            if metrics is None
+            else [f"{100 * metrics['stopped']:.0f}", f"{100 * metrics['out_of_actions']:.0f}"]
+        )
+        rows.append([s.split, name, *_cells(metrics), *extra])
+    if rows:
+        parts.append(
+            "## Beyond the paper: a patience stop\n\n"
+            "Dreamwalker stops only where the search's answer is a visited node, which needs "
+            "`F_d` ≤ 3 m there. With patience, it also stops at the visited node of least `F_d` "
+            "after two decisions in a row that did not lower it, as the greedy agent does.\n\n"
+            + _table(["split", "agent", *header[1:], "stopped %", "out of actions %"], rows)
         )
     parts.append(
         "## Fig. 5: imagination fidelity\n\n"

@@ -95,12 +95,14 @@ def build_agent(
     imagination: str = "learned",
     search: dict | None = None,
     true_distance_fraction: float = 0.0,
+    patience: int | None = None,
 ) -> Agent:
     """Build the named agent for ``env``; waypoint agents load the predictor in ``waypoints``
     and distance agents the ``F_d`` in ``distance``, Dreamwalker the scene synthesizer in
     ``synthesizer`` (default: the shipped checkpoints of ``preset``), with the ``imagination``
     variant and ``search`` overrides of ``SearchConfig`` fields; ``true_distance_fraction`` is
-    the Fig. 3 probe (``F_d`` replaced by true distances with that probability; privileged)."""
+    the Fig. 3 probe (``F_d`` replaced by true distances with that probability; privileged);
+    ``patience`` Dreamwalker's optional greedy-style stop (``DreamwalkerAgent``)."""
     if name == "random":
         return RandomAgent(seed=seed)
     if name == "forward":
@@ -134,6 +136,7 @@ def build_agent(
             SearchConfig(**{"seed": seed, **(search or {})}),
             true_distance_fraction=true_distance_fraction,
             env=env,
+            patience=patience,
         )
     raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
 

@@ -54,6 +54,9 @@ class DreamwalkerAgent(WaypointAgent):
             geodesic distance with this probability (``TrueDistanceMix``); above 0 the agent
             is privileged (it reads the goal) and needs ``env``.
         env: the environment, for the probe's geodesics.
+        patience: beyond the paper: when set, after this many decisions in a row without
+            ``D(s0)`` (the least ``F_d`` of a real visited node) falling, go to that node and
+            stop, whatever the search says (the greedy agent's rule 2).
     """
 
     def __init__(
@@ -67,6 +70,7 @@ class DreamwalkerAgent(WaypointAgent):
         reuse: bool = True,
         true_distance_fraction: float = 0.0,
         env: NavigationEnv | None = None,
+        patience: int | None = None,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
@@ -75,6 +79,11 @@ class DreamwalkerAgent(WaypointAgent):
         self.search_config = search_config or SearchConfig()
         self.keep_trees = keep_trees
         self.reuse = reuse
+        if patience is not None and patience < 1:
+            raise ValueError(f"patience must be >= 1, got {patience}")
+        self.patience = patience
+        self._best_d = math.inf
+        self._stalled = 0
         if not 0.0 <= true_distance_fraction <= 1.0:
             raise ValueError(
                 f"true_distance_fraction must be in [0, 1], got {true_distance_fraction}"
@@ -108,6 +117,8 @@ class DreamwalkerAgent(WaypointAgent):
         self.searches = []
         self.decision_seconds = []
         self.decision_imagined = []
+        self._best_d = math.inf
+        self._stalled = 0
 
     def _true_distance_mix(self, episode: Episode) -> TrueDistanceMix | None:
         if not self.privileged:
@@ -155,6 +166,17 @@ class DreamwalkerAgent(WaypointAgent):
         self.decision_imagined.append(world.imagined)
         if self.keep_trees:
             self.searches.append(result)
+        if self.patience is not None:
+            # D(s0) of the real graph: did the last move bring a visited node nearer by F_d?
+            d_value = float(result.root.d_value)
+            if d_value < self._best_d:
+                self._best_d, self._stalled = d_value, 0
+            else:
+                self._stalled += 1
+            if self._stalled >= self.patience:
+                visited = list(graph.visited_ids)
+                best = min(visited, key=lambda v: (float(result.root.distances[v]), v))
+                return Decision(best, stop=True)
         return Decision(result.action, stop=graph.is_visited(result.action))
 
     @property
