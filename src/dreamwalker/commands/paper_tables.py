@@ -174,8 +174,9 @@ def paper_markdown(
         f"{'all' if plan['table1'][0].episodes is None else plan['table1'][0].episodes} per "
         "split. NE and TL in metres, SR, OR and SPL in percent; `±` is one binomial standard "
         "error of SR, so smaller differences are noise. s/step is the search time of one "
-        "decision on one CPU thread (two worker processes sharing two cores), and imagined/"
-        "step the panoramas freshly imagined per decision. The paper's numbers are R2R-CE "
+        "decision on one CPU thread (two worker processes sharing two cores, and at times "
+        "other work on the machine: read it as a trend; [benchmarks.md](../benchmarks.md) has "
+        "clean timings), and imagined/step the panoramas freshly imagined per decision. The paper's numbers are R2R-CE "
         "(its val_unseen split; s/step on an RTX 3090), not this benchmark: compare trends, "
         "not values. Discussion: [docs/planning.md](../planning.md).\n",
         "## What our numbers show of the paper's findings\n",
