@@ -24,8 +24,8 @@ goes on from its last episode) and the page shows what is done so far.
 
 The ablations run on one split (val_unseen). Episode counts come from the preset
 (``PAPER_EXPERIMENTS``): ``paper`` runs whole splits; ``cpu`` takes 96 episodes spread over each split
-(on val_unseen and test: one instruction of every path, every house), so that the whole set
-runs in about an hour on two cores; ``test`` is tiny, for the tests. The page gives each SR with its binomial
+(on val_unseen and test: one instruction of every path, every house); its 31 runs took
+about 85 minutes on two cores; ``test`` is tiny, for the tests. The page gives each SR with its binomial
 standard error, so differences smaller than that are read as noise.
 """
 
