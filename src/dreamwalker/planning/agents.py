@@ -26,7 +26,7 @@ from ..perception.waypoints import WaypointPredictor
 from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
 from .distance_model import DistanceFunction
-from .waypoint_agent import Decision, WaypointAgent, WaypointAgentConfig
+from .waypoint_agent import Decision, ProgressWatch, WaypointAgent, WaypointAgentConfig
 
 
 class PerfectDistanceAgent(WaypointAgent):
@@ -145,8 +145,7 @@ class GreedyAgent(WaypointAgent):
         self.stop_radius_m = float(stop_radius_m)
         self.patience = int(patience)
         self._sentence: torch.Tensor | None = None
-        self._best = math.inf
-        self._stalled = 0
+        self._progress = ProgressWatch()
         self._decision_seconds: list[float] = []
         self.last_distances: np.ndarray | None = None
         """``[N]`` metres: ``F_d`` of every node at the last decision (for reports)."""
@@ -154,8 +153,7 @@ class GreedyAgent(WaypointAgent):
     def reset(self, episode: Episode) -> None:
         super().reset(episode)
         self._sentence = self.distance.sentence(episode.instruction.instruction_text)
-        self._best = math.inf
-        self._stalled = 0
+        self._progress = ProgressWatch()
         self.last_distances = None
         self._decision_seconds = []
 
@@ -181,11 +179,8 @@ class GreedyAgent(WaypointAgent):
         visited = list(graph.visited_ids)
         best_visited = min(visited, key=lambda v: (float(predicted[v]), v))
         best_distance = float(predicted[best_visited])
-        if best_distance < self._best:
-            self._best, self._stalled = best_distance, 0
-        else:
-            self._stalled += 1
-        if best_distance <= self.stop_radius_m or self._stalled >= self.patience:
+        stalled = self._progress.update(best_distance)
+        if best_distance <= self.stop_radius_m or stalled >= self.patience:
             return Decision(best_visited, stop=True)
         selectable = self.selectable_candidates(graph)
         near = set(graph.neighbours(graph.current))

@@ -35,7 +35,7 @@ from .distance_model import DistanceFunction
 from .dream_world import DreamWorld, WorldState
 from .mcts import SearchConfig, SearchResult, search
 from .true_distance_mix import TrueDistanceMix
-from .waypoint_agent import Decision, WaypointAgent, WaypointAgentConfig
+from .waypoint_agent import Decision, ProgressWatch, WaypointAgent, WaypointAgentConfig
 
 
 class DreamwalkerAgent(WaypointAgent):
@@ -82,8 +82,7 @@ class DreamwalkerAgent(WaypointAgent):
         if patience is not None and patience < 1:
             raise ValueError(f"patience must be >= 1, got {patience}")
         self.patience = patience
-        self._best_d = math.inf
-        self._stalled = 0
+        self._progress = ProgressWatch()
         if not 0.0 <= true_distance_fraction <= 1.0:
             raise ValueError(
                 f"true_distance_fraction must be in [0, 1], got {true_distance_fraction}"
@@ -117,8 +116,7 @@ class DreamwalkerAgent(WaypointAgent):
         self.searches = []
         self.decision_seconds = []
         self.decision_imagined = []
-        self._best_d = math.inf
-        self._stalled = 0
+        self._progress = ProgressWatch()
 
     def _true_distance_mix(self, episode: Episode) -> TrueDistanceMix | None:
         if not self.privileged:
@@ -168,12 +166,7 @@ class DreamwalkerAgent(WaypointAgent):
             self.searches.append(result)
         if self.patience is not None:
             # D(s0) of the real graph: did the last move bring a visited node nearer by F_d?
-            d_value = float(result.root.d_value)
-            if d_value < self._best_d:
-                self._best_d, self._stalled = d_value, 0
-            else:
-                self._stalled += 1
-            if self._stalled >= self.patience:
+            if self._progress.update(float(result.root.d_value)) >= self.patience:
                 visited = list(graph.visited_ids)
                 best = min(visited, key=lambda v: (float(result.root.distances[v]), v))
                 return Decision(best, stop=True)

@@ -18,6 +18,7 @@ policy is asked, and if even they give nothing, the depth baseline's freest dire
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -63,6 +64,24 @@ class WaypointAgentConfig:
     """When no selectable candidate is left, the heatmap of the panorama the agent stands at is
     read again with this lower NMS threshold and its weaker peaks join the graph (once per
     node); ``None`` turns this off (the agent then has to stop)."""
+
+
+@dataclass
+class ProgressWatch:
+    """Counts the decisions in a row whose best distance estimate (m) did not fall below the
+    best seen so far in the episode (the greedy agent's patience rule, and Dreamwalker's
+    optional one)."""
+
+    best_m: float = math.inf
+    stalled: int = 0
+
+    def update(self, distance_m: float) -> int:
+        """Record this decision's best distance; return the decisions stalled in a row."""
+        if distance_m < self.best_m:
+            self.best_m, self.stalled = float(distance_m), 0
+        else:
+            self.stalled += 1
+        return self.stalled
 
 
 @dataclass(frozen=True)
