@@ -40,6 +40,7 @@ from dreamwalker.config import preset
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.data.io import read_episodes
 from dreamwalker.evaluation.agents import build_agent
+from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.parallel import torch_threads
 from dreamwalker.world.env import VLNCEEnv
 
@@ -62,10 +63,7 @@ def _plan(env, episodes, search: dict, reuse: bool, decisions: int) -> tuple[flo
     agent.config = replace(agent.config, max_decisions=decisions)
     seconds, imagined = [], []
     for episode in episodes:
-        observations = env.reset(episode)
-        agent.reset(episode)
-        while not env.episode_over:
-            observations = env.step(agent.act(observations)).observations
+        run_episode(env, agent, episode, None)
         seconds += agent.decision_seconds
         imagined += agent.decision_imagined
     return float(np.mean(seconds)), float(np.mean(imagined))

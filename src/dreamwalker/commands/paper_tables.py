@@ -72,6 +72,18 @@ def _runtime(metrics: Mapping[str, Any] | None) -> list[str]:
     return [f"{metrics['s_per_step']:.2f}", f"{metrics['imagined_per_step']:.1f}"]
 
 
+def _sweep_value(spec, field: str) -> int:
+    """A sweep row's iterations or horizon; Table 4's greedy run is horizon 0."""
+    return 0 if spec.agent == "greedy" else getattr(spec, field)
+
+
+def _stop_cells(metrics: Mapping[str, Any] | None) -> list[str]:
+    """The stopped and out-of-actions shares (percent), blank before the run is done."""
+    if metrics is None:
+        return ["", ""]
+    return [f"{100 * metrics['stopped']:.0f}", f"{100 * metrics['out_of_actions']:.0f}"]
+
+
 def _sr(done: Mapping[str, Mapping], spec) -> float | None:
     metrics = done.get(spec.key)
     return None if metrics is None else 100.0 * float(metrics["sr"])
@@ -130,7 +142,7 @@ def findings(plan: Mapping[str, Sequence], done: Mapping[str, Mapping]) -> list[
             + f"; {first}→{mid}: {sweep[mid] - sweep[first]:+.1f}, {mid}→{last}: "
             f"{sweep[last] - sweep[mid]:+.1f} points."
         )
-    horizons = {(0 if s.agent == "greedy" else s.horizon): _sr(done, s) for s in plan["table4"]}
+    horizons = {_sweep_value(s, "horizon"): _sr(done, s) for s in plan["table4"]}
     if all(v is not None for v in horizons.values()) and len(horizons) >= 2:
         best = max(horizons.values())
         default = plan["table2"][0].horizon
@@ -213,7 +225,7 @@ def paper_markdown(
     ):
         rows = []
         for s in plan[table]:
-            value = 0 if s.agent == "greedy" else getattr(s, field)
+            value = _sweep_value(s, field)
             metrics = done.get(s.key)
             rows.append(
                 [
@@ -245,12 +257,7 @@ def paper_markdown(
     for s in plan.get("stop", []):
         metrics = done.get(s.key)
         radius = 3.0 if s.stop_radius_m is None else s.stop_radius_m
-        extra = (
-            ["", ""]
-            if metrics is None
-            else [f"{100 * metrics['stopped']:.0f}", f"{100 * metrics['out_of_actions']:.0f}"]
-        )
-        rows.append([f"{radius:g}", *_cells(metrics), *extra])
+        rows.append([f"{radius:g}", *_cells(metrics), *_stop_cells(metrics)])
     if rows:
         parts.append(
             f"## Beyond the paper: the stop radius ({ablation.split})\n\n"
@@ -275,12 +282,7 @@ def paper_markdown(
     for s in plan.get("patience", []):
         metrics = done.get(s.key)
         name = AGENT_NAMES[s.agent] + ("" if s.patience is None else f" + patience {s.patience}")
-        extra = (
-            ["", ""]
-            if metrics is None
-            else [f"{100 * metrics['stopped']:.0f}", f"{100 * metrics['out_of_actions']:.0f}"]
-        )
-        rows.append([s.split, name, *_cells(metrics), *extra])
+        rows.append([s.split, name, *_cells(metrics), *_stop_cells(metrics)])
     if rows:
         parts.append(
             "## Beyond the paper: a patience stop\n\n"
@@ -312,9 +314,7 @@ def save_paper_plots(
         (axes[0], "table3", "iterations", "MCTS iterations"),
         (axes[1], "table4", "horizon", "planning horizon"),
     ):
-        points = [
-            (0 if s.agent == "greedy" else getattr(s, field), done.get(s.key)) for s in plan[table]
-        ]
+        points = [(_sweep_value(s, field), done.get(s.key)) for s in plan[table]]
         points = [(x, m) for x, m in points if m is not None]
         if points:
             xs = [x for x, _ in points]
