@@ -1,4 +1,4 @@
-"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, bench, docs.
+"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, compare, bench, docs.
 
 Every command takes ``--preset`` (paper, cpu, test). Errors a user can fix are printed as one
 line (``error: ...``) with exit code 2, never as a traceback.
@@ -462,6 +462,24 @@ def report(
 
     page = write_episode_report(run, episode, out)
     console.print(f"wrote {page}")
+
+
+@app.command()
+@friendly_errors
+def compare(
+    run_a: Path = typer.Argument(..., help="Results folder of agent A."),
+    run_b: Path = typer.Argument(..., help="Results folder of agent B (the same episodes)."),
+    metric: str = typer.Option("sr", help="sr, spl, or or ne."),
+    claim: str = typer.Option("greater", help="The claimed sign of A - B: greater or less."),
+    out: Path = typer.Option(Path("compare.json"), help="JSON file to write."),
+):
+    """Paired difference A - B on the same episodes, its 95 % house-bootstrap interval and
+    the claim's verdict (holds, fails, undecided)."""
+    from .commands.compare import run_compare
+
+    _, line = run_compare(run_a=run_a, run_b=run_b, metric=metric, claim=claim, out=out)
+    console.print(line, highlight=False, soft_wrap=True)
+    console.print(f"wrote {out}")
 
 
 @app.command()
