@@ -9,9 +9,9 @@ renders 224-pixel views as the paper does, ``cpu`` 64-pixel views that a laptop 
 from __future__ import annotations
 
 import json
-import typing
-from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 
+from .checkpoint_io import from_dict
 from .data.generate import BenchmarkConfig
 from .perception.encoders import EncoderConfig
 from .perception.text import InstructionEncoderConfig
@@ -180,23 +180,4 @@ def with_benchmark_seed(config: Config, seed: int) -> Config:
     return replace(config, benchmark=replace(config.benchmark, seed=seed))
 
 
-def from_dict(cls, data: dict):
-    """Rebuild a (nested) config dataclass from ``asdict`` output, e.g. read back from JSON.
-
-    Unknown keys are an error naming the key; missing keys keep their defaults; lists become
-    tuples where the field is a tuple.
-    """
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in fields(cls)}
-    unknown = set(data) - names
-    if unknown:
-        raise ValueError(f"{cls.__name__}: unknown field(s) {', '.join(sorted(unknown))}")
-    values = {}
-    for name, value in data.items():
-        kind = hints[name]
-        if is_dataclass(kind) and isinstance(value, dict):
-            value = from_dict(kind, value)
-        elif typing.get_origin(kind) is tuple and isinstance(value, list):
-            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
-        values[name] = value
-    return cls(**values)
+__all__ = ["PRESETS", "Config", "from_dict", "preset", "with_benchmark_seed"]

@@ -1,0 +1,131 @@
+"""Reading checkpoints and rebuilding configs, with nothing from training: what inference needs.
+
+A checkpoint is a ``.safetensors`` file of weights beside a ``.json`` card (written by
+``training.checkpoint.save_checkpoint``). Loading never unpickles anything: safetensors holds
+plain tensors and the card is JSON. Every way a checkpoint can be bad (missing, truncated, not
+safetensors, tensors missing or of the wrong shape, a card of another kind) is a
+``CheckpointError`` naming the file. ``from_dict`` rebuilds a config dataclass from JSON.
+
+A checkpoint reader that imports from here (``perception.segmenter_checkpoint`` does) loads its
+model without importing training code; ``training.checkpoint`` re-exports these names.
+"""
+
+from __future__ import annotations
+
+import json
+import typing
+from dataclasses import fields, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file
+from torch import nn
+
+from .errors import CheckpointError
+
+
+def card_path(weights: Path) -> Path:
+    """The card beside ``weights``: ``name.safetensors`` -> ``name.json``."""
+    return Path(weights).with_suffix(".json")
+
+
+def read_card(weights: Path, kind: str) -> dict[str, Any]:
+    """The card of ``weights``; a ``CheckpointError`` if it is missing, not JSON or of another
+    ``kind``."""
+    path = card_path(weights)
+    if not path.is_file():
+        raise CheckpointError(
+            f"{path}: checkpoint card not found (expected beside {Path(weights).name})"
+        )
+    try:
+        card = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise CheckpointError(f"{path}: the checkpoint card is not valid JSON ({error})") from None
+    if not isinstance(card, dict) or card.get("kind") != kind:
+        found = card.get("kind") if isinstance(card, dict) else type(card).__name__
+        raise CheckpointError(f"{path}: field 'kind': expected {kind!r}, found {found!r}")
+    if not isinstance(card.get("config"), dict):
+        raise CheckpointError(f"{path}: field 'config': missing or not an object")
+    return card
+
+
+def resolve_checkpoint(
+    weights: str | Path | None, shipped: Path, what: str, train_command: str
+) -> Path:
+    """``weights``, or the ``shipped`` checkpoint when it is None; a ``CheckpointError`` naming
+    the file when it does not exist (for the shipped one, with the command that makes it)."""
+    path = Path(weights) if weights is not None else shipped
+    if not path.is_file():
+        hint = "" if weights is not None else f" (train one with `{train_command}`)"
+        raise CheckpointError(f"{path}: {what} checkpoint not found{hint}")
+    return path
+
+
+def card_config(path: Path, card: dict[str, Any], config_class):
+    """The card's ``config`` rebuilt as ``config_class``; a ``CheckpointError`` naming the file
+    and the field when it does not fit."""
+    try:
+        return from_dict(config_class, card["config"])
+    except (TypeError, ValueError) as error:
+        raise CheckpointError(f"{path}: field 'config': {error}") from None
+
+
+def load_weights(weights: Path, model: nn.Module) -> None:
+    """Load ``weights`` into ``model`` strictly; every mismatch is a ``CheckpointError``."""
+    weights = Path(weights)
+    if not weights.is_file():
+        raise CheckpointError(f"{weights}: checkpoint not found")
+    try:
+        state = load_file(str(weights))
+    except (SafetensorError, OSError, ValueError, RuntimeError) as error:
+        raise CheckpointError(f"{weights}: not a readable safetensors file ({error})") from None
+    expected = model.state_dict()
+    missing = sorted(set(expected) - set(state))
+    unexpected = sorted(set(state) - set(expected))
+    if missing or unexpected:
+        raise CheckpointError(
+            f"{weights}: tensors do not match the model (missing: {', '.join(missing[:5]) or '-'}; "
+            f"unexpected: {', '.join(unexpected[:5]) or '-'})"
+        )
+    for name, tensor in state.items():
+        if tuple(tensor.shape) != tuple(expected[name].shape):
+            raise CheckpointError(
+                f"{weights}: tensor '{name}' has shape {tuple(tensor.shape)}, the model expects "
+                f"{tuple(expected[name].shape)}"
+            )
+    with torch.no_grad():
+        model.load_state_dict(state, strict=True)
+
+
+def from_dict(cls, data: dict):
+    """Rebuild a (nested) config dataclass from ``asdict`` output, e.g. read back from JSON.
+
+    Unknown keys are an error naming the key; missing keys keep their defaults; lists become
+    tuples where the field is a tuple.
+    """
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in fields(cls)}
+    unknown = set(data) - names
+    if unknown:
+        raise ValueError(f"{cls.__name__}: unknown field(s) {', '.join(sorted(unknown))}")
+    values = {}
+    for name, value in data.items():
+        kind = hints[name]
+        if is_dataclass(kind) and isinstance(value, dict):
+            value = from_dict(kind, value)
+        elif typing.get_origin(kind) is tuple and isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        values[name] = value
+    return cls(**values)
+
+
+__all__ = [
+    "card_config",
+    "card_path",
+    "from_dict",
+    "load_weights",
+    "read_card",
+    "resolve_checkpoint",
+]
