@@ -288,6 +288,54 @@ def train_synthesizer(
     )
 
 
+@train_app.command("segmenter")
+@friendly_errors
+def train_segmenter(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    run_dir: Path | None = typer.Option(
+        None,
+        help="Folder for rendered data and training state (default runs/train_segmenter_PRESET); a rerun resumes.",
+    ),
+    weights: Path | None = typer.Option(
+        None, help="Checkpoint to write (default RUN_DIR/segmenter_PRESET.safetensors)."
+    ),
+    workers: int = typer.Option(2, help="Worker processes for rendering."),
+    threads: int | None = typer.Option(
+        None, help="Torch threads for training (default: torch's own choice)."
+    ),
+):
+    """Train the semantic segmenter (RGB-D view -> per-pixel class) and write its checkpoint."""
+    from .commands.train_segmenter import run_train_segmenter
+
+    command = f"dreamwalker train segmenter --preset {preset}"
+    if weights is not None:
+        command += f" --weights {weights}"
+    if threads is not None:
+        command += f" --threads {threads}"
+    run_train_segmenter(
+        preset=preset,
+        run_dir=run_dir,
+        weights=weights,
+        workers=workers,
+        command=command,
+        threads=threads,
+    )
+
+
+@experiments_app.command("segmenter")
+@friendly_errors
+def experiments_segmenter(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    weights: Path | None = typer.Option(None, help="Checkpoint (default: the shipped one)."),
+    out: Path = typer.Option(Path("docs/results/segmenter.md"), help="Markdown to write."),
+):
+    """Per-class IoU of the segmenter against the row-and-depth baseline on unseen houses,
+    from its checkpoint card."""
+    from .commands.train_segmenter import run_segmenter_report
+
+    console.print(f"wrote {run_segmenter_report(preset=preset, weights=weights, out=out)}")
+
+
 @experiments_app.command("waypoints")
 @friendly_errors
 def experiments_waypoints(

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field, replace
 from .checkpoint_io import from_dict
 from .data.generate import BenchmarkConfig
 from .perception.encoders import EncoderConfig
+from .perception.segmenter import SegmenterConfig
 from .perception.text import InstructionEncoderConfig
 from .perception.waypoints import WaypointPredictorConfig
 from .planning.distance import DistanceNetConfig
@@ -21,6 +22,7 @@ from .planning.distance_model import DistanceFunctionConfig
 from .training.distance import PAPER_LEARNING_RATE, DistanceTrainingConfig
 from .training.distance_data import DistanceDataConfig
 from .training.loop import OptimConfig
+from .training.segmenter import SegmenterTrainingConfig
 from .training.synthesizer import SynthesizerTrainingConfig
 from .training.synthesizer_data import SynthesizerDataConfig
 from .training.waypoint_data import WaypointDataConfig
@@ -49,6 +51,8 @@ class Config:
     """The distance function F_d and its training (``dreamwalker train distance``)."""
     synthesizer: SynthesizerTrainingConfig = field(default_factory=SynthesizerTrainingConfig)
     """The scene synthesizer and its training (``dreamwalker train synthesizer``)."""
+    segmenter: SegmenterTrainingConfig = field(default_factory=SegmenterTrainingConfig)
+    """The semantic segmenter and its training (``dreamwalker train segmenter``)."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
@@ -100,7 +104,13 @@ def _paper() -> Config:
         ),
         optim=OptimConfig(epochs=30, batch_size=16, learning_rate=1e-3, weight_decay=1e-4),
     )
-    return Config("paper", world, EnvConfig(), benchmark, waypoints, distance, synthesizer)
+    segmenter = SegmenterTrainingConfig(
+        model=SegmenterConfig(channels=(32, 64, 128, 192, 256), batch_size=16),
+        optim=OptimConfig(epochs=20, batch_size=16, learning_rate=2e-3, weight_decay=1e-4),
+    )
+    return Config(
+        "paper", world, EnvConfig(), benchmark, waypoints, distance, synthesizer, segmenter
+    )
 
 
 def _cpu() -> Config:
@@ -165,7 +175,13 @@ def _test() -> Config:
         max_eval_houses=1,
         eval_pairs=48,
     )
-    return Config("test", world, EnvConfig(), benchmark, waypoints, distance, synthesizer)
+    segmenter = SegmenterTrainingConfig(
+        model=SegmenterConfig(channels=(8, 16), stem_stride=1),
+        optim=OptimConfig(epochs=12, batch_size=16, learning_rate=5e-3, weight_decay=1e-4),
+    )
+    return Config(
+        "test", world, EnvConfig(), benchmark, waypoints, distance, synthesizer, segmenter
+    )
 
 
 def preset(name: str = "cpu") -> Config:

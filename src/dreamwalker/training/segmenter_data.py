@@ -1,0 +1,153 @@
+"""Training and evaluation views for the semantic segmenter, rendered from generated houses.
+
+At every viewpoint of a house's viewpoint graph, ``headings_per_node`` panoramas are rendered
+at seeded random headings, and every ``view_stride``-th of their 12 views is kept with its
+ground-truth semantics (the renderer's ``semantic`` channel: the training target, never an
+agent's input). With the default stride 3 the kept views 0, 3, 6, 9 are 90 degrees apart, so
+with the 90-degree field of view they tile the panorama without overlap.
+
+Everything is seeded by ``(data_seed, house_seed)``: the same seeds give the same arrays. Houses
+render through ``parallel.run_jobs`` (worker processes when ``workers > 1``) and are cached one
+``.npz`` per house, so an interrupted run picks up the houses it already has.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..geometry import NUM_VIEWS
+from ..parallel import run_jobs
+from ..paths import atomic_write_bytes
+from ..world.scene import WorldConfig, house_scene_id, load_scene
+
+
+@dataclass(frozen=True)
+class SegmenterDataConfig:
+    """Which views are rendered per viewpoint."""
+
+    data_seed: int = 0
+    """Seeds the headings (mixed with each house's seed)."""
+    headings_per_node: int = 2
+    """Panoramas at random headings on each viewpoint."""
+    view_stride: int = 3
+    """Keep views ``0, view_stride, 2 * view_stride, ...`` of each panorama (1: all 12)."""
+
+    def __post_init__(self) -> None:
+        if self.headings_per_node < 1:
+            raise ValueError(
+                f"SegmenterDataConfig.headings_per_node must be >= 1, got {self.headings_per_node}"
+            )
+        if not 1 <= self.view_stride <= NUM_VIEWS:
+            raise ValueError(
+                f"SegmenterDataConfig.view_stride must be 1..{NUM_VIEWS}, got {self.view_stride}"
+            )
+
+
+@dataclass(frozen=True)
+class SegmenterViews:
+    """Single views with their true semantics, stacked.
+
+    rgb ``[N, H, W, 3]`` uint8; depth ``[N, H, W]`` float16 metres (0 = no hit); semantic
+    ``[N, H, W]`` uint8 class ids; house ``[N]`` int64 house seeds.
+    """
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    semantic: np.ndarray
+    house: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.rgb.shape[0])
+
+    def to_npz_bytes(self) -> bytes:
+        buffer = io.BytesIO()
+        np.savez(buffer, **{name: getattr(self, name) for name in _FIELDS})
+        return buffer.getvalue()
+
+    @staticmethod
+    def from_npz(path: Path) -> SegmenterViews:
+        with np.load(path, allow_pickle=False) as data:
+            return SegmenterViews(**{name: data[name] for name in _FIELDS})
+
+    @staticmethod
+    def concatenate(parts: Sequence[SegmenterViews]) -> SegmenterViews:
+        if not parts:
+            raise ValueError("no views to concatenate")
+        return SegmenterViews(
+            **{name: np.concatenate([getattr(p, name) for p in parts]) for name in _FIELDS}
+        )
+
+
+_FIELDS = tuple(SegmenterViews.__dataclass_fields__)
+
+
+def house_views(house_seed: int, world: WorldConfig, config: SegmenterDataConfig) -> SegmenterViews:
+    """Every kept view of one house (see the module docstring)."""
+    scene = load_scene(house_scene_id(house_seed), world)
+    graph = scene.viewpoint_graph
+    rng = np.random.default_rng([config.data_seed, house_seed, 13])
+    keep = np.arange(0, NUM_VIEWS, config.view_stride)
+    rgb, depth, semantic = [], [], []
+    for node in range(graph.num_nodes):
+        position = np.asarray(graph.positions[node], dtype=np.float64)
+        for _ in range(config.headings_per_node):
+            panorama = scene.renderer.render(position, float(rng.uniform(-math.pi, math.pi)))
+            rgb.append(panorama.rgb[keep])
+            depth.append(panorama.depth[keep].astype(np.float16))
+            semantic.append(panorama.semantic[keep].astype(np.uint8))
+    size = world.render.view_size_px
+    return SegmenterViews(
+        rgb=np.concatenate(rgb) if rgb else np.zeros((0, size, size, 3), np.uint8),
+        depth=np.concatenate(depth) if depth else np.zeros((0, size, size), np.float16),
+        semantic=np.concatenate(semantic) if semantic else np.zeros((0, size, size), np.uint8),
+        house=np.full(len(rgb) * len(keep), house_seed, dtype=np.int64),
+    )
+
+
+def _job(args) -> tuple[int, SegmenterViews]:
+    seed, world, config = args
+    return seed, house_views(seed, world, config)
+
+
+def build_views(
+    house_seeds: Sequence[int],
+    world: WorldConfig,
+    config: SegmenterDataConfig,
+    cache_dir: Path | None = None,
+    workers: int = 1,
+    on_house: Callable[[int, int], None] | None = None,
+) -> SegmenterViews:
+    """The views of several houses, in ``house_seeds`` order, cached per house as
+    ``house_SEED.npz`` in ``cache_dir`` (one folder per config) when given; ``on_house(done,
+    total)`` reports progress."""
+    by_seed: dict[int, SegmenterViews] = {}
+    if cache_dir is not None:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        for seed in house_seeds:
+            path = cache_dir / f"house_{seed:05d}.npz"
+            if path.is_file():
+                by_seed[seed] = SegmenterViews.from_npz(path)
+    total = len(house_seeds)
+
+    def finished(job, result) -> None:
+        seed, views = result
+        by_seed[seed] = views
+        if cache_dir is not None:
+            atomic_write_bytes(cache_dir / f"house_{seed:05d}.npz", views.to_npz_bytes())
+        if on_house:
+            on_house(len(by_seed), total)
+
+    if on_house:
+        on_house(len(by_seed), total)
+    jobs = [(seed, world, config) for seed in house_seeds if seed not in by_seed]
+    run_jobs(_job, jobs, workers, finished)
+    return SegmenterViews.concatenate([by_seed[seed] for seed in house_seeds])
+
+
+__all__ = ["SegmenterDataConfig", "SegmenterViews", "build_views", "house_views"]
