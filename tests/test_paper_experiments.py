@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from dreamwalker.cli import app
 from dreamwalker.commands.evaluate import load_run, split_episodes, spread_episodes
+from dreamwalker.commands.paper_comparisons import judged, plan_comparisons
 from dreamwalker.commands.paper_experiments import (
     PAPER_EXPERIMENTS,
     PaperExperimentsConfig,
@@ -19,7 +20,8 @@ from dreamwalker.commands.paper_experiments import (
     run_order,
     run_paper_experiments,
 )
-from dreamwalker.commands.paper_tables import findings, standard_error
+from dreamwalker.commands.paper_findings import findings
+from dreamwalker.evaluation.paired import PairingError
 from dreamwalker.planning.true_distance_mix import TrueDistanceMix
 
 TORCH_THREADS = 1
@@ -27,13 +29,15 @@ TORCH_THREADS = 1
 
 
 def test_the_plan_shares_runs_between_tables_and_horizon_zero_is_greedy():
-    plan = plan_runs(PAPER_EXPERIMENTS["cpu"])
+    cpu = PAPER_EXPERIMENTS["cpu"]
+    plan = plan_runs(cpu, 288)
     order = run_order(plan)
     keys = [s.key for s in order]
     assert len(keys) == len(set(keys))  # each run once
     default = plan["table2"][0]
     assert (default.iterations, default.horizon, default.imagination) == (50, 4, "learned")
-    # The default Dreamwalker row is the same run in Tables 1 (val_unseen), 2, 3, 4 and Fig. 3.
+    # The default Dreamwalker row is the same run in Tables 2, 3, 4 and Fig. 3, and (while the
+    # ablation subset is the whole split) in Table 1.
     for table in ("table3", "table4", "fig3"):
         assert default.key in {s.key for s in plan[table]}
     assert default.key in {s.key for s in plan["table1"]}
@@ -42,28 +46,100 @@ def test_the_plan_shares_runs_between_tables_and_horizon_zero_is_greedy():
     assert {s.split for s in plan["table1"]} == {"val_seen", "val_unseen", "test"}
     with pytest.raises(ValueError, match="default"):
         PaperExperimentsConfig(iterations=(10, 30))
+    with pytest.raises(ValueError, match="development split"):
+        PaperExperimentsConfig(ablation_split="test")
 
 
-def test_standard_error_and_findings_judge_differences_against_noise():
-    assert standard_error(0.5, 100) == pytest.approx(0.05)
-    assert math.isnan(standard_error(0.5, 0))
-    plan = plan_runs(PAPER_EXPERIMENTS["test"])
+def test_episode_selection_follows_the_protocol():
+    """Table 1: every episode of every split; ablations: a spread subset of val_unseen of at
+    least 300 episodes (or all of it), written in terms of the split; no knob probe on test."""
+    cpu = PAPER_EXPERIMENTS["cpu"]
+    assert cpu.ablation_episodes(288) is None  # smaller than 300: the whole split
+    assert cpu.ablation_episodes(500) == 300
+    assert cpu.ablation_episodes(1000) == 600  # the share grows with the split
+    assert PAPER_EXPERIMENTS["paper"].ablation_episodes(1839) is None
+    plan = plan_runs(cpu, 500)
+    assert all(s.episodes is None for s in plan["table1"])
+    for table in ("table2", "table3", "table4", "fig3", "stop", "rollout"):
+        assert {(s.split, s.episodes) for s in plan[table]} == {("val_unseen", 300)}
+    assert {s.split for s in plan["patience"]} == {"val_seen", "val_unseen"}
+    assert "test" not in {s.split for s in plan["patience"]}
+    # A subset of val_unseen is not Table 1's val_unseen run.
+    assert plan["table2"][0].key not in {s.key for s in plan["table1"]}
 
-    def metrics(sr: float, count: int = 100) -> dict:
-        return {"sr": sr, "count": count, "ne": 1.0, "tl": 1.0, "osr": sr, "spl": sr}
 
-    done = {s.key: metrics(0.3) for specs in plan.values() for s in specs}
-    for s in plan["table1"]:
-        if s.agent == "dreamwalker":
-            done[s.key] = metrics(0.6)
-    lines = " ".join(findings(plan, done))
-    assert "val_unseen 60.0 vs 30.0 (yes, by more than one standard error)" in lines
-    done[plan["table2"][1].key] = metrics(0.1)  # perfect imagination below learned
-    assert "does not hold" in " ".join(findings(plan, done))
-    greedy = next(s for s in plan["table1"] if s.agent == "greedy")
-    done[greedy.key] = metrics(0.58)  # two points: within one standard error (~4.9)
-    assert "within noise" in " ".join(findings(plan, done))
-    assert findings(plan, {}) == []  # nothing judged before its runs are done
+def synthetic_records(plan, successes) -> dict[str, list[dict]]:
+    """Episode records for every run of ``plan``: 60 episodes per split in 12 houses, with
+    ``successes(spec, i)`` (0/1) as SR."""
+    records = {}
+    for spec in {s.key: s for specs in plan.values() for s in specs}.values():
+        records[spec.key] = [
+            {
+                "episode_id": f"{spec.split}-{i}",
+                "scene_id": f"house/{spec.split}-{i % 12}",
+                "metrics": {"sr": float(successes(spec, i)), "osr": 0.0, "spl": 0.0, "ne": 1.0},
+            }
+            for i in range(60)
+        ]
+    return records
+
+
+def judge(plan, successes) -> str:
+    comparisons = plan_comparisons(plan, 50, 4)
+    return "\n".join(findings(comparisons, judged(comparisons, synthetic_records(plan, successes))))
+
+
+def test_findings_judge_claims_by_paired_house_intervals():
+    plan = plan_runs(PAPER_EXPERIMENTS["cpu"], 288)
+    table1_dw = {s.key for s in plan["table1"] if s.agent == "dreamwalker"}
+
+    def planning_wins(spec, i):  # Dreamwalker succeeds everywhere, the rest in odd houses
+        return 1 if spec.key in table1_dw else i % 2
+
+    lines = judge(plan, planning_wins)
+    test_line = next(line for line in lines.splitlines() if "test (held out)" in line)
+    # The difference is +1 in the 6 even houses, 0 in the odd ones: a draw's mean is the share
+    # of even houses drawn, whose 2.5th / 97.5th percentiles are 3 / 12 and 9 / 12.
+    assert test_line == (
+        "  - test (held out): Dreamwalker \u2212 greedy selection (claimed higher): +50.0 SR "
+        "[+25.0, +75.0] over 60 episodes in 12 houses: holds."
+    )
+    assert "val_seen (development): Dreamwalker" in lines
+    # The sentence order puts the held-out split first.
+    assert lines.index("test (held out)") < lines.index("val_seen (development)")
+
+    perfect = plan["table2"][1]
+    assert perfect.imagination == "perfect"
+
+    def perfect_below(spec, i):  # perfect imagination fails where learned succeeds
+        return 0 if spec.key == perfect.key else 1
+
+    lines = judge(plan, perfect_below)
+    assert "Perfect Imagination" not in lines  # names come from the comparisons
+    assert "perfect \u2212 learned (claimed higher): \u2212100.0 SR" in lines
+    table2 = next(line for line in lines.splitlines() if "imagination variants" in line)
+    assert table2.endswith("parts together: fails.")
+
+    def one_house_apart(spec, i):  # Dreamwalker wins in one house of 12 only: undecided
+        if spec.key in table1_dw:
+            return 1 if i % 12 == 0 else i % 2
+        return i % 2
+
+    lines = judge(plan, one_house_apart)
+    test_line = next(line for line in lines.splitlines() if "test (held out)" in line)
+    assert test_line.endswith(": undecided.") and "+8.3 SR [+0.0, " in test_line  # touches 0
+    comparisons = plan_comparisons(plan, 50, 4)
+    assert findings(comparisons, {}) == []  # nothing judged before its runs are done
+
+
+def test_mismatched_runs_are_not_compared(tmp_path):
+    plan = plan_runs(PAPER_EXPERIMENTS["cpu"], 288)
+    comparisons = plan_comparisons(plan, 50, 4)
+    records = synthetic_records(plan, lambda spec, i: i % 2)
+    greedy = next(s for s in plan["table1"] if s.agent == "greedy" and s.split == "test")
+    records[greedy.key] = records[greedy.key][:-1]
+    with pytest.raises(PairingError, match="ran different episodes"):
+        judged(comparisons, records)
 
 
 def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
@@ -72,18 +148,28 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     runs = tmp_path / "runs"
     kwargs = dict(data=tiny_benchmark, preset="test", runs=runs, out=out, images=images, workers=1)
     markdown = run_paper_experiments(**kwargs)
-    plan = plan_runs(PAPER_EXPERIMENTS["test"])
+    plan = plan_runs(PAPER_EXPERIMENTS["test"], len(split_episodes(tiny_benchmark, "val_unseen")))
     total = len(run_order(plan))
     assert f"{total} of {total} runs are done" in markdown
     for title in ("Table 1: val_unseen", "Table 2", "Table 3", "Table 4", "Fig. 3", "Fig. 5"):
         assert title in markdown
     assert "not run yet" not in markdown
+    assert "±" not in markdown and "standard error" not in markdown
+    assert "SR − greedy selection [95 % CI]" in markdown and "| reference |" in markdown
     assert (images / "paper_search.png").stat().st_size > 0
     assert (images / "paper_fig3.png").stat().st_size > 0
     stored = json.loads(out.with_suffix(".json").read_text())
     assert len(stored["runs"]) == total
     default = plan["table2"][0]
     assert stored["runs"][default.key]["s_per_step"] > 0  # planning time was recorded
+    # Every claimed comparison is judged and stored, and its sentence is on the page.
+    claimed = plan_comparisons(plan, 4, 2)
+    assert len(stored["comparisons"]) == sum(len(cs) for cs in claimed.values())
+    for comparison in stored["comparisons"]:
+        assert comparison["verdict"] in {"holds", "fails", "undecided"}
+        assert comparison["low"] <= comparison["difference"] <= comparison["high"]
+        assert comparison["episodes"] == 1 and comparison["houses"] == 1
+        assert comparison["sentence"].split(": ")[1] in markdown
     # Every run can be rebuilt (the report's entry point) from what it recorded.
     setup = load_run(runs / default.key)
     assert setup.agent == "dreamwalker" and setup.agent_kwargs["search"]["iterations"] == 4

@@ -16,22 +16,31 @@ goes on from its last episode) and the page shows what is done so far.
   number (a search that imagines nothing has no way to judge a stop but ``F_d`` alone).
 - Fig. 3: SR as ``F_d``'s estimates are replaced by true distances with probability p
   (``planning.true_distance_mix``).
-- Beyond the paper: the stop reward's radius (``SearchConfig.stop_radius_m``), because our
-  ``F_d`` overestimates near the goal (docs/planning.md), with the share of episodes that ran
-  out of actions; fast rollouts against rollouts that imagine every step; and Dreamwalker with
-  the greedy agent's patience stop (stop at the best visited node after two decisions without
-  progress), on every split.
+- Beyond the paper: the stop reward's radius (``SearchConfig.stop_radius_m``), with the share
+  of episodes that ran out of actions; fast rollouts against rollouts that imagine every
+  step; and Dreamwalker with the greedy agent's patience stop (stop at the best visited node
+  after two decisions without progress), on the development splits.
 
-The ablations run on one split (val_unseen). Episode counts come from the preset
-(``PAPER_EXPERIMENTS``): ``paper`` runs whole splits; ``cpu`` takes 96 episodes spread over each split
-(on val_unseen and test: one instruction of every path, every house); its 31 runs took
-about 85 minutes on two cores; ``test`` is tiny, for the tests. The page gives each SR with its binomial
-standard error, so differences smaller than that are read as noise.
+Every table that claims a comparison gives ``SR − reference`` on the same episodes with its
+95 % house-bootstrap interval, and the findings give each claim's verdict
+(``paper_comparisons``, ``paper_findings``, ``evaluation.paired``).
+
+Episodes follow docs/protocol.md, chosen in terms of the split so the choice holds as the
+benchmark grows (``PAPER_EXPERIMENTS``): Table 1 runs on every episode of every split; the
+ablations and the probes run on one fixed subset of the development split val_unseen, spread
+over it (one instruction of every few paths, every house): ``ablation_share`` of the split
+but at least ``ablation_min_episodes`` (300), or the whole split when that is smaller. The
+patience probe tunes a stop rule, so it runs on the development splits only, never on test.
+``paper`` runs the ablations on the whole split; ``test`` is a smoke setting for the tests
+(one episode per run), the protocol in shape only. How long the ``cpu`` preset takes on the
+enlarged benchmark has not been measured yet (the former 96-episode selection took about 85
+minutes on two cores).
 """
 
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -44,19 +53,26 @@ from ..evaluation.runner import load_results
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
 from ..planning.mcts import SearchConfig
 from .evaluate import run_eval_summary
-from .paper_tables import paper_markdown, save_paper_plots
+from .paper_comparisons import judged, plan_comparisons
+from .paper_tables import comparison_records, paper_markdown, save_paper_plots
 
 STOP_RADIUS_M = SearchConfig().stop_radius_m
 
 
 @dataclass(frozen=True)
 class PaperExperimentsConfig:
-    """What ``experiments paper`` runs. ``None`` episodes: the whole split."""
+    """What ``experiments paper`` runs (docs/protocol.md)."""
 
     table1_episodes: int | None = None
-    ablation_episodes: int | None = None
+    """Table 1's episodes per split; ``None`` (the protocol): every episode."""
+    ablation_share: float = 1.0
+    """Share of the ablation split the ablations and probes run on (spread over it)..."""
+    ablation_min_episodes: int = 300
+    """... but at least this many episodes (the whole split when it is smaller)."""
     ablation_split: str = "val_unseen"
     splits: tuple[str, ...] = ("val_seen", "val_unseen", "test")
+    held_out_split: str = "test"
+    """Never used to choose a knob: the patience probe skips it."""
     iterations: tuple[int, ...] = (10, 30, 50, 70)
     horizons: tuple[int, ...] = (0, 2, 4, 6)
     true_distance_fractions: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -72,14 +88,31 @@ class PaperExperimentsConfig:
             raise ValueError("the horizon sweep must include the default horizon")
         if 0.0 not in self.true_distance_fractions:
             raise ValueError("the true-distance sweep must include 0 (the learned F_d)")
+        if not 0.0 <= self.ablation_share <= 1.0:
+            raise ValueError(f"ablation_share must be in [0, 1], got {self.ablation_share}")
+        if self.ablation_min_episodes < 1:
+            raise ValueError("ablation_min_episodes must be >= 1")
+        if self.ablation_split == self.held_out_split:
+            raise ValueError("the ablations run on a development split, not the held-out one")
+
+    def ablation_episodes(self, split_size: int) -> int | None:
+        """The ablations' episode count on a split of ``split_size`` episodes; ``None`` when
+        that is the whole split (so the runs are shared with Table 1's)."""
+        wanted = max(self.ablation_min_episodes, math.ceil(self.ablation_share * split_size))
+        return None if wanted >= split_size else wanted
+
+    @property
+    def development_splits(self) -> tuple[str, ...]:
+        return tuple(split for split in self.splits if split != self.held_out_split)
 
 
 PAPER_EXPERIMENTS: dict[str, PaperExperimentsConfig] = {
     "paper": PaperExperimentsConfig(),
-    "cpu": PaperExperimentsConfig(table1_episodes=96, ablation_episodes=96),
+    "cpu": PaperExperimentsConfig(ablation_share=0.6, ablation_min_episodes=300),
     "test": PaperExperimentsConfig(
         table1_episodes=1,
-        ablation_episodes=1,
+        ablation_share=0.0,
+        ablation_min_episodes=1,
         splits=("val_unseen",),
         iterations=(2, 4),
         horizons=(0, 2),
@@ -133,19 +166,23 @@ class RunSpec:
 
 
 def plan_runs(
-    config: PaperExperimentsConfig, second_phase_distance: str | None = None
+    config: PaperExperimentsConfig,
+    ablation_split_size: int,
+    second_phase_distance: str | None = None,
 ) -> dict[str, list[RunSpec]]:
-    """Every table's runs (a run shared by several tables appears in each). With
-    ``second_phase_distance`` (an ``F_d`` checkpoint fine-tuned on imagined observations, the
-    paper's second phase), Table 2 also runs Dreamwalker with it."""
+    """Every table's runs (a run shared by several tables appears in each), for an ablation
+    split of ``ablation_split_size`` episodes. With ``second_phase_distance`` (an ``F_d``
+    checkpoint fine-tuned on imagined observations, the paper's second phase), Table 2 also
+    runs Dreamwalker with it."""
+    ablation_episodes = config.ablation_episodes(ablation_split_size)
     dw = RunSpec(
         "dreamwalker",
         config.ablation_split,
-        config.ablation_episodes,
+        ablation_episodes,
         iterations=config.default_iterations,
         horizon=config.default_horizon,
     )
-    greedy = RunSpec("greedy", config.ablation_split, config.ablation_episodes)
+    greedy = RunSpec("greedy", config.ablation_split, ablation_episodes)
     table1 = []
     for split in config.splits:
         for agent in ("random", "forward", "greedy"):
@@ -167,7 +204,7 @@ def plan_runs(
         "rollout": [dw, replace(dw, rollout="imagined")],
         "patience": [
             spec
-            for split in config.splits
+            for split in config.development_splits
             for spec in (
                 RunSpec("greedy", split, config.table1_episodes),
                 replace(dw, split=split, episodes=config.table1_episodes),
@@ -228,12 +265,19 @@ def run_paper_experiments(
     console = Console()
     experiments = experiments or PAPER_EXPERIMENTS[preset]
     second_phase = CHECKPOINT_DIR / f"distance_{preset}_imagined.safetensors"
-    plan = plan_runs(experiments, str(second_phase) if second_phase.is_file() else None)
+    ablation_size = len(split_episodes(data, experiments.ablation_split))
+    plan = plan_runs(
+        experiments, ablation_size, str(second_phase) if second_phase.is_file() else None
+    )
+    comparisons = plan_comparisons(
+        plan, experiments.default_iterations, experiments.default_horizon
+    )
     if only:
         unknown = sorted(set(only) - set(plan))
         if unknown:
             raise ValueError(f"unknown table {unknown[0]!r}; choose from {', '.join(plan)}")
         plan = {table: (specs if table in only else []) for table, specs in plan.items()}
+        comparisons = {table: (c if table in only else []) for table, c in comparisons.items()}
     sizes = {
         split: len(split_episodes(data, split))
         for split in {s.split for specs in plan.values() for s in specs}
@@ -246,14 +290,20 @@ def run_paper_experiments(
             for spec in order
             if (summary := finished_summary(runs / spec.key, spec, sizes[spec.split])) is not None
         }
-        markdown = paper_markdown(plan, done, experiments, data, preset, images, out)
+        episodes = {key: load_results(runs / key) for key in done}
+        results = judged(comparisons, episodes)
+        markdown = paper_markdown(
+            plan, done, comparisons, results, data=data, preset=preset, images=images, out=out
+        )
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(markdown, encoding="utf-8")
-        (out.with_suffix(".json")).write_text(
-            json.dumps({"config": asdict(experiments), "runs": done}, indent=1) + "\n",
-            encoding="utf-8",
-        )
-        save_paper_plots(plan, done, images)
+        stored = {
+            "config": asdict(experiments),
+            "runs": done,
+            "comparisons": comparison_records(comparisons, results),
+        }
+        (out.with_suffix(".json")).write_text(json.dumps(stored, indent=1) + "\n", "utf-8")
+        save_paper_plots(plan, done, episodes, images)
         return markdown
 
     markdown = rewrite()

@@ -82,9 +82,13 @@ class PairedDifference:
     def describe(self, name_a: str, name_b: str) -> str:
         """One sentence, every word from the numbers: ``"Dreamwalker − greedy: +3.1 SR
         [−2.0, +8.4] over 96 episodes in 30 houses: undecided"``."""
+        return f"{name_a} {MINUS} {name_b}: {self.evidence()}"
+
+    def evidence(self) -> str:
+        """``+3.1 SR [−2.0, +8.4] over 96 episodes in 30 houses: undecided``."""
         return (
-            f"{name_a} {MINUS} {name_b}: {self.shown()} over {self.episodes} episodes in "
-            f"{self.houses} houses: {self.verdict}"
+            f"{self.shown()} over {counted(self.episodes, 'episode')} in "
+            f"{counted(self.houses, 'house')}: {self.verdict}"
         )
 
     def shown(self) -> str:
@@ -101,6 +105,11 @@ class PairedDifference:
     def scaled(self, value: float) -> float:
         """``value`` in the shown units (percentage points for rates, metres for NE)."""
         return 100.0 * value if self.metric in PERCENT_METRICS else value
+
+
+def counted(number: int, noun: str) -> str:
+    """``1 house``, ``30 houses``."""
+    return f"{number} {noun}{'' if number == 1 else 's'}"
 
 
 def signed(value: float, digits: int = 1) -> str:
@@ -298,6 +307,7 @@ __all__ = [
     "BOOTSTRAP_DRAWS",
     "BOOTSTRAP_SEED",
     "FAILS",
+    "MINUS",
     "HOLDS",
     "UNDECIDED",
     "PairedDifference",
@@ -307,6 +317,7 @@ __all__ = [
     "combined_verdict",
     "compare_records",
     "compare_runs",
+    "counted",
     "metric_key",
     "paired_values",
     "signed",
