@@ -12,7 +12,7 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from dreamwalker.errors import OffNavigableError
+from dreamwalker.errors import OffNavigableError, SceneFloorError
 from dreamwalker.world.navigation import (
     NavigationConfig,
     Navigator,
@@ -76,9 +76,9 @@ def test_floor_detected_under_ceiling_at_any_height():
         assert grid.navigable.sum() * grid.cell_m**2 > 20.0
 
 
-def test_floor_override_elsewhere_gives_no_navigable_area():
-    grid = build_nav_grid(two_room_mesh(), NavigationConfig(floor_y=1.0))
-    assert not grid.navigable.any()
+def test_floor_override_elsewhere_is_a_floor_too_small_for_the_agent():
+    with pytest.raises(SceneFloorError, match=r"floor at height 1\.00 m has 0\.00 m² clear"):
+        build_nav_grid(two_room_mesh(), NavigationConfig(floor_y=1.0))
 
 
 def test_interior_navigable_outside_and_obstacles_not(two_room):

@@ -34,6 +34,17 @@ class SceneFormatError(DreamwalkerError):
     """A mesh file (.glb/.gltf) is corrupt or holds no triangles."""
 
 
+class SceneFloorError(DreamwalkerError):
+    """A scene has no floor the agent can use: none found, or too small for the agent.
+
+    The message names the scene (its file) and says what the agent needs.
+    """
+
+
+class WrongUpAxisError(SceneFloorError):
+    """A scene file has no usable floor with the chosen up axis, but has one with the other."""
+
+
 class OffNavigableError(DreamwalkerError):
     """A position (start, goal, waypoint) lies off the navigable area of its scene."""
 

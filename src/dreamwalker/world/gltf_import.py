@@ -85,6 +85,16 @@ def z_up_to_y_up(points: np.ndarray) -> np.ndarray:
     return np.asarray(points, dtype=np.float64) @ np.array(_Z_UP_TO_Y_UP).T
 
 
+def with_other_up_axis(mesh: SceneMesh, loaded_with: str) -> SceneMesh:
+    """``mesh``, loaded with up axis ``loaded_with``, as it loads with the other up axis."""
+    if loaded_with not in UP_AXES:
+        raise ValueError(f"up_axis must be one of {UP_AXES}, got {loaded_with!r}")
+    rotation = np.array(_Z_UP_TO_Y_UP)
+    # Loaded as z-up, file points p became R p: undo R. Loaded as y-up, apply R.
+    vertices = mesh.vertices @ (rotation if loaded_with == "z" else rotation.T)
+    return dataclasses.replace(mesh, vertices=vertices)
+
+
 def _format_error(file: Path, problem: str) -> SceneFormatError:
     """A one-line ``SceneFormatError`` naming ``file``."""
     line = " ".join(str(problem).split())

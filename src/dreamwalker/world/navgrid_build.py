@@ -6,7 +6,8 @@ The navigable area is a planar grid built in five steps:
    (roof, ceiling, furniture, floor), and the heights of upward-facing horizontal surfaces are
    counted. The floor is the *lowest* height covering at least half as many columns as the most
    common one, so ceilings, roofs and table tops above it never win, and the floor may lie at any
-   ``y`` (a .glb made elsewhere). ``NavigationConfig.floor_y`` overrides the detection.
+   ``y`` (a .glb made elsewhere). ``NavigationConfig.floor_y`` overrides the detection. A scene
+   with no such surface raises ``SceneFloorError`` (no floor).
 2. **Floor under each cell.** A short ray cast down from ``floor + max_step_height`` must hit a
    surface within ``max_step_height`` of the floor (a 1 cm rug is floor, a missing floor is not).
 3. **Obstacles in the body's height band** ``(floor + max_step_height, floor + agent_height)``,
@@ -19,6 +20,8 @@ The navigable area is a planar grid built in five steps:
 4. **Erosion** by the agent radius: a cell is navigable when the nearest blocked cell (obstacle or
    no floor) is farther than ``agent_radius_m`` from it, centre to centre.
 5. **Largest component** (4-connected), so islands inside furniture and the outside are dropped.
+   A navigable area too small for one forward step (``FORWARD_STEP_M``, centre to centre, along
+   x or z) raises ``SceneFloorError`` (floor too small for the agent).
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import ndimage
 
+from ..actions import FORWARD_STEP_M
+from ..errors import SceneFloorError
 from .grid import NavGrid
 from .mesh import SceneMesh
 from .raycast import RayCaster
@@ -37,6 +42,7 @@ if TYPE_CHECKING:
     from .navigation import NavigationConfig
 
 _PEEL_EPS_M = 1e-4  # how far past a hit a peeling ray restarts
+_FLIPPED_FLOOR_SLACK_M = 0.05  # a downward-facing floor lies this close to the scene's bottom
 
 
 def _peel(
@@ -76,7 +82,11 @@ def detect_floor_height(
     Casts vertical rays down from above the mesh on a ``probe_spacing_m`` lattice, peeling every
     layer, and keeps the heights (1 cm bins) of upward-facing horizontal surfaces hit. Returns the
     lowest height covering at least half as many columns as the most covered height: a ceiling,
-    roof or table top lies above the floor and a slab's underside faces down.
+    roof or table top lies above the floor and a slab's underside faces down. When no surface
+    faces up (normals flipped everywhere), downward-facing ones at the scene's bottom count, so
+    a ceiling over walls with no floor below is not taken for a floor.
+
+    Raises ``SceneFloorError`` (naming the scene) if no surface counts.
     """
     lo, hi = mesh.bounds
     xs = np.arange(lo[0] + 0.5 * probe_spacing_m, hi[0], probe_spacing_m)
@@ -85,12 +95,16 @@ def detect_floor_height(
     top = hi[1] + 1.0
     origins = np.stack([gx.ravel(), np.full(gx.size, top), gz.ravel()], axis=1)
     ray, dist, face = _peel(caster, origins, np.array([0.0, -1.0, 0.0]), max_layers)
-    if ray.size == 0:
-        raise ValueError(f"no surface below the scene {mesh.name!r}: cannot find its floor")
     normal_y = mesh.face_normals()[face, 1]
     upward = normal_y > 0.9
-    if not upward.any():  # normals flipped everywhere: accept either side
-        upward = np.abs(normal_y) > 0.9
+    if not upward.any():  # normals flipped everywhere: a floor faces down at the bottom
+        at_bottom = top - dist <= lo[1] + _FLIPPED_FLOOR_SLACK_M
+        upward = (np.abs(normal_y) > 0.9) & at_bottom
+    if not upward.any():
+        raise SceneFloorError(
+            f"{mesh.name}: no floor: no upward-facing horizontal surface seen from above;"
+            " the agent needs a floor to stand on"
+        )
     heights = np.round((top - dist[upward]) * 100.0).astype(np.int64)
     columns = ray[upward]
     pairs = np.unique(np.stack([heights, columns], axis=1), axis=0)
@@ -227,7 +241,45 @@ def build_nav_grid(
     blocked |= _horizontal_obstacles(
         caster, origin, shape, cell, sweep_heights, config.samples_per_cell
     )
-    navigable = erode(floor & ~blocked, config.agent_radius_m, cell)
+    clear = floor & ~blocked
+    navigable = erode(clear, config.agent_radius_m, cell)
     if config.keep_largest_component:
         navigable = largest_component(navigable)
+    if navigable_span_m(navigable, cell) < FORWARD_STEP_M - 1e-9:
+        raise _floor_too_small_error(mesh.name, config, floor_y, clear, navigable)
     return NavGrid(navigable=navigable, origin_xz=origin, cell_m=cell, floor_y=floor_y)
+
+
+def navigable_span_m(navigable: np.ndarray, cell_m: float) -> float:
+    """How far apart (metres, centre to centre) the navigable cells lie at most along x or z;
+    -1 when there are none."""
+    rows, columns = np.nonzero(navigable)
+    if rows.size == 0:
+        return -1.0
+    return float(max(np.ptp(rows), np.ptp(columns))) * cell_m
+
+
+def least_clear_width_m(config: NavigationConfig) -> float:
+    """The narrowest clear floor (metres across) in which the agent can take one forward step.
+
+    A cell is navigable when its centre lies farther than the agent radius from every blocked
+    cell centre (``erode``): a navigable run of cells ``FORWARD_STEP_M`` long centre to centre is
+    one cell wider than that, and needs ``floor(radius / cell)`` clear cells beyond each end.
+    """
+    cells_each_side = math.floor(config.agent_radius_m / config.cell_m + 1e-9)
+    return FORWARD_STEP_M + (2 * cells_each_side + 1) * config.cell_m
+
+
+def _floor_too_small_error(
+    name: str, config: NavigationConfig, floor_y: float, clear: np.ndarray, navigable: np.ndarray
+) -> SceneFloorError:
+    """The one-line error for a floor on which the agent cannot take one forward step."""
+    cell_area_m2 = config.cell_m**2
+    span_m = max(navigable_span_m(navigable, config.cell_m), 0.0)
+    return SceneFloorError(
+        f"{name}: floor too small for the agent: the floor at height {floor_y:.2f} m has"
+        f" {float(clear.sum()) * cell_area_m2:.2f} m² clear of obstacles and"
+        f" {float(navigable.sum()) * cell_area_m2:.2f} m² navigable ({span_m:.2f} m across);"
+        f" an agent of radius {config.agent_radius_m:.2f} m needs clear floor at least"
+        f" {least_clear_width_m(config):.2f} m across to take one {FORWARD_STEP_M:.2f} m step"
+    )

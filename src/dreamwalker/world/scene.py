@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-from ..errors import UnknownSceneError
-from .gltf_import import load_scene_file
+from ..errors import SceneFloorError, UnknownSceneError, WrongUpAxisError
+from .gltf_import import load_scene_file, with_other_up_axis
 from .house import HouseConfig, build_house
 from .house_mesh import house_to_mesh
 from .layout import HouseLayout
@@ -67,7 +67,12 @@ class Scene:
 
     @cached_property
     def navigator(self) -> Navigator:
-        return Navigator(self.mesh, self.config.navigation)
+        """Raises ``SceneFloorError`` (``WrongUpAxisError`` when the file's other up axis would
+        give a floor the agent can use) if the scene has no usable floor."""
+        try:
+            return Navigator(self.mesh, self.config.navigation)
+        except SceneFloorError as error:
+            raise self._up_axis_hint(error) from None
 
     @cached_property
     def renderer(self) -> PanoramaRenderer:
@@ -78,6 +83,23 @@ class Scene:
         seed = house_seed(self.scene_id)
         return build_viewpoint_graph(
             self.navigator, self.layout, self.config.viewpoints, seed=0 if seed is None else seed
+        )
+
+    def _up_axis_hint(self, error: SceneFloorError) -> SceneFloorError:
+        """``error``, or a ``WrongUpAxisError`` if this is a mesh file whose other up axis gives
+        a floor the agent can use (checked by building that navigator)."""
+        if house_seed(self.scene_id) is not None:
+            return error
+        axis = self.config.up_axis
+        other = "z" if axis == "y" else "y"
+        try:
+            navigator = Navigator(with_other_up_axis(self.mesh, axis), self.config.navigation)
+        except SceneFloorError:
+            return error
+        return WrongUpAxisError(
+            f"{self.scene_id}: no floor the agent can use with up axis {axis!r}, but with up axis"
+            f" {other!r} it has {navigator.navigable_area_m2:.1f} m² navigable, so the file may be"
+            f" {other}-up: try --up-axis {other} (the world config's up_axis)"
         )
 
 

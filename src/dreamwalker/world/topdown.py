@@ -246,6 +246,8 @@ def _draw_mesh_projection(
         (px[:, 0] >= 0) & (px[:, 0] < frame.width) & (px[:, 1] >= 0) & (px[:, 1] < frame.height)
     )
     px, face, height = px[inside], face[inside], height[inside]
+    if face.size == 0:  # nothing in the band (a bare floor)
+        return
     key = px[:, 1] * frame.width + px[:, 0]
     order = np.lexsort((height, key))  # by pixel, then by height
     key, face = key[order], face[order]
