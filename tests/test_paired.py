@@ -54,6 +54,15 @@ def test_a_constant_difference_gives_a_zero_width_interval_at_that_value():
     assert compare_records(a, b, claim="less").verdict == FAILS
 
 
+def test_a_single_house_decides_nothing():
+    # The same constant difference in one house: the interval is [1, 1], but every draw is
+    # that house, so nothing is known of other houses.
+    a, b = runs_of([1.0] * 20, [0.0] * 20, ["house/1"] * 20)
+    result = compare_records(a, b)
+    assert (result.low, result.high, result.houses) == (1.0, 1.0, 1)
+    assert result.verdict == UNDECIDED
+
+
 def test_clustered_data_gives_a_wider_interval_than_the_episode_bootstrap():
     # 20 houses of 15 episodes; within a house every episode has the same difference, so
     # there are only 20 independent values, not 300.
@@ -120,6 +129,25 @@ def test_mismatched_episode_sets_raise_naming_both_runs():
     no_goal = [dict(r, metrics=None) for r in b]
     with pytest.raises(PairingError, match="held-back goals"):
         compare_records(a, no_goal)
+
+
+def test_paired_section_lists_each_claim_with_its_number(tmp_path):
+    from dreamwalker.commands.paired_section import ClaimedPair, paired_section
+
+    houses = [f"house/{i % 4}" for i in range(24)]
+    a, b = runs_of([1.0] * 24, [0.0] * 24, houses)
+    write_run(tmp_path / "a", a)
+    write_run(tmp_path / "b", b)
+    folders = {"greedy": tmp_path / "a", "random": tmp_path / "b"}
+    pairs = [ClaimedPair("greedy", "random"), ClaimedPair("greedy", "oracle")]
+    markdown, records = paired_section(pairs, folders)
+    assert markdown == (
+        "- greedy \u2212 random (claimed higher): +100.0 SR [+100.0, +100.0] over 24 episodes "
+        "in 4 houses: holds.\n"
+    )  # the pair without a run is left out
+    assert [(r["row"], r["reference"], r["verdict"]) for r in records] == [
+        ("greedy", "random", "holds")
+    ]
 
 
 def test_other_metrics_and_the_sentence():

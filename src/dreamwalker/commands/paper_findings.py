@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from ..evaluation.paired import MINUS, PairedDifference, combined_verdict
-from .paper_comparisons import PAPER_VAL_UNSEEN_SR, Comparison, higher_or_lower
+from ..evaluation.paired import PairedDifference, combined_verdict
+from .paper_comparisons import PAPER_VAL_UNSEEN_SR, Comparison
 
 HELD_OUT_SPLIT = "test"
 
@@ -30,10 +30,7 @@ def split_role(split: str) -> str:
 def part_sentence(comparison: Comparison, result: PairedDifference) -> str:
     """``perfect − learned (claimed higher): +3.1 SR [−2.0, +8.4] over 96 episodes in 6
     houses: undecided``."""
-    return (
-        f"{comparison.row_name} {MINUS} {comparison.reference_name} "
-        f"(claimed {higher_or_lower(comparison.claim)}): {result.evidence()}"
-    )
+    return result.describe_claim(comparison.row_name, comparison.reference_name)
 
 
 def claim_sentence(comparisons: Sequence[Comparison]) -> str:

@@ -10,7 +10,9 @@ paired difference of the draw; the 2.5th and 97.5th percentiles bound the interv
 
 The verdict of a claim ``A − B > 0`` ("greater") or ``A − B < 0`` ("less") is read off the
 interval alone: ``holds`` when it excludes zero in the claimed direction, ``fails`` when it
-excludes zero the other way, ``undecided`` otherwise.
+excludes zero the other way, ``undecided`` otherwise. Episodes from a single house are always
+``undecided``: every draw is then that house, and the interval, however narrow, says nothing
+of how another house would go.
 
 Everything here is a pure function of the records (the JSON lines of ``episodes.jsonl``)
 except ``compare_runs``, which reads two results folders.
@@ -34,6 +36,8 @@ BOOTSTRAP_DRAWS = 4000
 BOOTSTRAP_SEED = 0
 """The bootstrap's fixed seed, so every page and ``compare.json`` is reproducible."""
 CONFIDENCE = 0.95
+MIN_HOUSES = 2
+"""Fewer houses than this give no verdict but ``undecided`` (see the module docstring)."""
 
 METRIC_KEYS: dict[str, str] = {"sr": "sr", "spl": "spl", "or": "osr", "osr": "osr", "ne": "ne"}
 """Metric names a comparison accepts → the key in an episode record's ``metrics``."""
@@ -83,6 +87,12 @@ class PairedDifference:
         """One sentence, every word from the numbers: ``"Dreamwalker − greedy: +3.1 SR
         [−2.0, +8.4] over 96 episodes in 30 houses: undecided"``."""
         return f"{name_a} {MINUS} {name_b}: {self.evidence()}"
+
+    def describe_claim(self, name_a: str, name_b: str) -> str:
+        """``describe`` with the claimed direction: ``"perfect − learned (claimed higher):
+        +3.1 SR [−2.0, +8.4] over 96 episodes in 6 houses: undecided"``."""
+        direction = "higher" if self.claim == "greater" else "lower"
+        return f"{name_a} {MINUS} {name_b} (claimed {direction}): {self.evidence()}"
 
     def evidence(self) -> str:
         """``+3.1 SR [−2.0, +8.4] over 96 episodes in 30 houses: undecided``."""
@@ -266,11 +276,14 @@ def compare_records(
     seed: int = BOOTSTRAP_SEED,
 ) -> PairedDifference:
     """The paired difference ``A − B`` of ``metric`` between two runs' episode records, its
-    house-bootstrap interval and the verdict of ``claim``."""
+    house-bootstrap interval and the verdict of ``claim`` (``undecided`` on fewer than
+    ``MIN_HOUSES`` houses)."""
     if claim not in CLAIMS:
         raise ValueError(f"claim must be one of {', '.join(CLAIMS)}, got {claim!r}")
     a, b, houses = paired_values(records_a, records_b, metric, names)
     low, high = bootstrap_interval(a - b, houses, draws=draws, seed=seed)
+    house_count = len(set(houses.tolist()))
+    judged = verdict(low, high, claim) if house_count >= MIN_HOUSES else UNDECIDED
     return PairedDifference(
         metric=metric_key(metric),
         claim=claim,
@@ -280,10 +293,10 @@ def compare_records(
         low=low,
         high=high,
         episodes=len(a),
-        houses=len(set(houses.tolist())),
+        houses=house_count,
         draws=draws,
         seed=seed,
-        verdict=verdict(low, high, claim),
+        verdict=judged,
     )
 
 
@@ -309,6 +322,7 @@ __all__ = [
     "FAILS",
     "MINUS",
     "HOLDS",
+    "MIN_HOUSES",
     "UNDECIDED",
     "PairedDifference",
     "PairingError",

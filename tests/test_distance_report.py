@@ -1,0 +1,36 @@
+"""``experiments distance`` on the tiny benchmark: the benchmark's claims come as paired SR
+differences with house-bootstrap intervals (about 12 s: it grows graphs and runs five agents
+on two splits)."""
+
+from __future__ import annotations
+
+import json
+
+from dreamwalker.commands.distance_report import CLAIMS, run_distance_report
+
+TORCH_THREADS = 1
+"""One torch thread for the whole module (``conftest.module_torch_threads``)."""
+
+
+def test_distance_report_judges_the_benchmark_claims(tiny_benchmark, tmp_path):
+    out = tmp_path / "distance.md"
+    markdown = run_distance_report(
+        data=tiny_benchmark,
+        preset="test",
+        distance=None,
+        out=out,
+        images=tmp_path / "images",
+        runs=tmp_path / "runs",
+        workers=1,
+    )
+    stored = json.loads(out.with_suffix(".json").read_text())
+    for split in ("val_seen", "val_unseen"):
+        records = stored["comparisons"][split]
+        assert [(r["row"], r["reference"]) for r in records] == [
+            (c.row, c.reference) for c in CLAIMS
+        ]
+        for r in records:
+            assert r["verdict"] in {"holds", "fails", "undecided"}
+            assert r["low"] <= r["difference"] <= r["high"]
+    assert markdown.count("(claimed higher)") == 2 * len(CLAIMS)
+    assert "greedy \u2212 greedy, swapped instructions (claimed higher)" in markdown
