@@ -7,17 +7,53 @@ The public surface, re-exported from the modules that define it::
 Everything else is reachable through its module.
 """
 
-from .config import Config, preset
-from .data.generate import BenchmarkConfig, write_benchmark
-from .data.io import read_episodes, read_ground_truth, write_episodes, write_ground_truth
-from .data.schema import Episode, EpisodeSet, GroundTruth
-from .evaluation import agent_factory, results_table_markdown, run_evaluation
-from .metrics import EpisodeMetrics, compute_episode_metrics
-from .protocols import Agent, NavigationEnv
-from .world.env import EnvConfig, VLNCEEnv
-from .world.gym_env import VLNCEGymEnv
-from .world.house import HouseConfig, build_house
-from .world.scene import Scene, WorldConfig, load_scene
+import importlib
+from typing import Any
+
+# Each public name and the module it comes from. They are imported on first use (PEP 562), so
+# that ``import dreamwalker.perception.segmenter_checkpoint`` (inference) does not pull in the
+# whole package -- the config registry imports every training module.
+_EXPORTS = {
+    "Config": "config",
+    "preset": "config",
+    "BenchmarkConfig": "data.generate",
+    "write_benchmark": "data.generate",
+    "read_episodes": "data.io",
+    "read_ground_truth": "data.io",
+    "write_episodes": "data.io",
+    "write_ground_truth": "data.io",
+    "Episode": "data.schema",
+    "EpisodeSet": "data.schema",
+    "GroundTruth": "data.schema",
+    "agent_factory": "evaluation",
+    "results_table_markdown": "evaluation",
+    "run_evaluation": "evaluation",
+    "EpisodeMetrics": "metrics",
+    "compute_episode_metrics": "metrics",
+    "Agent": "protocols",
+    "NavigationEnv": "protocols",
+    "EnvConfig": "world.env",
+    "VLNCEEnv": "world.env",
+    "VLNCEGymEnv": "world.gym_env",
+    "HouseConfig": "world.house",
+    "build_house": "world.house",
+    "Scene": "world.scene",
+    "WorldConfig": "world.scene",
+    "load_scene": "world.scene",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'dreamwalker' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 __version__ = "0.1.0"
 
