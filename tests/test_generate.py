@@ -10,25 +10,34 @@ import numpy as np
 import pytest
 
 from dreamwalker.actions import Action
+from dreamwalker.data.digest import digest_benchmark, split_files
 from dreamwalker.data.generate import house_seeds, write_benchmark
 from dreamwalker.data.io import read_episodes, read_ground_truth
+from dreamwalker.data.layout import episodes_file, ground_truth_file, scoring_episodes_file
 from dreamwalker.evaluation.agents import agent_factory
 from dreamwalker.evaluation.runner import run_evaluation
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world.scene import house_seed
 
 
-def _split(folder, split, name=None):
-    return read_episodes(folder / split / f"{name or split}.json.gz").episodes
+def _split(folder, split):
+    return read_episodes(episodes_file(folder, split)).episodes
+
+
+def _scoring(folder, split):
+    return read_episodes(scoring_episodes_file(folder, split)).episodes
 
 
 def test_same_seed_gives_identical_files(tiny_benchmark, test_config, tmp_path):
     write_benchmark(tmp_path, test_config.benchmark, test_config.world, workers=2)
     for split in ("train", "val_seen", "val_unseen", "test"):
-        for suffix in ("", "_gt"):
-            name = f"{split}/{split}{suffix}.json.gz"
+        for path in (
+            episodes_file(tiny_benchmark, split),
+            ground_truth_file(tiny_benchmark, split),
+        ):
+            name = path.relative_to(tiny_benchmark)
             ours = json.loads(gzip.decompress((tmp_path / name).read_bytes()))
-            theirs = json.loads(gzip.decompress((tiny_benchmark / name).read_bytes()))
+            theirs = json.loads(gzip.decompress(path.read_bytes()))
             assert ours == theirs, name
 
 
@@ -62,14 +71,17 @@ def test_splits_use_the_right_houses(tiny_benchmark, test_config):
     assert pairs("val_seen").isdisjoint(pairs("train"))
 
 
-def test_test_split_hides_goals_in_a_separate_file(tiny_benchmark):
+def test_test_split_hides_goals_in_a_separate_folder(tiny_benchmark):
     public = _split(tiny_benchmark, "test")
-    scoring = _split(tiny_benchmark, "test", "test_goals")
+    scoring = _scoring(tiny_benchmark, "test")
     assert all(e.goals is None and e.reference_path is None and e.info is None for e in public)
     assert [e.episode_id for e in public] == [e.episode_id for e in scoring]
     assert all(e.goals for e in scoring)
     raw = json.loads(gzip.decompress((tiny_benchmark / "test" / "test.json.gz").read_bytes()))
     assert not any("goals" in e or "reference_path" in e for e in raw["episodes"])
+    # The public folder holds the episodes and nothing else: ground truth is scoring-only too.
+    assert sorted(p.name for p in (tiny_benchmark / "test").iterdir()) == ["test.json.gz"]
+    assert ground_truth_file(tiny_benchmark, "test").is_file()
 
 
 def test_ground_truth_replays_to_the_goal(tiny_benchmark, test_config):
@@ -93,9 +105,7 @@ def test_ground_truth_replays_to_the_goal(tiny_benchmark, test_config):
 
 
 def test_oracle_succeeds_on_a_generated_split(tiny_benchmark, test_config, tmp_path):
-    episodes = list(_split(tiny_benchmark, "val_unseen")) + list(
-        _split(tiny_benchmark, "test", "test_goals")
-    )
+    episodes = list(_split(tiny_benchmark, "val_unseen")) + list(_scoring(tiny_benchmark, "test"))
     summary = run_evaluation(
         episodes,
         partial(VLNCEEnv, test_config.world, test_config.env),
@@ -148,7 +158,7 @@ def test_an_interrupted_generation_resumes_with_identical_files(
     )
     assert progress[0] == 2, "the two saved houses were loaded, not generated again"
     assert not (tmp_path / ".generation").exists(), "the cache goes once the files are written"
-    for split in ("train", "val_seen", "val_unseen", "test"):
-        for suffix in ("", "_gt"):
-            name = f"{split}/{split}{suffix}.json.gz"
-            assert (tmp_path / name).read_bytes() == (tiny_benchmark / name).read_bytes(), name
+    assert digest_benchmark(tmp_path) == digest_benchmark(tiny_benchmark)
+    for path in split_files(tiny_benchmark):
+        name = path.relative_to(tiny_benchmark)
+        assert (tmp_path / name).read_bytes() == path.read_bytes(), name

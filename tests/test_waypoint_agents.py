@@ -66,9 +66,11 @@ def test_perfect_distance_agent_reaches_unseen_goals_with_low_level_actions(
         assert len(actions) <= MAX_EPISODE_ACTIONS
         assert set(actions) <= {0, 1, 2, 3}
         assert actions[-1] == Action.STOP or len(actions) == MAX_EPISODE_ACTIONS
-        # Every move was a real low-level step: consecutive positions differ by <= 0.25 m.
+        # Every move was a real low-level step: consecutive positions differ by <= 0.25 m. The
+        # record rounds x and z to the millimetre (at most 0.5 mm off at each end), so a step
+        # read back from it may be up to sqrt(2) mm longer.
         steps = np.linalg.norm(np.diff(np.asarray(record["trajectory"]), axis=0), axis=1)
-        assert steps.max() <= 0.25 + 1e-3
+        assert steps.max() <= 0.25 + math.sqrt(2) * 1e-3 + 1e-9
         assert agent.records and agent.graph is not None and agent.graph.num_visited >= 1
         successes += record["metrics"]["sr"] > 0
     assert successes >= 3

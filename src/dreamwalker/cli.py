@@ -64,11 +64,22 @@ def episodes(
     preset: str = typer.Option("cpu", help=PRESET_HELP),
     seed: int = typer.Option(0, help="Benchmark seed."),
     workers: int = typer.Option(2, help="Worker processes (one house each at a time)."),
+    record_canonical: bool = typer.Option(
+        False,
+        "--record-canonical",
+        help="Maintainers: make what was written the preset's canonical benchmark (writes "
+        "its digests into src/dreamwalker/data/benchmark_digests.json).",
+    ),
 ):
-    """Generate a benchmark (train, val_seen, val_unseen, test) in R2R-CE's file layout."""
+    """Generate a benchmark (train, val_seen, val_unseen, test) in R2R-CE's file layout, and
+    check its digest against the committed canonical one."""
     from .commands.episodes import run_episodes
 
     run_episodes(out=out, preset=preset, seed=seed, workers=workers)
+    if record_canonical:
+        from .data.digest import record_canonical as record
+
+        console.print(f"recorded the canonical {preset} digests in {record(out, preset)}")
 
 
 @data_app.command("check")

@@ -9,6 +9,7 @@ from rich.console import Console
 
 from ..config import preset as get_preset
 from ..config import with_benchmark_seed
+from ..data.digest import BenchmarkDigest, canonical_digest
 from ..data.generate import house_jobs, write_benchmark
 from ..paths import ensure_output_dir
 from .progress import progress_bar
@@ -29,4 +30,21 @@ def run_episodes(*, out: Path, preset: str, seed: int, workers: int) -> dict:
     counts = ", ".join(f"{split} {n}" for split, n in manifest["episodes"].items())
     console.print(f"episodes: {counts}; vocabulary {manifest['vocabulary_size']} words")
     console.print(f"wrote {folder} in {seconds:.0f} s ({seconds / houses:.1f} s per house)")
+    console.print(canonical_verdict(manifest, preset, seed))
     return manifest
+
+
+def canonical_verdict(manifest: dict, preset: str, seed: int) -> str:
+    """One line: the benchmark's digest and whether it is the committed canonical one."""
+    ours = BenchmarkDigest(manifest["digest"]["benchmark"], manifest["digest"]["files"])
+    canonical = canonical_digest(preset, seed)
+    if canonical is None:
+        return f"benchmark digest {ours.short} (no canonical digest is committed for this setting)"
+    if canonical.benchmark == ours.benchmark:
+        return f"benchmark digest {ours.short}: the canonical {preset} benchmark"
+    differ = ", ".join(ours.differences(canonical))
+    return (
+        f"[red]benchmark digest {ours.short} is NOT the canonical {preset} benchmark "
+        f"({canonical.short}); files that differ: {differ}. Numbers made on it are not "
+        "comparable with the docs; please report the machine (CPU, numpy, scipy versions).[/red]"
+    )

@@ -12,6 +12,7 @@ import numpy as np
 from ..config import Config, from_dict
 from ..config import preset as get_preset
 from ..data.io import read_episodes, read_ground_truth
+from ..data.layout import episodes_file, ground_truth_file, scoring_episodes_file
 from ..data.schema import Episode
 from ..errors import UnknownEpisodeError
 from ..evaluation import language_check
@@ -39,11 +40,11 @@ def benchmark_config(data: Path, preset: str) -> Config:
 
 
 def split_episodes(data: Path, split: str) -> list[Episode]:
-    """Episodes of a split for scoring: a test split is scored with its held-back goals
-    (``test_goals.json.gz``) when the folder has them."""
-    folder = Path(data) / split
-    scoring = folder / f"{split}_goals.json.gz"
-    path = scoring if scoring.is_file() else folder / f"{split}.json.gz"
+    """Episodes of a split for scoring: a held-out split is scored with its goals from the
+    benchmark's scoring folder (``scoring/test/test_goals.json.gz``) when the folder has them.
+    The runner hands agents only what they may see (``evaluation.episode_run``)."""
+    scoring = scoring_episodes_file(data, split)
+    path = scoring if scoring.is_file() else episodes_file(data, split)
     if not path.is_file():
         raise FileNotFoundError(f"no episodes for split {split!r}: {path} does not exist")
     return list(read_episodes(path).episodes)
@@ -63,7 +64,7 @@ def spread_episodes(episodes: list[Episode], count: int | None) -> list[Episode]
 
 def split_ground_truth(data: Path, split: str) -> dict | None:
     """The split's ground truth (dense reference locations for nDTW), if the folder has it."""
-    path = Path(data) / split / f"{split}_gt.json.gz"
+    path = ground_truth_file(data, split)
     return read_ground_truth(path) if path.is_file() else None
 
 

@@ -3,19 +3,28 @@
 Splits follow R2R-CE: ``train`` houses; ``val_seen``, new paths in the train houses; ``val_unseen``
 and ``test``, new houses. Each path is a walk over the house's viewpoint graph with 4-7 viewpoints
 and 5-20 m of geodesic length; its ground truth comes from the shortest-path follower and its
-instructions from the path description. The test split's public file has no goals, reference
-paths or distances; they are kept in ``test/test_goals.json.gz`` for scoring.
+instructions from the path description. The test split's public folder has no goals, reference
+paths, distances or ground truth: they are kept in their own folder, ``scoring/test/``, which
+only the scorer reads.
 
-Output layout (as ``R2R_VLNCE_v1-3_preprocessed``)::
+Output layout (as ``R2R_VLNCE_v1-3_preprocessed``, plus the scoring folder)::
 
-    out/benchmark.json                      config, house seeds, counts
+    out/benchmark.json                      config, house seeds, counts, digests
     out/{split}/{split}.json.gz             episodes + instruction_vocab
-    out/{split}/{split}_gt.json.gz          ground-truth actions and locations
-    out/test/test_goals.json.gz             test episodes with goals (scoring only)
+    out/{split}/{split}_gt.json.gz          ground-truth actions and locations (not for test)
+    out/test/test.json.gz                   the public test episodes: no goals
+    out/scoring/test/test_goals.json.gz     test episodes with goals (scoring only)
+    out/scoring/test/test_gt.json.gz        test ground truth (scoring only)
+
+Generation is the same on every x86-64 CPU: wherever floating-point values decide a discrete
+choice, ties are broken by index (stable sorts) rather than by the bit patterns that a CPU's
+SIMD paths produce (``docs/world.md``, "Determinism"). ``benchmark.json`` records the digest of
+every split file (``data.digest``).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from collections.abc import Callable
@@ -30,14 +39,25 @@ from ..geometry import heading_to_quaternion
 from ..parallel import run_jobs
 from ..world.follower import follow_path
 from ..world.scene import Scene, WorldConfig, house_scene_id, load_scene
-from .generation_cache import HouseCache, settings_key
+from .digest import digest_benchmark
+from .generation_cache import HouseCache, record_to_dict, settings_key
 from .instructions import InstructionConfig, generate_instruction
 from .io import write_episodes, write_ground_truth
+from .layout import (
+    HELD_OUT_SPLITS,
+    episodes_file,
+    ground_truth_file,
+    scoring_episodes_file,
+)
 from .path_description import describe_path, describe_path_without_layout
 from .schema import Episode, EpisodeSet, Goal, GroundTruth, Instruction
 from .vocab import build_vocabulary, encode
 
 SPLITS = ("train", "val_seen", "val_unseen", "test")
+GENERATOR_VERSION = 2
+"""Bumped whenever the same config would give different episodes (2: ties broken by index,
+the scoring folder); part of the generation cache's key and of ``benchmark.json``, so houses
+saved by an older generator are never reused."""
 
 
 @dataclass(frozen=True)
@@ -46,14 +66,15 @@ class BenchmarkConfig:
 
     seed: int = 0
     """Seeds house choice and every episode draw."""
-    train_houses: int = 40
+    train_houses: int = 100
     """Houses in train (and val_seen)."""
-    val_unseen_houses: int = 6
-    """Houses only in val_unseen."""
-    test_houses: int = 6
+    val_unseen_houses: int = 34
+    """Houses only in val_unseen (many houses, few paths each: episodes in one house are
+    correlated, so comparisons need houses more than episodes)."""
+    test_houses: int = 34
     """Houses only in test."""
     paths_per_house: dict[str, int] = field(
-        default_factory=lambda: {"train": 24, "val_seen": 2, "val_unseen": 16, "test": 16}
+        default_factory=lambda: {"train": 16, "val_seen": 1, "val_unseen": 5, "test": 5}
     )
     """Reference paths drawn per house, by split."""
     instructions_per_path: int = 3
@@ -289,6 +310,18 @@ def generate_records(
     return [record for seed, *_ in jobs for record in by_seed[seed]]
 
 
+def house_digests(records: list[PathRecord]) -> dict[str, str]:
+    """``{scene_id: SHA-256}`` of each house's path records (all splits, in draw order), so one
+    house can be checked against a committed benchmark without generating the others."""
+    by_scene: dict[str, list[dict]] = {}
+    for record in records:
+        by_scene.setdefault(record.scene_id, []).append(record_to_dict(record))
+    return {
+        scene: hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest()
+        for scene, rows in sorted(by_scene.items())
+    }
+
+
 def records_to_splits(
     records: list[PathRecord],
 ) -> tuple[dict[str, list[tuple[Episode, GroundTruth]]], object]:
@@ -329,24 +362,30 @@ def write_benchmark(
     the same settings generates only the houses it had not finished.
     """
     out = Path(out_dir)
-    cache = HouseCache(out, settings_key(config, world), PathRecord)
+    cache = HouseCache(out, settings_key(config, world, version=GENERATOR_VERSION), PathRecord)
     records = generate_records(config, world, workers, on_house, cache)
     splits, vocab = records_to_splits(records)
     for split, pairs in splits.items():
-        folder = out / split
         episodes = tuple(e for e, _ in pairs)
         truth = {str(e.episode_id): t for e, t in pairs}
-        if split == "test":
-            write_episodes(EpisodeSet(episodes, vocab), folder / "test_goals.json.gz")
+        if split in HELD_OUT_SPLITS:
+            write_episodes(EpisodeSet(episodes, vocab), scoring_episodes_file(out, split))
+            write_ground_truth(truth, ground_truth_file(out, split))
             episodes = tuple(e.public() for e in episodes)
-        write_episodes(EpisodeSet(episodes, vocab), folder / f"{split}.json.gz")
-        write_ground_truth(truth, folder / f"{split}_gt.json.gz")
+        else:
+            write_ground_truth(truth, ground_truth_file(out, split))
+        write_episodes(EpisodeSet(episodes, vocab), episodes_file(out, split))
+    digest = digest_benchmark(out)
+    houses = house_digests(records)
     manifest = {
+        "generator_version": GENERATOR_VERSION,
         "config": asdict(config),
         "world": asdict(world),
         "house_seeds": house_seeds(config),
+        "houses": {split: len(seeds) for split, seeds in house_seeds(config).items()},
         "episodes": {split: len(pairs) for split, pairs in splits.items()},
         "vocabulary_size": vocab.num_vocab,
+        "digest": {"benchmark": digest.benchmark, "files": digest.files, "houses": houses},
     }
     (out / "benchmark.json").write_text(json.dumps(manifest, indent=2))
     cache.clear()

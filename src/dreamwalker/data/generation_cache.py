@@ -20,9 +20,9 @@ from .schema import GroundTruth
 CACHE_FOLDER = ".generation"
 
 
-def settings_key(*configs) -> str:
-    """A short hash of the given config dataclasses."""
-    text = json.dumps([asdict(c) for c in configs], sort_keys=True, default=str)
+def settings_key(*configs, version: int = 0) -> str:
+    """A short hash of the given config dataclasses and the generator's ``version``."""
+    text = json.dumps([version, *(asdict(c) for c in configs)], sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -135,7 +135,7 @@ def build_agent(
             build_imagination(imagination, env, predictor, preset, synthesizer),
             SearchConfig(**{"seed": seed, **(search or {})}),
             true_distance_fraction=true_distance_fraction,
-            env=env,
+            env=env if true_distance_fraction > 0 else None,  # the probe alone reads it
             patience=patience,
         )
     raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")

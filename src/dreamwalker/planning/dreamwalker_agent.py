@@ -53,7 +53,8 @@ class DreamwalkerAgent(WaypointAgent):
         true_distance_fraction: the Fig. 3 probe: each node's ``F_d`` is replaced by its true
             geodesic distance with this probability (``TrueDistanceMix``); above 0 the agent
             is privileged (it reads the goal) and needs ``env``.
-        env: the environment, for the probe's geodesics.
+        env: the environment, for the probe's geodesics; refused without the probe, so a
+            non-privileged agent holds no handle on the simulator.
         patience: beyond the paper: when set, after this many decisions in a row without
             ``D(s0)`` (the least ``F_d`` of a real visited node) falling, go to that node and
             stop, whatever the search says (the greedy agent's rule 2).
@@ -89,6 +90,11 @@ class DreamwalkerAgent(WaypointAgent):
             )
         if true_distance_fraction > 0 and env is None:
             raise ValueError("replacing F_d by true distances needs the environment (env=)")
+        if true_distance_fraction == 0 and env is not None:
+            raise ValueError(
+                "only the true-distance probe may read the environment: pass env= only with "
+                "true_distance_fraction > 0"
+            )
         self.true_distance_fraction = float(true_distance_fraction)
         self.privileged = self.true_distance_fraction > 0
         self.env = env

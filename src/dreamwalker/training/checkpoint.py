@@ -2,7 +2,8 @@
 
 The card holds what is needed to rebuild and to trust the weights: ``kind`` (which model),
 ``config`` (the model's config as a dict), ``data`` (seeds and sizes of the training data),
-``metrics``, ``command`` (the command that made it), ``created`` and ``git``. Writing lives
+``metrics``, ``command`` (the command that made it), ``created``, ``git`` and ``machine`` (the
+floating-point code paths it was trained on, ``dreamwalker.machine``). Writing lives
 here; reading (``read_card``, ``load_weights``, ``resolve_checkpoint``, ``card_config``) lives in
 the neutral ``dreamwalker.checkpoint_io`` and is re-exported here, so that inference never has
 to import training code. Loading never unpickles anything; every way a checkpoint can be bad is
@@ -21,6 +22,7 @@ from safetensors.torch import save_file
 from torch import nn
 
 from ..checkpoint_io import card_config, card_path, load_weights, read_card, resolve_checkpoint
+from ..machine import machine_fingerprint
 from ..paths import atomic_write_bytes
 
 
@@ -56,6 +58,7 @@ def save_checkpoint(weights: Path, model: nn.Module, card: dict[str, Any]) -> Pa
         "created", datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     )
     full.setdefault("git", git_revision())
+    full.setdefault("machine", machine_fingerprint())
     atomic_write_bytes(
         card_path(weights), (json.dumps(full, indent=2, sort_keys=True) + "\n").encode()
     )

@@ -252,7 +252,7 @@ def _bridge(
     outside = np.flatnonzero(labels != main)
     dist, idx = cKDTree(xz[inside]).query(xz[outside])
     y = navigator.floor_y
-    for k in np.argsort(dist):
+    for k in np.argsort(dist, kind="stable"):
         a, b = xz[inside[idx[k]]], xz[outside[k]]
         if not np.isfinite(navigator.geodesic_distance([a[0], y, a[1]], [b[0], y, b[1]])):
             continue
@@ -294,7 +294,7 @@ def _hops(
         better = near & (values < here - grid.cell_m)
         chosen = None
         for pool in (better & clear, better):
-            for k in np.flatnonzero(pool)[np.argsort(values[pool])]:
+            for k in np.flatnonzero(pool)[np.argsort(values[pool], kind="stable")]:
                 if navigator.line_of_sight(
                     [anchor[0], y, anchor[1]], [centres[k, 0], y, centres[k, 1]]
                 ):
