@@ -53,7 +53,7 @@ class SegmenterTrainingConfig:
     data: SegmenterDataConfig = field(default_factory=SegmenterDataConfig)
     optim: OptimConfig = field(
         default_factory=lambda: OptimConfig(
-            epochs=8, batch_size=32, learning_rate=3e-3, weight_decay=1e-4
+            epochs=5, batch_size=32, learning_rate=3e-3, weight_decay=1e-4
         )
     )
     class_weight_power: float = 0.5
