@@ -120,6 +120,10 @@ def _percent(value) -> str:
     )
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def segmenter_results_markdown(card: dict, weights_name: str, preset: str) -> str:
     """The results page of a segmenter checkpoint's card (every number read from the card)."""
     metrics = card["metrics"]["val_unseen"]
@@ -128,22 +132,22 @@ def segmenter_results_markdown(card: dict, weights_name: str, preset: str) -> st
     support = learned["support"]
     total = sum(support.values())
     gap = learned["miou"] - baseline["miou"]
-    better = sum(
-        1
-        for name in support
-        if (learned["iou"].get(name) or 0.0) > (baseline["iou"].get(name) or 0.0)
-    )
+    side = "above" if gap > 0 else "below" if gap < 0 else "level with"
+    ious = [(learned["iou"].get(n) or 0.0, baseline["iou"].get(n) or 0.0) for n in support]
+    higher = sum(1 for a, b in ious if a > b)
+    lower = sum(1 for a, b in ious if a < b)
     lines = [
         GENERATED,
         "# Semantic segmentation on unseen houses\n\n",
         f"Regenerate with `dreamwalker experiments segmenter --preset {preset}` (reads the card "
         f"of `{weights_name}`, made by `{card['command']}`). Scored on {metrics['views']} views "
-        f"of {len(data['val_unseen_house_seeds'])} val_unseen houses (every pixel), trained on "
-        f"{data['train_views']} views of {len(data['train_house_seeds'])} train houses in "
+        f"of {_count(len(data['val_unseen_house_seeds']), 'val_unseen house')} (every pixel), "
+        f"trained on {data['train_views']} views of "
+        f"{_count(len(data['train_house_seeds']), 'train house')} in "
         f"{data['seconds'] / 60:.1f} min (rendering included) on {data['machine']} with "
         f"{data['torch_threads'] or 'the default number of'} torch thread(s). The baseline sees "
         "no image content: each pixel gets the most frequent training class of its (image row, "
-        "0.5 m depth bin) cell, with no-hit pixels in a bin of their own "
+        f"{card['training']['baseline']['depth_bin_m']} m depth bin) cell, with no-hit pixels in a bin of their own "
         "(`training.segmenter.RowDepthPrior`). mIoU is the mean over the classes present in "
         "the truth.\n\n",
         "| | mIoU | pixel accuracy |\n|---|---|---|\n",
@@ -151,8 +155,9 @@ def segmenter_results_markdown(card: dict, weights_name: str, preset: str) -> st
         f"| {_percent(learned['pixel_accuracy'])} % |\n",
         f"| row-and-depth baseline | {_percent(baseline['miou'])} % "
         f"| {_percent(baseline['pixel_accuracy'])} % |\n\n",
-        f"The learned segmenter's mIoU is {100 * gap:+.1f} points from the baseline's; its IoU "
-        f"is higher on {better} of the {len(support)} classes present.\n\n",
+        f"The learned segmenter's mIoU is {abs(100 * gap):.1f} points {side} the baseline's; of "
+        f"the {len(support)} classes present its IoU is higher on {higher}, lower on {lower} and "
+        f"equal on {len(support) - higher - lower}.\n\n",
         "## Per class\n\n",
         "| class | share of pixels | IoU learned | IoU baseline |\n|---|---|---|---|\n",
     ]
