@@ -36,12 +36,14 @@ from pathlib import Path
 
 import numpy as np
 
+from dreamwalker.agent_config import AgentConfig
 from dreamwalker.config import preset
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.data.io import read_episodes
 from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.parallel import torch_threads
+from dreamwalker.planning.mcts import SearchConfig
 from dreamwalker.world.env import VLNCEEnv
 
 DECISIONS = 8
@@ -58,7 +60,8 @@ def _episodes(folder: Path, count: int):
 
 def _plan(env, episodes, search: dict, reuse: bool, decisions: int) -> tuple[float, float]:
     """Mean search seconds and fresh imaginations per decision over ``episodes``."""
-    agent = build_agent("dreamwalker", env, preset="cpu", search=search)
+    settings = AgentConfig(search=replace(SearchConfig(), **search), semantics="ground-truth")
+    agent = build_agent("dreamwalker", env, settings, preset="cpu")
     agent.reuse = reuse
     agent.config = replace(agent.config, max_decisions=decisions)
     seconds, imagined = [], []

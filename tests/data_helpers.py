@@ -19,3 +19,11 @@ def read_raw(path: Path) -> Any:
     """Read a gzip JSON file as it stands, without the library's checks."""
     with gzip.open(path, "rt") as handle:
         return json.load(handle)
+
+
+def agent_settings(*assignments: str):
+    """An ``AgentConfig`` with ``"field=value"`` overrides, e.g. ``"search.horizon=2"``."""
+    from dreamwalker.agent_config import AgentConfig
+    from dreamwalker.config import apply_overrides
+
+    return apply_overrides(AgentConfig(), assignments)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from data_helpers import agent_settings
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
@@ -34,10 +35,8 @@ def test_dreamwalker_plans_every_decision_and_follows_the_search(
     variant, tiny_benchmark, test_config
 ):
     env = VLNCEEnv(test_config.world, test_config.env)
-    agent = build_agent(
-        "dreamwalker", env, preset="test", imagination=variant,
-        search={"iterations": 6, "horizon": 2},
-    )  # fmt: skip
+    settings = agent_settings(f"imagination={variant}", "search.iterations=6", "search.horizon=2")
+    agent = build_agent("dreamwalker", env, settings, preset="test")
     agent.keep_trees = True
     episode = split_episodes(tiny_benchmark, "val_unseen")[0]
     run_episode(agent, env, episode)
@@ -95,7 +94,7 @@ def test_dream_world_caches_transitions_and_marks_imagined_nodes(tiny_benchmark,
 
 def test_horizon_zero_is_greedy_selection_by_f_d(tiny_benchmark, test_config):
     env = VLNCEEnv(test_config.world, test_config.env)
-    agent = build_agent("dreamwalker", env, preset="test", search={"horizon": 0})
+    agent = build_agent("dreamwalker", env, agent_settings("search.horizon=0"), preset="test")
     agent.keep_trees = True
     episode = split_episodes(tiny_benchmark, "val_unseen")[0]
     run_episode(agent, env, episode)
@@ -114,9 +113,8 @@ def test_reuse_across_decisions_saves_imaginations_and_changes_no_decision(
     runs = {}
     for reuse in (True, False):
         env = VLNCEEnv(test_config.world, test_config.env)
-        agent = build_agent(
-            "dreamwalker", env, preset="test", search={"iterations": 8, "horizon": 3}
-        )
+        settings = agent_settings("search.iterations=8", "search.horizon=3")
+        agent = build_agent("dreamwalker", env, settings, preset="test")
         agent.reuse = reuse
         run_episode(agent, env, episode)
         runs[reuse] = (agent, env.trajectory())
@@ -135,9 +133,8 @@ def test_patience_stops_at_the_best_visited_node_once_f_d_stops_improving(
 ):
     episode = split_episodes(tiny_benchmark, "val_unseen")[0]
     env = VLNCEEnv(test_config.world, test_config.env)
-    agent = build_agent(
-        "dreamwalker", env, preset="test", search={"iterations": 6, "horizon": 2}, patience=1
-    )
+    settings = agent_settings("search.iterations=6", "search.horizon=2", "patience=1")
+    agent = build_agent("dreamwalker", env, settings, preset="test")
     agent.keep_trees = True
     run_episode(agent, env, episode)
     last, result = agent.records[-1], agent.searches[-1]
@@ -151,4 +148,4 @@ def test_patience_stops_at_the_best_visited_node_once_f_d_stops_improving(
     # Every earlier decision lowered D(s0) (patience 1 allows no stall).
     assert all(b < a for a, b in zip(d_values[:-2], d_values[1:-1], strict=True))
     with pytest.raises(ValueError, match="patience"):
-        build_agent("dreamwalker", env, preset="test", patience=0)
+        build_agent("dreamwalker", env, agent_settings("patience=0"), preset="test")

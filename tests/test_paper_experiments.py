@@ -172,7 +172,7 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
         assert comparison["sentence"].split(": ")[1] in markdown
     # Every run can be rebuilt (the report's entry point) from what it recorded.
     setup = load_run(runs / default.key)
-    assert setup.agent == "dreamwalker" and setup.agent_kwargs["search"]["iterations"] == 4
+    assert setup.agent == "dreamwalker" and setup.config.agent.search.iterations == 4
     # True distances (Fig. 3, p = 1) do not plan worse than the learned F_d here.
     fig3 = {s.true_distance_fraction: stored["runs"][s.key]["sr"] for s in plan["fig3"]}
     assert fig3[1.0] >= fig3[0.0]

@@ -12,6 +12,7 @@ from dataclasses import fields
 
 import pytest
 
+from data_helpers import agent_settings
 from dreamwalker.data.io import read_episodes
 from dreamwalker.data.layout import episodes_file
 from dreamwalker.data.schema import Episode
@@ -53,12 +54,13 @@ class GuardedEnv:
         raise TouchedGroundTruth(f"the agent read env.{name}")
 
 
+SEARCH = ("search.iterations=4", "search.horizon=2")
 NON_PRIVILEGED = [
-    ("random", {}),
-    ("forward", {}),
-    ("greedy", {}),
-    ("dreamwalker", {"imagination": "learned", "search": {"iterations": 4, "horizon": 2}}),
-    ("dreamwalker", {"imagination": "copy_memory", "search": {"iterations": 4, "horizon": 2}}),
+    ("random", ()),
+    ("forward", ()),
+    ("greedy", ()),
+    ("dreamwalker", ("imagination=learned", *SEARCH)),
+    ("dreamwalker", ("imagination=copy_memory", *SEARCH)),
 ]
 
 
@@ -67,7 +69,7 @@ def test_non_privileged_agents_never_touch_goals_paths_or_the_simulator(
     name, options, tiny_benchmark, test_config
 ):
     env = VLNCEEnv(test_config.world, test_config.env)
-    agent = build_agent(name, GuardedEnv(env), preset="test", **options)
+    agent = build_agent(name, GuardedEnv(env), agent_settings(*options), preset="test")
     episodes = read_episodes(episodes_file(tiny_benchmark, "val_unseen")).episodes
     for episode in episodes[:2]:
         observations = env.reset(episode)
@@ -93,11 +95,10 @@ def test_the_guard_catches_a_privileged_agent(tiny_benchmark, test_config):
 
 def test_dreamwalker_holds_the_simulator_only_for_the_true_distance_probe(test_config):
     env = VLNCEEnv(test_config.world, test_config.env)
-    plain = build_agent("dreamwalker", env, preset="test", imagination="copy_memory")
+    plain = build_agent("dreamwalker", env, agent_settings("imagination=copy_memory"), "test")
     assert plain.env is None and not plain.privileged
-    probe = build_agent(
-        "dreamwalker", env, preset="test", imagination="copy_memory", true_distance_fraction=0.5
-    )
+    settings = agent_settings("imagination=copy_memory", "true_distance_fraction=0.5")
+    probe = build_agent("dreamwalker", env, settings, "test")
     assert probe.env is env and probe.privileged
 
 

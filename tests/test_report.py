@@ -14,9 +14,8 @@ from urllib.parse import unquote
 
 import pytest
 
-from dreamwalker.commands.evaluate import load_run, run_eval_summary
+from dreamwalker.commands.evaluate import eval_config, load_run, run_eval_summary
 from dreamwalker.commands.report import write_episode_report
-from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.evaluation.results_file import load_results
 
@@ -27,9 +26,10 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 
 def make_run(data: Path, out: Path, agent: str) -> Path:
+    config = eval_config("test", {"agent.search.iterations": 4, "agent.search.horizon": 2})
     run_eval_summary(
-        data=data, split="val_unseen", agent=agent, out=out, workers=1, resume=True,
-        max_episodes=1, seed=0, scene_dir=None, preset="test", iterations=4, horizon=2,
+        data=data, split="val_unseen", agent=agent, out=out, config=config, workers=1,
+        max_episodes=1,
     )  # fmt: skip
     return out
 
@@ -75,7 +75,7 @@ def decisions_of(run: Path, episode_id: str) -> int:
     """How many decisions the run's agent makes on the episode (rebuilt independently)."""
     setup = load_run(run)
     env = setup.make_env()
-    agent = build_agent(setup.agent, env, **setup.agent_kwargs)
+    agent = setup.build_agent(env)
     run_episode(env, agent, setup.episode(episode_id), None)
     return len(agent.records)
 

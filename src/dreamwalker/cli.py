@@ -110,7 +110,7 @@ def evaluate(
     workers: int = typer.Option(2, help="Worker processes."),
     resume: bool = typer.Option(True, help="Skip episodes already in the results folder."),
     max_episodes: int | None = typer.Option(None, help="Evaluate only the first N episodes."),
-    seed: int = typer.Option(0, help="Agent seed."),
+    seed: int | None = typer.Option(None, help="Agent seed (default: the config's, 0)."),
     scene_dir: Path | None = typer.Option(None, help="Folder that mesh scene ids are under."),
     preset: str = typer.Option("cpu", help=PRESET_HELP),
     waypoints: Path | None = typer.Option(
@@ -125,8 +125,8 @@ def evaluate(
     synthesizer: Path | None = typer.Option(
         None, help="Scene synthesizer for dreamwalker (default: the shipped one)."
     ),
-    imagination: str = typer.Option(
-        "learned", help="Dreamwalker's imagination: learned, copy_memory or perfect (oracle)."
+    imagination: str | None = typer.Option(
+        None, help="Dreamwalker's imagination: learned (default), copy_memory or perfect (oracle)."
     ),
     iterations: int | None = typer.Option(None, help="Dreamwalker: MCTS iterations per step."),
     horizon: int | None = typer.Option(None, help="Dreamwalker: most imagined steps."),
@@ -136,8 +136,8 @@ def evaluate(
     stop_radius: float | None = typer.Option(
         None, help="Dreamwalker: F_d radius (m) within which stopping is rewarded (default 3)."
     ),
-    true_distance_fraction: float = typer.Option(
-        0.0, help="Dreamwalker, Fig. 3 probe: share of F_d replaced by true distances (oracle)."
+    true_distance_fraction: float | None = typer.Option(
+        None, help="Dreamwalker, Fig. 3 probe: share of F_d replaced by true distances (oracle)."
     ),
     spread: bool = typer.Option(
         False, help="With --max-episodes: spread the episodes over the split, not the first N."
@@ -145,33 +145,57 @@ def evaluate(
     patience: int | None = typer.Option(
         None, help="Dreamwalker: stop after N decisions without F_d progress (beyond the paper)."
     ),
+    semantics: str | None = typer.Option(
+        None,
+        help="What non-privileged agents see as semantics: predicted (the shipped segmenter, "
+        "the default) or ground-truth (the renderer's, privileged).",
+    ),
+    segmenter: Path | None = typer.Option(
+        None, help="Segmenter checkpoint for predicted semantics (default: the shipped one)."
+    ),
+    set_fields: list[str] = typer.Option(
+        [],
+        "--set",
+        help="Override any field of the preset's config, e.g. --set agent.search.gamma=0.95 "
+        "(repeatable; applied after the flags above).",
+    ),
 ):
-    """Run an agent over a split; write per-episode JSON lines and a summary table."""
-    from .commands.evaluate import run_eval
+    """Run an agent over a split; write per-episode JSON lines and a summary table. The agent's
+    whole setting is the preset's config (``agent``), with the flags' fields overridden; the
+    results folder records the resolved config."""
+    from .commands.evaluate import eval_config, run_eval
 
+    config = eval_config(
+        preset,
+        {
+            "agent.seed": seed,
+            "agent.checkpoints.waypoints": waypoints,
+            "agent.checkpoints.distance": distance,
+            "agent.checkpoints.synthesizer": synthesizer,
+            "agent.checkpoints.segmenter": segmenter,
+            "agent.semantics": semantics,
+            "agent.imagination": imagination,
+            "agent.search.iterations": iterations,
+            "agent.search.horizon": horizon,
+            "agent.search.rollout": rollout,
+            "agent.search.stop_radius_m": stop_radius,
+            "agent.true_distance_fraction": true_distance_fraction,
+            "agent.patience": patience,
+        },
+        set_fields,
+    )
     summary = run_eval(
         data=data,
         split=split,
         agent=agent,
         out=out or Path("runs") / f"{agent}_{split}",
+        config=config,
         workers=workers,
         resume=resume,
         max_episodes=max_episodes,
-        seed=seed,
-        scene_dir=scene_dir,
-        preset=preset,
-        waypoints=waypoints,
-        distance=distance,
-        swap_instructions=swap_instructions,
-        synthesizer=synthesizer,
-        imagination=imagination,
-        iterations=iterations,
-        horizon=horizon,
-        rollout=rollout,
-        stop_radius_m=stop_radius,
-        true_distance_fraction=true_distance_fraction,
-        patience=patience,
         spread=spread,
+        scene_dir=scene_dir,
+        swap_instructions=swap_instructions,
     )
     console.print(summary, highlight=False)
 

@@ -9,8 +9,12 @@ renders 224-pixel views as the paper does, ``cpu`` 64-pixel views that a laptop 
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field, replace
+import types
+import typing
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 
+from .agent_config import AgentConfig
 from .checkpoint_io import from_dict
 from .data.generate import BenchmarkConfig
 from .perception.encoders import EncoderConfig
@@ -53,6 +57,9 @@ class Config:
     """The scene synthesizer and its training (``dreamwalker train synthesizer``)."""
     segmenter: SegmenterTrainingConfig = field(default_factory=SegmenterTrainingConfig)
     """The semantic segmenter and its training (``dreamwalker train segmenter``)."""
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    """How agents are built and run (``dreamwalker eval``): checkpoints, semantics, loop rules,
+    search, imagination."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
@@ -60,11 +67,13 @@ class Config:
 
 def _paper() -> Config:
     world = WorldConfig(render=RenderConfig(view_size_px=224))
+    # R2R-CE's sizes in episodes (train 10,819, val_seen 778, val_unseen 1,839, test 3,408),
+    # spread over many more houses than its 61 / 11 / 18 scenes, as the cpu preset is.
     benchmark = BenchmarkConfig(
-        train_houses=60,
-        val_unseen_houses=11,
-        test_houses=18,
-        paths_per_house={"train": 60, "val_seen": 5, "val_unseen": 55, "test": 60},
+        train_houses=100,
+        val_unseen_houses=34,
+        test_houses=56,
+        paths_per_house={"train": 36, "val_seen": 3, "val_unseen": 18, "test": 20},
     )
     waypoints = WaypointTrainingConfig(
         model=WaypointPredictorConfig(
@@ -196,4 +205,66 @@ def with_benchmark_seed(config: Config, seed: int) -> Config:
     return replace(config, benchmark=replace(config.benchmark, seed=seed))
 
 
-__all__ = ["PRESETS", "Config", "from_dict", "preset", "with_benchmark_seed"]
+def _parse(text: str, kind, where: str):
+    """``text`` as a value of the field type ``kind`` (bool, int, float, str, optional ones)."""
+    if typing.get_origin(kind) in (typing.Union, types.UnionType):
+        options = [k for k in typing.get_args(kind) if k is not type(None)]
+        if text.lower() in ("none", "null"):
+            return None
+        kind = options[0]
+    try:
+        if kind is bool:
+            if text.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                raise ValueError(text)
+            return text.lower() in ("true", "1", "yes")
+        if kind in (int, float, str):
+            return kind(text)
+    except ValueError:
+        raise ValueError(f"{where}: {text!r} is not a {kind.__name__}") from None
+    raise ValueError(f"{where}: a field of type {kind} cannot be set from the command line")
+
+
+def override(config, path: str, value):
+    """A copy of the (nested, frozen) dataclass ``config`` with the field at dotted ``path``
+    (e.g. ``agent.search.iterations``) set to ``value``; a string is parsed as the field's type.
+    Raises ``ValueError`` naming the path when a part of it is not a field."""
+    head, _, rest = path.partition(".")
+    names = {f.name for f in fields(config)}
+    if head not in names:
+        raise ValueError(
+            f"config field {path!r}: {type(config).__name__} has no field {head!r} "
+            f"(it has {', '.join(sorted(names))})"
+        )
+    if rest:
+        inner = getattr(config, head)
+        if not is_dataclass(inner):
+            raise ValueError(f"config field {path!r}: {head!r} has no fields")
+        return replace(config, **{head: override(inner, rest, value)})
+    if isinstance(value, str):
+        value = _parse(value, typing.get_type_hints(type(config))[head], path)
+    return replace(config, **{head: value})
+
+
+def apply_overrides(config, assignments: Iterable[str]):
+    """``config`` with every ``"dotted.path=value"`` of ``assignments`` applied in order."""
+    for assignment in assignments:
+        path, equals, value = assignment.partition("=")
+        if not equals:
+            raise ValueError(f"--set {assignment!r}: expected FIELD=VALUE")
+        try:
+            config = override(config, path.strip(), value.strip())
+        except ValueError as error:
+            raise ValueError(f"--set {assignment}: {error}") from None
+    return config
+
+
+__all__ = [
+    "PRESETS",
+    "AgentConfig",
+    "Config",
+    "apply_overrides",
+    "from_dict",
+    "override",
+    "preset",
+    "with_benchmark_seed",
+]

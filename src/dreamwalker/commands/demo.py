@@ -55,12 +55,10 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
             split="val_unseen",
             agent=agent,
             out=folder / "runs" / agent,
+            config=config,
             workers=workers,
             resume=False,
             max_episodes=num_episodes,
-            seed=0,
-            scene_dir=None,
-            preset="cpu",
         )
         rows[agent] = summary.metrics
     table = results_table_markdown(rows)

@@ -33,7 +33,7 @@ from ..planning.distance_checkpoint import load_distance_function, shipped_dista
 from ..training.checkpoint import read_card
 from ..training.distance import KIND, predict_samples, score_predictions
 from ..training.distance_data import build_distance_samples
-from .evaluate import benchmark_config, run_eval_summary, split_episodes
+from .evaluate import benchmark_config, eval_config, run_eval_summary, split_episodes
 from .paired_section import ClaimedPair, paired_section
 from .progress import progress_bar
 from .train import check_data_folder
@@ -155,13 +155,8 @@ def run_distance_report(
                 split=split,
                 agent=agent,
                 out=folder,
+                config=eval_config(preset, {"agent.checkpoints.distance": distance}),
                 workers=workers,
-                resume=True,
-                max_episodes=None,
-                seed=0,
-                scene_dir=None,
-                preset=preset,
-                distance=distance,
                 swap_instructions=swap,
             )
             rows[label] = summary.metrics

@@ -3,26 +3,33 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 
-from ..config import Config, from_dict
+from ..agent_config import AgentConfig
+from ..config import Config, apply_overrides, from_dict, override
 from ..config import preset as get_preset
+from ..data.digest import recorded_digest
 from ..data.io import read_episodes, read_ground_truth
 from ..data.layout import episodes_file, ground_truth_file, scoring_episodes_file
 from ..data.schema import Episode
 from ..errors import UnknownEpisodeError
 from ..evaluation import language_check
-from ..evaluation.agents import DISTANCE_AGENTS, WAYPOINT_AGENTS, agent_factory
+from ..evaluation.agents import (
+    DISTANCE_AGENTS,
+    WAYPOINT_AGENTS,
+    agent_factory,
+    build_agent,
+    make_eval_env,
+)
 from ..evaluation.runner import EvalSummary, run_evaluation
 from ..evaluation.tables import results_table_markdown
 from ..paths import ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor
 from ..planning.distance_checkpoint import load_distance_function
-from ..world.env import VLNCEEnv
 from ..world.scene import WorldConfig, scene_file
 
 
@@ -74,83 +81,53 @@ def run_eval_summary(
     split: str,
     agent: str,
     out: Path,
-    workers: int,
-    resume: bool,
-    max_episodes: int | None,
-    seed: int,
-    scene_dir: Path | None,
-    preset: str,
-    waypoints: Path | None = None,
-    distance: Path | None = None,
-    swap_instructions: bool = False,
-    synthesizer: Path | None = None,
-    imagination: str = "learned",
-    iterations: int | None = None,
-    horizon: int | None = None,
-    rollout: str | None = None,
-    stop_radius_m: float | None = None,
-    true_distance_fraction: float = 0.0,
-    patience: int | None = None,
+    config: Config | None = None,
+    preset: str = "cpu",
+    workers: int = 2,
+    resume: bool = True,
+    max_episodes: int | None = None,
     spread: bool = False,
+    scene_dir: Path | None = None,
+    swap_instructions: bool = False,
 ) -> EvalSummary:
-    """Evaluate one agent on one split; returns the runner's summary. Waypoint agents use the
-    predictor in ``waypoints`` and distance agents the ``F_d`` in ``distance`` (default: the
-    shipped checkpoints of ``preset``). ``swap_instructions`` gives every episode another path's
-    instruction (``evaluation.language_check``). Dreamwalker imagines with ``imagination``
-    (``learned`` with the synthesizer in ``synthesizer``, ``copy_memory`` or the oracle
-    ``perfect``) and searches with ``iterations``, ``horizon``, ``rollout`` and
-    ``stop_radius_m`` (default: ``SearchConfig``'s); ``true_distance_fraction`` is the Fig. 3 probe and ``patience``
-    Dreamwalker's optional greedy-style stop. ``max_episodes`` takes
-    the first episodes, or with ``spread`` that many spread evenly over the split (one per
-    path where it can, across all houses)."""
-    config = benchmark_config(data, preset)
+    """Evaluate the agent named ``agent`` on one split of the benchmark in ``data``; returns
+    the runner's summary. Its whole setting is ``config.agent`` (default: ``preset``'s), with
+    the world the benchmark was generated in; the results folder records the resolved config.
+    ``swap_instructions`` gives every episode another path's instruction
+    (``evaluation.language_check``). ``max_episodes`` takes the first episodes, or with
+    ``spread`` that many spread evenly over the split (one per path where it can, across all
+    houses)."""
+    config = config or get_preset(preset)
+    config = replace(config, world=benchmark_config(data, config.preset).world)
+    settings = config.agent
+    make_agent = agent_factory(agent, settings, config.preset)  # an unknown name fails here
     episodes = split_episodes(data, split)
     episodes = spread_episodes(episodes, max_episodes) if spread else episodes[:max_episodes]
     if swap_instructions:
         episodes = language_check.swap_instructions(episodes)
     for scene_id in sorted({episode.scene_id for episode in episodes}):
         scene_file(scene_id, scene_dir)  # fail before any work if a scene is missing
-    if agent in WAYPOINT_AGENTS:
-        load_waypoint_predictor(waypoints, preset)  # a bad checkpoint fails here, in one line
-    if agent in DISTANCE_AGENTS:
-        load_distance_function(distance, preset)
-    options: dict = {} if distance is None else {"distance": str(distance)}
-    if agent == "dreamwalker":
-        from ..world_model.synthesizer_checkpoint import load_synthesizer
-
-        load_synthesizer(synthesizer, preset)  # a bad checkpoint fails here
-        search = {
-            "iterations": iterations,
-            "horizon": horizon,
-            "rollout": rollout,
-            "stop_radius_m": stop_radius_m,
-        }
-        if true_distance_fraction:
-            options["true_distance_fraction"] = float(true_distance_fraction)
-        if patience is not None:
-            options["patience"] = int(patience)
-        options.update(
-            imagination=imagination,
-            search={k: v for k, v in search.items() if v is not None},
-            **({} if synthesizer is None else {"synthesizer": str(synthesizer)}),
-        )
+    check_checkpoints(agent, settings, config.preset)
     folder = ensure_output_dir(out)
-    make_env = partial(VLNCEEnv, config.world, config.env, scene_dir)
-    agent_kwargs = {
-        "seed": seed,
-        "preset": preset,
-        **({} if waypoints is None else {"waypoints": str(waypoints)}),
-        **options,
-    }
-    summary = run_evaluation(
+    make_env = partial(
+        make_eval_env,
+        config.world,
+        config.env,
+        scene_dir,
+        settings.semantics,
+        settings.checkpoints.segmenter,
+        config.preset,
+    )
+    return run_evaluation(
         episodes,
         make_env,
-        agent_factory(agent, **agent_kwargs),
+        make_agent,
         folder,
-        agent_kwargs=agent_kwargs,
+        agent_kwargs={"preset": config.preset, "agent": asdict(settings)},
         benchmark={
             "data": str(data),
-            "preset": preset,
+            "digest": recorded_digest(data),
+            "preset": config.preset,
             "scene_dir": None if scene_dir is None else str(scene_dir),
             "swap_instructions": swap_instructions,
             "episodes": "spread" if spread else "first",
@@ -162,8 +139,36 @@ def run_eval_summary(
         split=split,
         agent=agent,
         ground_truth=split_ground_truth(data, split),
+        resolved_config=json.loads(config.to_json()),
     )
-    return summary
+
+
+def eval_config(preset: str, fields: dict, assignments: list[str] | tuple = ()) -> Config:
+    """The preset's config with each ``{dotted field: value}`` of ``fields`` that is not
+    ``None`` set (paths become strings), then every ``"field=value"`` of ``assignments``."""
+    config = get_preset(preset)
+    for path, value in fields.items():
+        if value is not None:
+            config = override(config, path, str(value) if isinstance(value, Path) else value)
+    return apply_overrides(config, assignments)
+
+
+def check_checkpoints(agent: str, settings: AgentConfig, preset: str) -> None:
+    """Load every checkpoint the agent will need once, so a bad one fails in one line before
+    any work starts."""
+    checkpoints = settings.checkpoints
+    if agent in WAYPOINT_AGENTS:
+        load_waypoint_predictor(checkpoints.waypoints, preset)
+    if agent in DISTANCE_AGENTS:
+        load_distance_function(checkpoints.distance, preset)
+    if agent == "dreamwalker":
+        from ..world_model.synthesizer_checkpoint import load_synthesizer
+
+        load_synthesizer(checkpoints.synthesizer, preset)
+    if settings.semantics == "predicted":
+        from ..perception.segmenter_checkpoint import load_segmenter
+
+        load_segmenter(checkpoints.segmenter, preset)
 
 
 def run_eval(**kwargs) -> str:
@@ -175,16 +180,14 @@ def run_eval(**kwargs) -> str:
 @dataclass(frozen=True)
 class RunSetup:
     """What ``dreamwalker eval`` recorded in a results folder, rebuilt: the benchmark folder,
-    split, preset-and-benchmark ``config``, the agent's name and keyword arguments (for
-    ``evaluation.agents.build_agent``), the split's episodes (scoring goals included) and the
-    folder the scenes are under."""
+    split, the run's whole ``config`` (its ``agent`` field is the agent's setting), the agent's
+    name, the split's episodes (scoring goals included) and the folder the scenes are under."""
 
     run_dir: Path
     data: Path
     split: str
     config: Config
     agent: str
-    agent_kwargs: dict
     episodes: list[Episode]
     scene_dir: Path | None
 
@@ -198,8 +201,21 @@ class RunSetup:
             f"{self.run_dir}: split {self.split!r} of {self.data} has no episode {episode_id!r}"
         )
 
-    def make_env(self) -> VLNCEEnv:
-        return VLNCEEnv(self.config.world, self.config.env, self.scene_dir)
+    def make_env(self):
+        """The environment the run was evaluated in (with its semantics setting)."""
+        settings = self.config.agent
+        return make_eval_env(
+            self.config.world,
+            self.config.env,
+            self.scene_dir,
+            settings.semantics,
+            settings.checkpoints.segmenter,
+            self.config.preset,
+        )
+
+    def build_agent(self, env, name: str | None = None):
+        """The run's agent (or the agent ``name``) with the run's agent setting."""
+        return build_agent(name or self.agent, env, self.config.agent, self.config.preset)
 
 
 def load_run(run_dir: Path) -> RunSetup:
@@ -219,11 +235,17 @@ def load_run(run_dir: Path) -> RunSetup:
             f"{path}: field 'benchmark.data' is missing (the run predates it, or was not written "
             "by `dreamwalker eval`); rerun the evaluation"
         )
-    for field_name in ("split", "agent", "agent_kwargs"):
-        if field_name not in recorded:
-            raise ValueError(f"{path}: field {field_name!r} is missing")
+    for field_name in ("split", "agent", "config"):
+        if not recorded.get(field_name):
+            raise ValueError(
+                f"{path}: field {field_name!r} is missing (the run predates it); rerun the "
+                "evaluation"
+            )
+    try:
+        config = from_dict(Config, recorded["config"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: field 'config': {error}") from None
     data = Path(benchmark["data"])
-    preset = str(benchmark.get("preset", "cpu"))
     scene_dir = benchmark.get("scene_dir")
     split = str(recorded["split"])
     episodes = split_episodes(data, split)
@@ -233,9 +255,8 @@ def load_run(run_dir: Path) -> RunSetup:
         run_dir=Path(run_dir),
         data=data,
         split=split,
-        config=benchmark_config(data, preset),
+        config=config,
         agent=str(recorded["agent"]),
-        agent_kwargs=dict(recorded["agent_kwargs"]),
         episodes=episodes,
         scene_dir=None if scene_dir is None else Path(scene_dir),
     )

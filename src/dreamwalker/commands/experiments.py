@@ -45,12 +45,8 @@ def run_baselines(*, data: Path, out: Path, runs: Path, workers: int, preset: st
                 split=split,
                 agent=agent,
                 out=runs / f"{agent}_{split}",
-                workers=workers,
-                resume=True,
-                max_episodes=None,
-                seed=0,
-                scene_dir=None,
                 preset=preset,
+                workers=workers,
             )
             rows[agent] = summary.metrics
         sections.append(f"## {split} ({summary.count} episodes)\n\n{results_table_markdown(rows)}")

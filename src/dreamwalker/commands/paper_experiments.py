@@ -52,7 +52,7 @@ from ..evaluation.results_file import SUMMARY_JSON
 from ..evaluation.runner import load_results
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
 from ..planning.mcts import SearchConfig
-from .evaluate import run_eval_summary
+from .evaluate import eval_config, run_eval_summary
 from .paper_comparisons import judged, plan_comparisons
 from .paper_tables import comparison_records, paper_markdown, save_paper_plots
 
@@ -317,20 +317,21 @@ def run_paper_experiments(
             split=spec.split,
             agent=spec.agent,
             out=folder,
+            config=eval_config(
+                preset,
+                {
+                    "agent.imagination": spec.imagination,
+                    "agent.search.iterations": spec.iterations,
+                    "agent.search.horizon": spec.horizon,
+                    "agent.true_distance_fraction": spec.true_distance_fraction,
+                    "agent.checkpoints.distance": spec.distance,
+                    "agent.search.stop_radius_m": spec.stop_radius_m,
+                    "agent.search.rollout": spec.rollout,
+                    "agent.patience": spec.patience,
+                },
+            ),
             workers=workers,
-            resume=True,
             max_episodes=spec.episodes,
-            seed=0,
-            scene_dir=None,
-            preset=preset,
-            imagination=spec.imagination,
-            iterations=spec.iterations,
-            horizon=spec.horizon,
-            true_distance_fraction=spec.true_distance_fraction,
-            distance=None if spec.distance is None else Path(spec.distance),
-            stop_radius_m=spec.stop_radius_m,
-            rollout=spec.rollout,
-            patience=spec.patience,
             spread=True,
         )
         markdown = rewrite()

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import re
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from html import escape
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,6 @@ import numpy as np
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
 from ..actions import MAX_EPISODE_ACTIONS
-from ..evaluation.agents import build_agent
 from ..evaluation.episode_run import reference_path, run_episode
 from ..evaluation.results_file import load_results
 from ..parallel import torch_threads
@@ -45,7 +44,6 @@ BRANCH_STEPS = 3
 """Imagined steps shown per branch."""
 TREE_NODES = 40
 """Most tree nodes drawn per decision."""
-GREEDY_KWARGS = ("seed", "preset", "waypoints", "distance")
 
 
 def write_episode_report(
@@ -137,14 +135,13 @@ def _rebuild(setup: RunSetup, episode, recorded: dict | None, bar) -> _EpisodeRu
     agent."""
     reference = reference_path(episode, split_ground_truth(setup.data, setup.split))
     env = setup.make_env()
-    agent = build_agent(setup.agent, env, **setup.agent_kwargs)
+    agent = setup.build_agent(env)
     agent.keep_trees = True
     total = len((recorded or {}).get("actions") or []) or MAX_EPISODE_ACTIONS
     with bar("Dreamwalker (actions)", total) as advance:
         record = run_episode(env, _Watched(agent, advance), episode, reference)
     scene = env.scene
-    kwargs = {k: setup.agent_kwargs[k] for k in GREEDY_KWARGS if k in setup.agent_kwargs}
-    greedy_agent = build_agent("greedy", env, **kwargs)
+    greedy_agent = setup.build_agent(env, "greedy")
     with bar("greedy agent (actions)", MAX_EPISODE_ACTIONS) as advance:
         greedy = run_episode(env, _Watched(greedy_agent, advance), episode, reference)
     return _EpisodeRun(episode, record, agent, greedy, scene)
@@ -406,7 +403,7 @@ def _page(setup: RunSetup, run: _EpisodeRun, recorded: dict | None, files: Path,
         f"{PAGE_STYLE}</head><body><h1>{escape(title)}</h1>"
         f"<p>Run <code>{escape(str(setup.run_dir))}</code> (split {escape(setup.split)}, "
         f"scene {escape(str(episode.scene_id))}); agent settings "
-        f"<code>{escape(str(setup.agent_kwargs))}</code>.</p>"
+        f"<code>{escape(str(asdict(setup.config.agent)))}</code>.</p>"
         f'<blockquote class="instruction">{escape(episode.instruction.instruction_text)}'
         f"</blockquote>{metrics_table_html(metrics)}"
         f'<p id="trajectory-check" class="check-{state}" data-trajectory="{state}">'

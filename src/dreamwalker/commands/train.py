@@ -16,6 +16,7 @@ from pathlib import Path
 from rich.console import Console
 
 from ..config import preset as get_preset
+from ..data.digest import preset_benchmark_digest
 from ..data.generate import house_seeds
 from ..errors import OutputFolderError
 from ..paths import atomic_write_bytes, ensure_output_dir
@@ -133,6 +134,7 @@ def run_train_waypoints(
     metrics = evaluation.to_dict()
     data = {
         "benchmark_seed": config.benchmark.seed,
+        "benchmark_digest": preset_benchmark_digest(config.preset, config.benchmark.seed),
         "train_house_seeds": train_houses,
         "val_unseen_house_seeds": eval_houses,
         "train_panoramas": len(train_samples),

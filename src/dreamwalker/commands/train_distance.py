@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..data.digest import recorded_digest
 from ..data.generate import house_jobs, write_benchmark
 from ..data.io import read_episodes
 from ..errors import EpisodeFormatError
@@ -232,6 +233,7 @@ def run_train_distance(
     data_card = {
         "benchmark": str(folder),
         "benchmark_seed": config.benchmark.seed,
+        "benchmark_digest": recorded_digest(folder),
         "waypoints": str(waypoint_weights),
         "waypoints_sha256": identity["waypoints_sha256"],
         "train_paths": len(train_samples.path_ids),

@@ -21,6 +21,7 @@ from rich.console import Console
 
 from ..checkpoint_io import read_card, resolve_checkpoint
 from ..config import preset as get_preset
+from ..data.digest import preset_benchmark_digest
 from ..data.generate import house_seeds
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
@@ -87,6 +88,7 @@ def run_train_segmenter(
     seconds = time.perf_counter() - started
     data = {
         "benchmark_seed": config.benchmark.seed,
+        "benchmark_digest": preset_benchmark_digest(config.preset, config.benchmark.seed),
         "train_house_seeds": train_houses,
         "val_unseen_house_seeds": eval_houses,
         "train_views": len(train_views),

@@ -18,6 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..config import preset as get_preset
+from ..data.digest import preset_benchmark_digest
 from ..data.generate import house_seeds
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..training.synthesizer import (
@@ -105,6 +106,7 @@ def run_train_synthesizer(
     scores = {v: s[0].to_dict() for v, s in fidelity_by_step(model, eval_store, pairs).items()}
     data = {
         "benchmark_seed": config.benchmark.seed,
+        "benchmark_digest": preset_benchmark_digest(config.preset, config.benchmark.seed),
         "train_house_seeds": train_houses,
         "val_unseen_house_seeds": eval_houses,
         "train_panoramas": len(train_store),

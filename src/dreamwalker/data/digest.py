@@ -116,3 +116,10 @@ def record_canonical(folder: str | Path, preset: str) -> Path:
     }
     target.write_text(json.dumps(entries, indent=1, sort_keys=True) + "\n")
     return target
+
+
+def preset_benchmark_digest(preset: str, seed: int) -> str | None:
+    """The benchmark digest of ``preset``'s benchmark with ``seed``, where one is committed:
+    what a card of a model trained on that preset's houses names as its benchmark."""
+    canonical = canonical_digest(preset, seed)
+    return None if canonical is None else canonical.benchmark

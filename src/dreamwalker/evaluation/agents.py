@@ -1,17 +1,23 @@
 """Agents by name, built in a form worker processes can pickle.
 
-``agent_factory(name, seed, **options)`` returns a top-level callable ``env -> Agent`` that the
-runner sends to its workers. Privileged agents (the oracle) read the environment's scene; all
-others see only observations and the instruction.
+``agent_factory(name, agent_config, preset)`` returns a top-level callable ``env -> Agent``
+that the runner sends to its workers, and ``make_eval_env`` the environment they run in (with
+predicted or true semantics). Privileged agents (the oracle, perfect-distance, perfect
+imagination, the true-distance probe) read the environment's scene or geodesics; all others see
+only observations and the instruction.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import partial
+from pathlib import Path
 
+from ..agent_config import AgentConfig
 from ..protocols import Agent
-from ..world.env import VLNCEEnv
+from ..world.env import EnvConfig, VLNCEEnv
 from ..world.follower import ShortestPathFollower
+from ..world.scene import WorldConfig
 from .baselines import ForwardAgent, OracleAgent, RandomAgent
 
 AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance", "greedy", "dreamwalker")
@@ -62,7 +68,9 @@ class SceneRenderer:
             return position
 
 
-def build_imagination(variant: str, env: VLNCEEnv, predictor, preset: str, synthesizer):
+def build_imagination(
+    variant: str, env: VLNCEEnv, predictor, preset: str, synthesizer: str | None = None
+):
     """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``)."""
     from ..world_model.imagination import (
         CopyMemoryImagination,
@@ -84,65 +92,78 @@ def build_imagination(variant: str, env: VLNCEEnv, predictor, preset: str, synth
 
 
 def build_agent(
-    name: str,
-    env: VLNCEEnv,
-    seed: int = 0,
-    forward_steps: int = 40,
-    waypoints: str | None = None,
-    preset: str = "cpu",
-    distance: str | None = None,
-    synthesizer: str | None = None,
-    imagination: str = "learned",
-    search: dict | None = None,
-    true_distance_fraction: float = 0.0,
-    patience: int | None = None,
+    name: str, env: VLNCEEnv, agent: AgentConfig | None = None, preset: str = "cpu"
 ) -> Agent:
-    """Build the named agent for ``env``; waypoint agents load the predictor in ``waypoints``
-    and distance agents the ``F_d`` in ``distance``, Dreamwalker the scene synthesizer in
-    ``synthesizer`` (default: the shipped checkpoints of ``preset``), with the ``imagination``
-    variant and ``search`` overrides of ``SearchConfig`` fields; ``true_distance_fraction`` is
-    the Fig. 3 probe (``F_d`` replaced by true distances with that probability; privileged);
-    ``patience`` Dreamwalker's optional greedy-style stop (``DreamwalkerAgent``)."""
+    """Build the named agent for ``env`` from its whole setting ``agent`` (default: the
+    ``AgentConfig`` defaults); checkpoints left ``None`` there are the shipped ones of
+    ``preset``. Only privileged agents (oracle, perfect-distance, perfect imagination, the
+    true-distance probe) are handed ``env``'s scene or geodesics."""
+    agent = agent or AgentConfig()
+    checkpoints = agent.checkpoints
     if name == "random":
-        return RandomAgent(seed=seed)
+        return RandomAgent(seed=agent.seed)
     if name == "forward":
-        return ForwardAgent(num_forward=forward_steps)
+        return ForwardAgent(num_forward=agent.forward_steps)
     if name == "oracle":
         return OracleAgent(env, SceneFollower(env))
+    if name not in WAYPOINT_AGENTS:
+        raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
+    from ..perception.waypoint_checkpoint import load_waypoint_predictor
+
+    predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
     if name == "perfect-distance":
-        from ..perception.waypoint_checkpoint import load_waypoint_predictor
         from ..planning.agents import PerfectDistanceAgent
 
-        return PerfectDistanceAgent(env, load_waypoint_predictor(waypoints, preset))
+        return PerfectDistanceAgent(env, predictor, agent.loop)
+    from ..planning.distance_checkpoint import load_distance_function
+
+    distance = load_distance_function(checkpoints.distance, preset)
     if name == "greedy":
-        from ..perception.waypoint_checkpoint import load_waypoint_predictor
         from ..planning.agents import GreedyAgent
-        from ..planning.distance_checkpoint import load_distance_function
 
         return GreedyAgent(
-            load_distance_function(distance, preset), load_waypoint_predictor(waypoints, preset)
-        )
-    if name == "dreamwalker":
-        from ..perception.waypoint_checkpoint import load_waypoint_predictor
-        from ..planning.distance_checkpoint import load_distance_function
-        from ..planning.dreamwalker_agent import DreamwalkerAgent
-        from ..planning.mcts import SearchConfig
-
-        predictor = load_waypoint_predictor(waypoints, preset)
-        return DreamwalkerAgent(
-            load_distance_function(distance, preset),
+            distance,
             predictor,
-            build_imagination(imagination, env, predictor, preset, synthesizer),
-            SearchConfig(**{"seed": seed, **(search or {})}),
-            true_distance_fraction=true_distance_fraction,
-            env=env if true_distance_fraction > 0 else None,  # the probe alone reads it
-            patience=patience,
+            agent.loop,
+            stop_radius_m=agent.greedy.stop_radius_m,
+            patience=agent.greedy.patience,
         )
-    raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
+    from ..planning.dreamwalker_agent import DreamwalkerAgent
+
+    probe = agent.true_distance_fraction > 0
+    return DreamwalkerAgent(
+        distance,
+        predictor,
+        build_imagination(agent.imagination, env, predictor, preset, checkpoints.synthesizer),
+        replace(agent.search, seed=agent.seed),
+        agent.loop,
+        true_distance_fraction=agent.true_distance_fraction,
+        env=env if probe else None,  # the probe alone reads the simulator
+        patience=agent.patience,
+    )
 
 
-def agent_factory(name: str, seed: int = 0, **options):
+def agent_factory(name: str, agent: AgentConfig | None = None, preset: str = "cpu"):
     """A picklable ``env -> Agent`` for the runner's workers."""
     if name not in AGENT_NAMES:
         raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
-    return partial(build_agent, name, seed=seed, **options)
+    return partial(build_agent, name, agent=agent or AgentConfig(), preset=preset)
+
+
+def make_eval_env(
+    world: WorldConfig,
+    env_config: EnvConfig,
+    scene_dir: str | Path | None,
+    semantics: str = "predicted",
+    segmenter: str | None = None,
+    preset: str = "cpu",
+):
+    """The evaluation environment (picklable through ``functools.partial``): ``VLNCEEnv``, its
+    observations' ``semantic`` predicted by the segmenter (``segmenter``, default the shipped
+    one of ``preset``) unless ``semantics`` is ``ground-truth``."""
+    env = VLNCEEnv(world, env_config, scene_dir)
+    if semantics == "ground-truth":
+        return env
+    from ..perception.predicted_semantics import predicted_semantics_env
+
+    return predicted_semantics_env(env, segmenter, preset)

@@ -62,9 +62,11 @@ class EvalConfig:
     output_dir: results folder. workers: worker processes (1 = run in this process).
     resume: keep and skip the episodes already in ``episodes.jsonl`` (False starts afresh).
     max_episodes: evaluate only the first this many episodes (``None``: all).
-    benchmark: where the episodes came from (recorded, e.g. ``{"data": folder, "preset":
-    "cpu", "scene_dir": None, "swap_instructions": False}`` from ``dreamwalker eval``), so a
-    run can be rebuilt (``commands.evaluate.load_run``).
+    benchmark: where the episodes came from (recorded, e.g. ``{"data": folder, "digest": ...,
+    "preset": "cpu", "scene_dir": None, "swap_instructions": False}`` from ``dreamwalker
+    eval``), so a run can be rebuilt (``commands.evaluate.load_run``).
+    config: the whole resolved ``Config`` of the run as a dict (recorded; ``dreamwalker eval``
+    gives it), so a results folder says every setting it was made with.
     """
 
     split: str = "val_unseen"
@@ -75,6 +77,7 @@ class EvalConfig:
     resume: bool = True
     max_episodes: int | None = None
     benchmark: dict[str, Any] = field(default_factory=dict)
+    config: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.workers < 1:
@@ -186,6 +189,7 @@ def run_evaluation(
     agent_kwargs: Mapping[str, Any] | None = None,
     benchmark: Mapping[str, Any] | None = None,
     ground_truth: Mapping[str, GroundTruth] | None = None,
+    resolved_config: Mapping[str, Any] | None = None,
 ) -> EvalSummary:
     """Evaluate an agent on ``episodes`` and write the results folder (see the module doc).
 
@@ -200,6 +204,7 @@ def run_evaluation(
         split, agent, agent_kwargs, benchmark: recorded in ``config.json`` and the summaries.
         ground_truth: ``{str(episode_id): GroundTruth}``; its dense ``locations`` are then the
             nDTW reference (as VLN-CE), else the episode's ``reference_path`` is.
+        resolved_config: the run's whole ``Config`` as a dict, recorded in ``config.json``.
     """
     config = EvalConfig(
         split=split,
@@ -210,6 +215,7 @@ def run_evaluation(
         resume=resume,
         max_episodes=max_episodes,
         benchmark=dict(benchmark or {}),
+        config=dict(resolved_config or {}),
     )
     wanted = list(episodes if max_episodes is None else episodes[:max_episodes])
     _check_unique(wanted)
@@ -288,6 +294,7 @@ def run_from_config(
     *,
     progress: bool = True,
     ground_truth: Mapping[str, GroundTruth] | None = None,
+    resolved_config: Mapping[str, Any] | None = None,
 ) -> EvalSummary:
     """``run_evaluation`` with the settings of ``config``."""
     return run_evaluation(

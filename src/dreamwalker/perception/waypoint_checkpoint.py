@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..training.checkpoint import card_config, load_weights, read_card, resolve_checkpoint
+from ..checkpoint_io import card_config, load_weights, read_card, resolve_checkpoint
 from .waypoints import WaypointPredictor, WaypointPredictorConfig
 
 KIND = "waypoint_predictor"

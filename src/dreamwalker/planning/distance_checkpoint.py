@@ -10,11 +10,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import from_dict
+from ..checkpoint_io import from_dict, load_weights, read_card, resolve_checkpoint
 from ..data.schema import Vocabulary
 from ..errors import CheckpointError
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
-from ..training.checkpoint import load_weights, read_card, resolve_checkpoint
 from .distance_model import DistanceFunction, DistanceFunctionConfig
 
 KIND = "distance_function"

@@ -29,11 +29,10 @@ from ..world_model.synthesizer import (
     SynthesizerOutput,
     guidance_panorama,
 )
+from ..world_model.synthesizer_checkpoint import KIND
 from .checkpoint import save_checkpoint
 from .loop import OptimConfig, train
 from .synthesizer_data import PanoramaStore, SynthesizerDataConfig, WalkSampler
-
-KIND = "scene_synthesizer"
 
 
 @dataclass(frozen=True)

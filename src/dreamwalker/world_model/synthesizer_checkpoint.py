@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..checkpoint_io import card_config, load_weights, read_card, resolve_checkpoint
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
-from ..training.checkpoint import card_config, load_weights, read_card, resolve_checkpoint
-from ..training.synthesizer import KIND
 from .synthesizer import SceneSynthesizer, SynthesizerConfig
+
+KIND = "scene_synthesizer"
+"""The card kind of a scene synthesizer checkpoint."""
 
 
 def shipped_synthesizer_weights(preset: str = "cpu") -> Path:

@@ -1,0 +1,79 @@
+"""An agent's whole setting as one typed config: what it loads, what it sees, how it decides.
+
+``AgentConfig`` sits inside the preset's ``Config`` (``config.agent``), so ``--preset paper`` is
+the paper's setting; ``dreamwalker eval`` overrides its fields from flags (``--iterations``,
+``--semantics``, or any field with ``--set agent.search.horizon=2``), and a results folder
+records the resolved config whole. ``evaluation.agents.build_agent`` builds an agent from it.
+
+This module imports no training code and no network: it is configuration only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .planning.mcts import SearchConfig
+from .planning.waypoint_agent import WaypointAgentConfig
+
+SEMANTICS = ("predicted", "ground-truth")
+"""Where non-privileged agents' ``semantic`` images come from: the shipped segmenter's
+prediction from RGB-D (the paper's RedNet), or the renderer's ground truth (privileged)."""
+IMAGINATIONS = ("learned", "copy_memory", "perfect")
+
+
+@dataclass(frozen=True)
+class CheckpointsConfig:
+    """The checkpoints an agent loads (``None``: the preset's shipped one)."""
+
+    waypoints: str | None = None
+    distance: str | None = None
+    synthesizer: str | None = None
+    segmenter: str | None = None
+
+
+@dataclass(frozen=True)
+class GreedyConfig:
+    """The greedy-selection agent's stop rules (``planning.agents.GreedyAgent``)."""
+
+    stop_radius_m: float = 3.0
+    """Go to the best node and stop once its ``F_d`` is within this (metres)."""
+    patience: int = 2
+    """Decisions in a row without ``F_d`` progress before stopping."""
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Everything about an agent but its name (which ``dreamwalker eval --agent`` gives)."""
+
+    seed: int = 0
+    """Seeds the random baseline and the search."""
+    semantics: str = "predicted"
+    """``predicted`` or ``ground-truth`` (see ``SEMANTICS``); privileged agents (oracle,
+    perfect-distance, perfect imagination) may read ground truth whatever this says."""
+    checkpoints: CheckpointsConfig = field(default_factory=CheckpointsConfig)
+    loop: WaypointAgentConfig = field(default_factory=WaypointAgentConfig)
+    """Decision-loop rules of the waypoint agents (controller, graph, limits); node features
+    follow the distance checkpoint."""
+    search: SearchConfig = field(default_factory=SearchConfig)
+    """Dreamwalker's MCTS (its ``seed`` is replaced by ``seed`` above)."""
+    imagination: str = "learned"
+    """Dreamwalker's imagination: ``learned``, ``copy_memory`` or the oracle ``perfect``."""
+    greedy: GreedyConfig = field(default_factory=GreedyConfig)
+    patience: int | None = None
+    """Dreamwalker, beyond the paper: stop after this many decisions without ``F_d``
+    progress (``None``: never)."""
+    true_distance_fraction: float = 0.0
+    """Dreamwalker, the Fig. 3 probe (privileged): share of places whose ``F_d`` is replaced
+    by the true geodesic distance."""
+    forward_steps: int = 40
+    """The forward baseline's steps."""
+
+    def __post_init__(self) -> None:
+        if self.semantics not in SEMANTICS:
+            raise ValueError(
+                f"semantics must be one of {', '.join(SEMANTICS)}, got {self.semantics!r}"
+            )
+        if self.imagination not in IMAGINATIONS:
+            raise ValueError(
+                f"imagination must be one of {', '.join(IMAGINATIONS)}, got {self.imagination!r}"
+            )

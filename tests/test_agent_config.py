@@ -1,0 +1,115 @@
+"""The run's settings are the config: an agent's whole setting lives in ``Config.agent``, flags
+and ``--set`` override its fields, and a results folder records the resolved config whole."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from dreamwalker.agent_config import AgentConfig
+from dreamwalker.cli import app
+from dreamwalker.commands.evaluate import load_run
+from dreamwalker.config import apply_overrides, preset
+
+TORCH_THREADS = 1
+
+
+def test_overrides_set_nested_fields_with_their_types():
+    config = apply_overrides(
+        preset("cpu"),
+        [
+            "agent.search.iterations=30",
+            "agent.search.gamma=0.9",
+            "agent.patience=3",
+            "agent.semantics=ground-truth",
+            "agent.checkpoints.distance=x.safetensors",
+        ],
+    )
+    agent = config.agent
+    assert agent.search.iterations == 30 and isinstance(agent.search.iterations, int)
+    assert agent.search.gamma == 0.9 and agent.patience == 3
+    assert agent.semantics == "ground-truth" and agent.checkpoints.distance == "x.safetensors"
+    assert apply_overrides(config, ["agent.patience=none"]).agent.patience is None
+    assert preset("cpu").agent == AgentConfig(), "the preset itself is untouched"
+
+
+@pytest.mark.parametrize(
+    ("assignment", "fragment"),
+    [
+        ("agent.search.iteration=3", "SearchConfig has no field 'iteration'"),
+        ("agent.search.iterations=many", "'many' is not a int"),
+        ("agent.semantics=oracle", "semantics must be one of predicted, ground-truth"),
+        ("agent.search", "expected FIELD=VALUE"),
+    ],
+)
+def test_a_bad_override_names_the_field(assignment, fragment):
+    with pytest.raises(ValueError, match="--set") as error:
+        apply_overrides(preset("cpu"), [assignment])
+    assert fragment in str(error.value)
+
+
+def test_presets_carry_the_agent_setting():
+    """``--preset paper`` is the paper's search (50 iterations, horizon 4, gamma 0.98, C 1)."""
+    search = preset("paper").agent.search
+    assert (search.iterations, search.horizon, search.gamma, search.exploration) == (
+        50,
+        4,
+        0.98,
+        1.0,
+    )
+    assert preset("paper").agent.semantics == "predicted"
+
+
+def test_a_results_folder_records_and_rebuilds_the_resolved_config(tiny_benchmark, tmp_path):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(
+        app,
+        [
+            "eval", "--data", str(tiny_benchmark), "--agent", "dreamwalker", "--preset", "test",
+            "--max-episodes", "1", "--workers", "1", "--out", str(out), "--iterations", "3",
+            "--set", "agent.search.horizon=1", "--set", "agent.search.gamma=0.9",
+        ],
+        catch_exceptions=False,
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    recorded = json.loads((out / "config.json").read_text())
+    search = recorded["config"]["agent"]["search"]
+    assert (search["iterations"], search["horizon"], search["gamma"]) == (3, 1, 0.9)
+    assert recorded["config"]["world"]["render"]["view_size_px"] == 16
+    assert (
+        recorded["benchmark"]["digest"]
+        == json.loads((tiny_benchmark / "benchmark.json").read_text())["digest"]["benchmark"]
+    )
+    setup = load_run(out)
+    assert setup.config.agent.search.gamma == 0.9 and setup.config.agent.semantics == "predicted"
+    # Resuming with another setting is refused rather than mixing two agents in one folder.
+    again = CliRunner().invoke(
+        app,
+        [
+            "eval", "--data", str(tiny_benchmark), "--agent", "dreamwalker", "--preset", "test",
+            "--max-episodes", "1", "--workers", "1", "--out", str(out), "--iterations", "4",
+        ],
+    )  # fmt: skip
+    assert again.exit_code != 0 and "agent_kwargs" in " ".join(again.output.split())
+
+
+def test_loading_checkpoints_for_inference_imports_no_training_code():
+    code = (
+        "import sys\n"
+        "from dreamwalker.evaluation.agents import build_agent, make_eval_env\n"
+        "from dreamwalker.agent_config import AgentConfig\n"
+        "from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor\n"
+        "from dreamwalker.planning.distance_checkpoint import load_distance_function\n"
+        "from dreamwalker.world_model.synthesizer_checkpoint import load_synthesizer\n"
+        "from dreamwalker.perception.segmenter_checkpoint import load_segmenter\n"
+        "load_waypoint_predictor(None, 'test'); load_distance_function(None, 'test')\n"
+        "load_synthesizer(None, 'test'); load_segmenter(None, 'test')\n"
+        "loaded = sorted(m for m in sys.modules if m.startswith('dreamwalker.training'))\n"
+        "print(','.join(loaded))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", f"inference imported {out.stdout.strip()}"
