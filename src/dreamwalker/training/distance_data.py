@@ -70,6 +70,14 @@ class DistanceDataConfig:
     imagined_fraction: float = 0.0
     """Share of visits (after the start) observed through the scene synthesizer instead of the
     world (F_d's second training phase); needs a synthesizer."""
+    semantics: str = "predicted"
+    """The semantics the node features (and imagination) read: ``predicted`` by the shipped
+    segmenter from RGB-D, as the agent sees them at evaluation, or the renderer's
+    ``ground-truth``."""
+
+    def __post_init__(self) -> None:
+        if self.semantics not in ("predicted", "ground-truth"):
+            raise ValueError(f"semantics must be predicted or ground-truth, got {self.semantics!r}")
 
 
 @dataclass(frozen=True)
@@ -269,9 +277,15 @@ class _Grower:
     imagined."""
 
     def __init__(
-        self, scene, predictor: WaypointPredictor, config: DistanceDataConfig, imagination=None
+        self,
+        scene,
+        predictor: WaypointPredictor,
+        config: DistanceDataConfig,
+        imagination=None,
+        segment=None,
     ):
         self.scene = scene
+        self.segment = segment
         self.navigator = scene.navigator
         self.predictor = predictor
         self.config = config
@@ -290,13 +304,16 @@ class _Grower:
         """Render and read the real panorama at a pose; returns the features and the dream
         state (``None`` without imagination)."""
         panorama = self.scene.renderer.render(position, heading)
-        observations = {"rgb": panorama.rgb, "depth": panorama.depth, "semantic": panorama.semantic}
+        semantic = panorama.semantic
+        if self.segment is not None:
+            semantic = self.segment(panorama.rgb, panorama.depth)
+        observations = {"rgb": panorama.rgb, "depth": panorama.depth, "semantic": semantic}
         if self.imagination is None:
             (prediction,) = predict_waypoints(self.predictor, observations)
-            return self.features(panorama.semantic, prediction), None
+            return self.features(semantic, prediction), None
         state = self.imagination.observe(observations, position, heading, self.memory)
         self.memory = state.memory
-        return self.features(panorama.semantic, state.prediction), state
+        return self.features(semantic, state.prediction), state
 
     def label(self, world_xz: np.ndarray, goal: np.ndarray) -> float:
         point = np.array([world_xz[0], self.navigator.floor_y, world_xz[1]])
@@ -407,9 +424,12 @@ def house_distance_samples(
     predictor: WaypointPredictor,
     config: DistanceDataConfig,
     imagination=None,
+    segment=None,
 ) -> DistanceSamples:
     """The recorded graphs of the paths of ``episodes`` (all in ``scene``), one path per
-    ``trajectory_id`` in first-seen order, grown from its first episode's start."""
+    ``trajectory_id`` in first-seen order, grown from its first episode's start. With
+    ``segment`` (``rgb [12, H, W, 3], depth [12, H, W] -> [12, H, W]`` class ids), real views'
+    semantics are predicted by it instead of read from the renderer."""
     paths: dict[int, list[Episode]] = {}
     for episode in episodes:
         if episode.goal_position is None:
@@ -419,7 +439,7 @@ def house_distance_samples(
         paths.setdefault(episode.trajectory_id, []).append(episode)
     if config.imagined_fraction > 0 and imagination is None:
         raise ValueError("imagined_fraction > 0 needs an imagination (a scene synthesizer)")
-    grower = _Grower(scene, predictor, config, imagination)
+    grower = _Grower(scene, predictor, config, imagination, segment)
     graphs, texts, owners = [], [], []
     for row, members in enumerate(paths.values()):
         for arrays, labels, step in grower.grow(members[0]):
@@ -431,9 +451,16 @@ def house_distance_samples(
 
 
 def _job(args) -> tuple[str, DistanceSamples]:
-    scene_id, episodes, world, scene_dir, weights, preset, config, synthesizer = args
+    scene_id, episodes, world, scene_dir, weights, preset, config, synthesizer, segmenter = args
     from ..perception.waypoint_checkpoint import load_waypoint_predictor
     from ..world.scene import load_scene
+
+    segment = None
+    if config.semantics == "predicted":
+        from ..perception.predicted_semantics import segmenter_function
+        from ..perception.segmenter_checkpoint import load_segmenter
+
+        segment = segmenter_function(load_segmenter(segmenter, preset))
 
     predictor = load_waypoint_predictor(weights, preset)
     scene = load_scene(scene_id, world, scene_dir)
@@ -445,7 +472,9 @@ def _job(args) -> tuple[str, DistanceSamples]:
         imagination = LearnedImagination(
             load_synthesizer(synthesizer, preset), predictor, world.render.view_size_px
         )
-    return scene_id, house_distance_samples(scene, episodes, predictor, config, imagination)
+    return scene_id, house_distance_samples(
+        scene, episodes, predictor, config, imagination, segment
+    )
 
 
 def _worker_init() -> None:
@@ -466,6 +495,7 @@ def build_distance_samples(
     weights: str | Path | None = None,
     preset: str = "cpu",
     synthesizer: str | Path | None = None,
+    segmenter: str | Path | None = None,
     scene_dir: Path | None = None,
     cache_dir: Path | None = None,
     workers: int = 1,
@@ -475,7 +505,8 @@ def build_distance_samples(
 
     The waypoint predictor is ``weights`` (default: the shipped one of ``preset``); imagined
     visits (``config.imagined_fraction``) use the scene synthesizer ``synthesizer`` (default:
-    the shipped one of ``preset``). With
+    the shipped one of ``preset``), and predicted semantics (``config.semantics``) the segmenter
+    ``segmenter`` (default: the shipped one of ``preset``). With
     ``cache_dir``, each finished scene is saved there and reused on the next call (one folder per
     config and episode set). ``on_house(done, total)`` reports progress."""
     by_scene: dict[str, list[Episode]] = {}
@@ -500,7 +531,7 @@ def build_distance_samples(
     if on_house:
         on_house(len(done), total)
     jobs = [
-        (scene_id, tuple(eps), world, scene_dir, weights, preset, config, synthesizer)
+        (scene_id, tuple(eps), world, scene_dir, weights, preset, config, synthesizer, segmenter)
         for scene_id, eps in by_scene.items()
         if scene_id not in done
     ]
