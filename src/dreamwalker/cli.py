@@ -489,6 +489,18 @@ def experiments_baselines(
     console.print(f"wrote {out}")
 
 
+def benchmark_folder(data: Path | None, preset: str, workers: int) -> Path:
+    """``data``, or runs/bench_PRESET; the preset's benchmark is generated there first when the
+    folder has none."""
+    data = data or Path("runs") / f"bench_{preset}"
+    if not (data / "benchmark.json").is_file():
+        from .commands.episodes import run_episodes
+
+        console.print(f"no benchmark in {data}: generating the {preset} benchmark there first")
+        run_episodes(out=data, preset=preset, seed=0, workers=workers)
+    return data
+
+
 @experiments_app.command("paper")
 @friendly_errors
 def experiments_paper(
@@ -511,20 +523,50 @@ def experiments_paper(
     every run)."""
     from .commands.paper_experiments import run_paper_experiments
 
-    data = data or Path("runs") / f"bench_{preset}"
-    if not (data / "benchmark.json").is_file():
-        from .commands.episodes import run_episodes
-
-        console.print(f"no benchmark in {data}: generating the {preset} benchmark there first")
-        run_episodes(out=data, preset=preset, seed=0, workers=workers)
     run_paper_experiments(
-        data=data,
+        data=benchmark_folder(data, preset, workers),
         preset=preset,
         runs=runs or Path("runs") / f"paper_{preset}",
         out=out,
         images=images,
         workers=workers,
         only=only,
+    )
+
+
+@experiments_app.command("semantics")
+@friendly_errors
+def experiments_semantics(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: Path | None = typer.Option(
+        None,
+        help="Benchmark folder (default runs/bench_PRESET; generated there first if missing).",
+    ),
+    runs: Path | None = typer.Option(
+        None, help="Folder for the per-run results (default runs/semantics_PRESET)."
+    ),
+    out: Path = typer.Option(Path("docs/results/semantics.md"), help="Markdown to write."),
+    workers: int = typer.Option(2, help="Worker processes."),
+    agents: list[str] | None = typer.Option(
+        None, help="greedy and/or dreamwalker (default both); repeatable."
+    ),
+    set_fields: list[str] = typer.Option(
+        [], "--set", help="Override a config field of every run, e.g. agent.search.iterations=10."
+    ),
+):
+    """Greedy and Dreamwalker with predicted and with ground-truth semantics on the ablation
+    subset of val_unseen, and what ground truth was worth (resumable; rewrites the page after
+    every run)."""
+    from .commands.semantics_experiment import AGENTS, run_semantics_experiment
+
+    run_semantics_experiment(
+        data=benchmark_folder(data, preset, workers),
+        preset=preset,
+        runs=runs or Path("runs") / f"semantics_{preset}",
+        out=out,
+        workers=workers,
+        agents=agents or AGENTS,
+        assignments=set_fields,
     )
 
 

@@ -1,8 +1,9 @@
 """A markdown list of claimed paired comparisons between finished runs, for generated pages
-other than the paper's (``experiments distance``).
+other than the paper's (``experiments distance``, ``experiments semantics``).
 
-Each item is one claim ``row − reference`` of SR on the same episodes with its house-bootstrap
-interval and verdict (``evaluation.paired``); nothing in it is written without its number.
+Each item is one claim ``row − reference`` of a metric (SR unless the pair names another) on
+the same episodes with its house-bootstrap interval and verdict (``evaluation.paired``);
+nothing in it is written without its number.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ from ..evaluation.paired import compare_runs
 
 @dataclass(frozen=True)
 class ClaimedPair:
-    """The claim ``SR(row) − SR(reference)`` is ``greater`` (or ``less``) than zero; ``row``
-    and ``reference`` name runs (keys of the folders given to ``paired_section``)."""
+    """The claim ``metric(row) − metric(reference)`` is ``greater`` (or ``less``) than zero;
+    ``row`` and ``reference`` name runs (keys of the folders given to ``paired_section``)."""
 
     row: str
     reference: str
     claim: str = "greater"
+    metric: str = "sr"
+    """``sr``, ``spl``, ``or`` or ``ne`` (``evaluation.paired.metric_key``)."""
 
 
 def paired_section(
@@ -34,7 +37,9 @@ def paired_section(
     for pair in pairs:
         if pair.row not in folders or pair.reference not in folders:
             continue
-        result = compare_runs(folders[pair.row], folders[pair.reference], claim=pair.claim)
+        result = compare_runs(
+            folders[pair.row], folders[pair.reference], metric=pair.metric, claim=pair.claim
+        )
         lines.append(f"- {result.describe_claim(pair.row, pair.reference)}.")
         records.append({"row": pair.row, "reference": pair.reference, **result.to_dict()})
     return "\n".join(lines) + "\n", records
