@@ -214,10 +214,11 @@ def test_after_a_slide_along_a_wall_it_re_aims_and_arrives(env):
 
 
 def test_a_step_that_gains_nothing_makes_it_try_the_next_heading(env):
-    """Along the long side of the two-room scene's table the line of sight passes 2 cm from a
-    table leg (at x = 6.46-6.5, z = 2.5-2.54). Drifting within half a turn of the bearing, the
-    agent catches the leg; the neighbouring 15 degree heading slides it past."""
-    start, target = np.array([7.51, 2.383]), np.array([5.383, 2.285])
+    """Along the long side of the two-room scene's table the line of sight passes just clear
+    of a table leg (x = 6.46-6.5, z = 2.5-2.54; on the grid to x = 6.55, since its +x face lies
+    on a cell boundary, which belongs to the next cell). Drifting within half a turn of the
+    bearing, the agent catches the leg; the neighbouring 15 degree heading slides it past."""
+    start, target = np.array([7.51, 2.425]), np.array([5.383, 2.3])
     heading = math.radians(90.0)
     env.reset(episode("two_room.glb", start, heading))
     assert env.scene.navigator.line_of_sight(xyz(start), xyz(target))

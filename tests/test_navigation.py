@@ -310,7 +310,9 @@ def test_shortest_paths_are_clear_and_tight(two_room, grid_house, houses):
                 assert segment_on_grid(nav, p, q)
             length = np.linalg.norm(np.diff(path[:, [0, 2]], axis=0), axis=1).sum()
             geo = nav.geodesic_distance(a, b)
-            assert length == pytest.approx(geo, rel=0.03, abs=0.05)
+            # Fast marching is first order: on a short oblique path its distance runs over the
+            # taut path's by up to a couple of 5 cm cells.
+            assert length == pytest.approx(geo, rel=0.03, abs=2 * nav.grid.cell_m)
 
 
 def test_field_cached_and_bounded():

@@ -106,7 +106,9 @@ def test_a_rerun_resumes_instead_of_training_again(one_epoch, tmp_path):
     history = read_card(tmp_path / "s2.safetensors")["history"]
     assert [h["epoch"] for h in history] == [1, 2]
     assert history[0] == before["history"][0]
-    assert history[1]["train_loss"] < history[0]["train_loss"]
+    # The second epoch really trained (learning itself is test_synthesizer's).
+    assert history[1]["train_loss"] != history[0]["train_loss"]
+    assert (copy / "state.pt").read_bytes() != state_before
     lines = (copy / "history.jsonl").read_text().splitlines()
     assert [json.loads(line)["epoch"] for line in lines] == [1, 2]
 

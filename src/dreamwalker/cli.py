@@ -6,6 +6,7 @@ line (``error: ...``) with exit code 2, never as a traceback.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import sys
 from pathlib import Path
@@ -304,23 +305,30 @@ def train_synthesizer(
     ),
     workers: int = typer.Option(2, help="Worker processes for rendering."),
     epochs: int | None = typer.Option(None, help="Override the preset's number of epochs."),
+    threads: int | None = typer.Option(
+        None, help="Torch threads for training (default: torch's own choice)."
+    ),
 ):
     """Train the scene synthesizer (panorama at one pose -> imagined panorama at a neighbour)."""
     from .commands.train_synthesizer import run_train_synthesizer
+    from .parallel import torch_threads
 
     command = f"dreamwalker train synthesizer --preset {preset}"
     if weights is not None:
         command += f" --weights {weights}"
     if epochs is not None:
         command += f" --epochs {epochs}"
-    run_train_synthesizer(
-        preset=preset,
-        run_dir=run_dir,
-        weights=weights,
-        workers=workers,
-        command=command,
-        epochs=epochs,
-    )
+    if threads is not None:
+        command += f" --threads {threads}"
+    with torch_threads(threads) if threads is not None else contextlib.nullcontext():
+        run_train_synthesizer(
+            preset=preset,
+            run_dir=run_dir,
+            weights=weights,
+            workers=workers,
+            command=command,
+            epochs=epochs,
+        )
 
 
 @train_app.command("segmenter")

@@ -180,7 +180,7 @@ def _test() -> Config:
             image_channels=(8, 16, 16),
         ),
         data=SynthesizerDataConfig(headings_per_node=1),
-        optim=OptimConfig(epochs=4, batch_size=8, learning_rate=3e-3, weight_decay=1e-4),
+        optim=OptimConfig(epochs=6, batch_size=8, learning_rate=3e-3, weight_decay=1e-4),
         max_eval_houses=1,
         eval_pairs=48,
     )

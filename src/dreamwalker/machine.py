@@ -25,7 +25,8 @@ def cpu_model() -> str:
 
 
 def machine_fingerprint() -> dict[str, str]:
-    """``{cpu, torch, torch_cpu_capability, numpy, numpy_simd}`` of this process."""
+    """``{cpu, torch, torch_cpu_capability, numpy, numpy_simd, torch_threads}`` of this
+    process."""
     import numpy as np
     import torch
 
@@ -41,12 +42,14 @@ def machine_fingerprint() -> dict[str, str]:
         "torch_cpu_capability": str(torch.backends.cpu.get_cpu_capability()),
         "numpy": np.__version__,
         "numpy_simd": widest[0] if widest else "baseline",
+        "torch_threads": str(torch.get_num_threads()),
     }
 
 
 def same_code_paths(a: dict | None, b: dict | None) -> bool:
-    """Whether two fingerprints run the same torch build on the same torch kernels."""
+    """Whether two fingerprints run the same torch build on the same torch kernels with the
+    same number of threads (which sets the order of a reduction's sums)."""
     if not a or not b:
         return False
-    keys = ("torch", "torch_cpu_capability")
+    keys = ("torch", "torch_cpu_capability", "torch_threads")
     return all(a.get(k) == b.get(k) for k in keys)

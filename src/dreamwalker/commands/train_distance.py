@@ -176,6 +176,10 @@ def run_train_distance(
     }
     if synthesizer_weights is not None:
         identity["synthesizer_sha256"] = _file_sha256(synthesizer_weights)
+    if training.data.semantics == "predicted":
+        from ..perception.segmenter_checkpoint import shipped_segmenter_weights
+
+        identity["segmenter_sha256"] = _file_sha256(shipped_segmenter_weights(preset))
     check_data_folder(run_dir / "graphs", identity)
     grown = [(split, training.data, episodes) for split, episodes in splits.items()]
     if initial is not None and training.data.imagined_fraction > 0:

@@ -22,7 +22,7 @@ from rich.console import Console
 from ..checkpoint_io import read_card, resolve_checkpoint
 from ..config import preset as get_preset
 from ..data.digest import preset_benchmark_digest
-from ..data.generate import house_seeds
+from ..data.generate import GENERATOR_VERSION, house_seeds
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..perception.segmenter_checkpoint import KIND, shipped_segmenter_weights
@@ -59,7 +59,11 @@ def run_train_segmenter(
     seeds = house_seeds(config.benchmark)
     train_houses = seeds["train"][: training.max_train_houses]
     eval_houses = seeds["val_unseen"][: training.max_eval_houses]
-    identity = {"world": asdict(config.world), "data": asdict(training.data)}
+    identity = {
+        "world": asdict(config.world),
+        "data": asdict(training.data),
+        "generator_version": GENERATOR_VERSION,
+    }
     started = time.perf_counter()
 
     check_data_folder(run_dir / "data", identity)

@@ -19,7 +19,7 @@ from rich.table import Table
 
 from ..config import preset as get_preset
 from ..data.digest import preset_benchmark_digest
-from ..data.generate import house_seeds
+from ..data.generate import GENERATOR_VERSION, house_seeds
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..training.synthesizer import (
     VARIANTS,
@@ -77,7 +77,12 @@ def run_train_synthesizer(
     train_houses = seeds["train"][: training.max_train_houses]
     eval_houses = seeds["val_unseen"][: training.max_eval_houses]
     height = training.model.height_px
-    identity = {"world": asdict(config.world), "data": asdict(training.data), "height": height}
+    identity = {
+        "world": asdict(config.world),
+        "data": asdict(training.data),
+        "height": height,
+        "generator_version": GENERATOR_VERSION,
+    }
     started = time.perf_counter()
 
     check_data_folder(run_dir / "data", identity)

@@ -54,10 +54,11 @@ from .schema import Episode, EpisodeSet, Goal, GroundTruth, Instruction
 from .vocab import build_vocabulary, encode
 
 SPLITS = ("train", "val_seen", "val_unseen", "test")
-GENERATOR_VERSION = 2
+GENERATOR_VERSION = 3
 """Bumped whenever the same config would give different episodes (2: ties broken by index,
 the scoring folder); part of the generation cache's key and of ``benchmark.json``, so houses
-saved by an older generator are never reused."""
+saved by an older generator are never reused (3: crossings on a cell boundary mark both
+cells of the navigation grid)."""
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,14 @@ if TYPE_CHECKING:
     from .navigation import NavigationConfig
 
 _PEEL_EPS_M = 1e-4  # how far past a hit a peeling ray restarts
+_HIT_MARGIN_M = 1e-4
+"""Hit distances are float32 from Embree, whose kernels (SSE, AVX2, AVX-512, picked per CPU) may
+round them differently in the last bits (about 1e-6 m at 20 m, a few times that summed over
+the layers a ray peels). A crossing this close to a cell boundary is read as lying on it, and
+a boundary belongs to the cell that starts there (as ``floor`` of the exact value would put
+it); a surface this close below the top of the body's band does not block (as the exact
+``<`` would not for one at the top). So no CPU's rounding decides a cell. Walls of the procedural houses lie exactly on cell
+boundaries: without this, about two in three crossings sat within 1e-5 m of one."""
 _FLIPPED_FLOOR_SLACK_M = 0.05  # a downward-facing floor lies this close to the scene's bottom
 
 
@@ -161,7 +169,8 @@ def _vertical_obstacles(
     origins = np.stack([gx.ravel(), np.full(gx.size, band[0]), gz.ravel()], axis=1)
     dirs = np.broadcast_to(np.array([0.0, 1.0, 0.0]), origins.shape)
     hits = caster.cast(origins, dirs)
-    blocked = (hits.distance_m < band[1] - band[0]).reshape(nz * samples, nx * samples)
+    blocked = hits.distance_m < band[1] - band[0] - _HIT_MARGIN_M
+    blocked = blocked.reshape(nz * samples, nx * samples)
     return blocked.reshape(nz, samples, nx, samples).any(axis=(1, 3))
 
 
@@ -199,8 +208,11 @@ def _horizontal_obstacles(
             points = origins[ray[keep]] + dist[keep, None] * direction[None, :]
             i = np.floor((points[:, 2] - origin_xz[1]) / cell_m).astype(np.int64)
             j = np.floor((points[:, 0] - origin_xz[0]) / cell_m).astype(np.int64)
-            inside = (i >= 0) & (i < nz) & (j >= 0) & (j < nx)
-            blocked[i[inside], j[inside]] = True
+            along = (points[:, axis] - origin_xz[0 if axis == 0 else 1]) / cell_m
+            k = np.floor(along + _HIT_MARGIN_M / cell_m).astype(np.int64)
+            ii, jj = (i, k) if axis == 0 else (k, j)
+            inside = (ii >= 0) & (ii < nz) & (jj >= 0) & (jj < nx)
+            blocked[ii[inside], jj[inside]] = True
     return blocked
 
 
