@@ -15,6 +15,7 @@ from __future__ import annotations
 import datetime
 import json
 import subprocess
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +66,33 @@ def save_checkpoint(weights: Path, model: nn.Module, card: dict[str, Any]) -> Pa
     return weights
 
 
+def save_trained(
+    weights: Path,
+    model: nn.Module,
+    kind: str,
+    training: Any,
+    data: dict[str, Any],
+    metrics: dict[str, Any],
+    history: list[dict[str, float]],
+    command: str,
+    **extra: Any,
+) -> Path:
+    """``save_checkpoint`` with the card every trainer writes: ``kind``, the model's
+    ``config`` (``training.model``), the whole ``training`` config, ``data``, ``metrics``,
+    ``history``, ``command`` and any ``extra`` fields."""
+    card = {
+        "kind": kind,
+        "config": asdict(training.model),
+        "training": asdict(training),
+        "data": data,
+        "metrics": metrics,
+        "history": history,
+        "command": command,
+        **extra,
+    }
+    return save_checkpoint(weights, model, card)
+
+
 __all__ = [
     "card_config",
     "card_path",
@@ -73,4 +101,5 @@ __all__ = [
     "read_card",
     "resolve_checkpoint",
     "save_checkpoint",
+    "save_trained",
 ]

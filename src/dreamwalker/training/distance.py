@@ -31,7 +31,7 @@ import torch
 from ..data.schema import Vocabulary
 from ..planning.distance import collate_graphs
 from ..planning.distance_model import DistanceFunction, DistanceFunctionConfig
-from .checkpoint import save_checkpoint
+from .checkpoint import save_trained
 from .distance_data import DistanceDataConfig, DistanceSamples
 from .loop import OptimConfig, train
 
@@ -268,18 +268,11 @@ def write_distance_checkpoint(
     command: str,
 ) -> Path:
     """Save ``F_d`` with its card (config, vocabulary, feature width, metrics, command)."""
-    card = {
-        "kind": KIND,
-        "config": asdict(config.model),
-        "vocabulary": list(model.vocab.word_list),
-        "feature_dim": model.feature_dim,
-        "training": asdict(config),
-        "data": data,
-        "metrics": {"val_unseen": evaluation.to_dict()},
-        "history": history,
-        "command": command,
-    }
-    return save_checkpoint(weights, model, card)
+    metrics = {"val_unseen": evaluation.to_dict()}
+    return save_trained(
+        weights, model, KIND, config, data, metrics, history, command,
+        vocabulary=list(model.vocab.word_list), feature_dim=model.feature_dim,
+    )  # fmt: skip
 
 
 __all__ = [

@@ -16,7 +16,7 @@ most frequent training class of each (image row, depth bin) cell.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +32,7 @@ from ..perception.segmenter import (
 )
 from ..perception.segmenter_checkpoint import KIND
 from ..world.semantics import SEMANTIC_CLASSES
-from .checkpoint import save_checkpoint
+from .checkpoint import save_trained
 from .loop import OptimConfig, train
 from .segmenter_data import SegmenterDataConfig, SegmenterViews
 
@@ -278,16 +278,9 @@ def write_segmenter_checkpoint(
     command: str,
 ) -> Path:
     """Save the segmenter with its card (config, data seeds, metrics, history, command)."""
-    card = {
-        "kind": KIND,
-        "config": asdict(config.model),
-        "training": asdict(config),
-        "data": data,
-        "metrics": {"val_unseen": evaluation.to_dict()},
-        "history": history,
-        "command": command,
-    }
-    return save_checkpoint(weights, model, card)
+    return save_trained(
+        weights, model, KIND, config, data, {"val_unseen": evaluation.to_dict()}, history, command
+    )
 
 
 __all__ = [

@@ -30,7 +30,7 @@ from ..world_model.synthesizer import (
     guidance_panorama,
 )
 from ..world_model.synthesizer_checkpoint import KIND
-from .checkpoint import save_checkpoint
+from .checkpoint import save_trained
 from .loop import OptimConfig, train
 from .synthesizer_data import PanoramaStore, SynthesizerDataConfig, WalkSampler
 
@@ -284,16 +284,7 @@ def write_synthesizer_checkpoint(
     command: str,
 ) -> Path:
     """Save the synthesizer with its card (config, data seeds, metrics, history, command)."""
-    card = {
-        "kind": KIND,
-        "config": asdict(config.model),
-        "training": asdict(config),
-        "data": data,
-        "metrics": metrics,
-        "history": history,
-        "command": command,
-    }
-    return save_checkpoint(weights, model, card)
+    return save_trained(weights, model, KIND, config, data, metrics, history, command)
 
 
 __all__ = [

@@ -13,7 +13,7 @@ flipped, angle bin ``i`` -> ``-i``).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +31,7 @@ from ..perception.waypoints import (
     predict_waypoints,
 )
 from ..world.scene import WorldConfig, house_scene_id, load_scene
-from .checkpoint import save_checkpoint
+from .checkpoint import save_trained
 from .loop import OptimConfig, train
 from .waypoint_data import WaypointDataConfig, WaypointSamples
 
@@ -268,16 +268,9 @@ def write_waypoint_checkpoint(
     command: str,
 ) -> Path:
     """Save the predictor with its card (config, data seeds, metrics, history, command)."""
-    card = {
-        "kind": KIND,
-        "config": asdict(config.model),
-        "training": asdict(config),
-        "data": data,
-        "metrics": {"val_unseen": evaluation.to_dict()},
-        "history": history,
-        "command": command,
-    }
-    return save_checkpoint(weights, model, card)
+    return save_trained(
+        weights, model, KIND, config, data, {"val_unseen": evaluation.to_dict()}, history, command
+    )
 
 
 __all__ = [
