@@ -183,6 +183,16 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     assert files == {p: p.stat().st_mtime_ns for p in runs.glob("*/episodes.jsonl")}
 
 
+def test_write_only_runs_nothing_and_says_what_is_missing(tiny_benchmark, tmp_path):
+    runs = tmp_path / "runs"
+    markdown = run_paper_experiments(
+        data=tiny_benchmark, preset="test", runs=runs, out=tmp_path / "paper.md",
+        images=tmp_path / "images", workers=1, only=["table1"], write_only=True,
+    )  # fmt: skip
+    assert not list(runs.glob("*/episodes.jsonl"))
+    assert "0 of" in markdown and "not run yet" in markdown
+
+
 def test_unknown_table_is_one_line(tiny_benchmark, tmp_path):
     result = CliRunner().invoke(
         app,

@@ -526,6 +526,9 @@ def experiments_paper(
     only: list[str] | None = typer.Option(
         None, help="Run only these tables (table1-4, fig3, stop, rollout, patience); repeatable."
     ),
+    write_only: bool = typer.Option(
+        False, help="Run nothing: write the page from the runs already finished."
+    ),
 ):
     """The paper's Tables 1-4 and Fig. 3 on the benchmark (resumable; rewrites the page after
     every run)."""
@@ -539,6 +542,7 @@ def experiments_paper(
         images=images,
         workers=workers,
         only=only,
+        write_only=write_only,
     )
 
 

@@ -257,9 +257,11 @@ def run_paper_experiments(
     workers: int,
     experiments: PaperExperimentsConfig | None = None,
     only: Sequence[str] | None = None,
+    write_only: bool = False,
 ) -> str:
     """Run what is not done yet (all tables, or the ``only`` ones), rewriting the page after
-    every run; return the markdown."""
+    every run; return the markdown. With ``write_only``, run nothing: write the page from the
+    runs already finished (the others show as not run)."""
     from .evaluate import split_episodes
 
     console = Console()
@@ -307,6 +309,9 @@ def run_paper_experiments(
         return markdown
 
     markdown = rewrite()
+    if write_only:
+        console.print(f"wrote {out} from the finished runs (ran nothing)")
+        return markdown
     for number, spec in enumerate(order, 1):
         folder = runs / spec.key
         if finished_summary(folder, spec, sizes[spec.split]) is not None:
