@@ -48,13 +48,25 @@ def save_paper_plots(
     images: Path,
 ) -> None:
     """``paper_search.png`` (SR and s/step against iterations and horizon) and
-    ``paper_fig3.png`` (SR against the share of true distances), from the finished runs."""
+    ``paper_fig3.png`` (SR against the share of true distances), from the finished runs. A
+    figure with no finished run is not drawn, and an older file of it is removed (it would show
+    another benchmark's numbers)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     images.mkdir(parents=True, exist_ok=True)
+    for name, tables in (("paper_search.png", ("table3", "table4")), ("paper_fig3.png", ("fig3",))):
+        if not any(s.key in done for table in tables for s in plan[table]):
+            (images / name).unlink(missing_ok=True)
+    if any(s.key in done for table in ("table3", "table4") for s in plan[table]):
+        _draw_search(plan, done, episodes, images, plt)
+    if any(s.key in done for s in plan["fig3"]):
+        _draw_fig3(plan, done, episodes, images, plt)
+
+
+def _draw_search(plan, done, episodes, images: Path, plt) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for ax, table, field, label in (
         (axes[0], "table3", "iterations", "MCTS iterations"),
@@ -76,6 +88,9 @@ def save_paper_plots(
     fig.tight_layout()
     fig.savefig(images / "paper_search.png", dpi=110)
     plt.close(fig)
+
+
+def _draw_fig3(plan, done, episodes, images: Path, plt) -> None:
     fig, ax = plt.subplots(figsize=(4.5, 3.4))
     points = [(s.true_distance_fraction, s, done.get(s.key)) for s in plan["fig3"]]
     points = [p for p in points if p[2] is not None]
