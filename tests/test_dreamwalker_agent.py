@@ -100,7 +100,8 @@ def test_horizon_zero_is_greedy_selection_by_f_d(tiny_benchmark, test_config):
     run_episode(agent, env, episode)
     for result in agent.searches:
         assert result.transitions == 0
-        assert result.action == max(result.q, key=lambda a: (result.q[a], -a))
+        d = result.root.distances
+        assert result.action == max(result.q, key=lambda a: (result.q[a], -d[a], -a))
     assert isinstance(agent.search_config, SearchConfig)
 
 

@@ -61,7 +61,10 @@ def trap() -> PlaceWorld:
 
 def test_planning_escapes_the_greedy_trap():
     world = trap()
-    result = search(world.start(), world, SearchConfig(iterations=40, horizon=2))
+    fixed = search(world.start(), world, SearchConfig(iterations=40, horizon=2))
+    assert fixed.action == 2 and fixed.q[2] > fixed.q[1]
+    assert fixed.visits[2] > fixed.visits[1]
+    result = search(world.start(), world, SearchConfig(iterations=40, horizon=2, literal=True))
     assert result.action == 2
     assert result.q[2] > 0 > result.q[1]
     # Q is a mean over simulations, so below the best return through B (B, then G, stop there:
@@ -73,15 +76,19 @@ def test_planning_escapes_the_greedy_trap():
 
 def test_horizon_zero_is_greedy_and_imagines_nothing():
     world = trap()
-    result = search(world.start(), world, SearchConfig(horizon=0))
+    result = search(world.start(), world, SearchConfig(horizon=0, literal=True))
     assert result.action == 1  # A: the smallest F_d (4 m)
     assert result.transitions == 0 and world.calls == 0
     assert result.q == {0: -6.0, 1: -4.0, 2: -5.0}
+    # Beyond the paper: a move scores its one-step reward, a stop its value.
+    fixed = search(world.start(), world, SearchConfig(horizon=0))
+    assert fixed.action == 1 and world.calls == 0
+    assert fixed.q == {0: -5.0, 1: 2.0, 2: 1.0}
 
 
 def test_one_step_of_horizon_cannot_see_past_the_trap():
     world = trap()
-    result = search(world.start(), world, SearchConfig(iterations=30, horizon=1))
+    result = search(world.start(), world, SearchConfig(iterations=30, horizon=1, literal=True))
     assert result.action == 1
     # At depth 1 the rollout ends at once (V_rollout = 0) and only stops remain, all > 3 m
     # (-5): so A and B differ by their move rewards, 6 - 4 = 2 against 6 - 5 = 1.
@@ -93,7 +100,7 @@ def test_one_step_of_horizon_cannot_see_past_the_trap():
 
 def test_rewards_have_the_texts_signs():
     world = PlaceWorld([(0, 1)], [5.0, 2.0])
-    result = search(world.start(), world, SearchConfig(iterations=5, horizon=1))
+    result = search(world.start(), world, SearchConfig(iterations=5, horizon=1, literal=True))
     root = result.root
     # Moving closer is rewarded (D(s) - D(s') = 5 - 2 = +3), not punished.
     assert root.edges[1].reward == pytest.approx(3.0)
@@ -130,7 +137,7 @@ def test_tree_statistics_follow_the_backup_rule():
 
 def test_golden_tree():
     world = trap()
-    config = SearchConfig(iterations=12, horizon=2, seed=0)
+    config = SearchConfig(iterations=12, horizon=2, seed=0, literal=True)
     tree = tree_summary(search(world.start(), world, config).root)
     # The stored tree was checked by hand: 13 root visits (1 + 12 iterations), rewards
     # 6 - 4 = 2 (to A), 6 - 5 = 1 (to B), -5 (stop at S, 6 m), each Q = R + 0.98 V(child), and

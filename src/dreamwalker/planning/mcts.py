@@ -38,6 +38,24 @@ Actions and rewards (DESIGN.md; the paper's text, where its printed formulas dis
   scores the root's actions greedily, ``Q(s0, a) = -F_d(a)``.
 - The answer is ``argmax_a Q(s0, a)`` over the tried root actions (ties: more visits, then the
   lower action id).
+
+Beyond the paper (``SearchConfig.literal=False``, the agent's default; ``literal=True`` is the
+search above, word for word, so tables can show both):
+
+- **Stop values.** A model with ``stop_probabilities(state) -> [N]`` (``F_d``'s stop head: the
+  probability that a node lies within ``stop_radius_m`` of the goal) gives every stop its
+  expected reward ``stop_reward * (2p - 1)``; without one, the radius test above (``p`` is 1 or
+  0). Both modes use this.
+- **Known outcomes are not sampled.** A stop's value is known the moment its ``F_d`` is: it
+  needs no simulation. So a stop whose value is negative (a *losing* stop) is neither expanded
+  in the tree nor sampled by a rollout, unless nothing else is left there (then the least bad
+  one is). At the root no stop enters the tree at all: the simulations go to the moves, and
+  the stops are compared with them at the end by their known values.
+- **A robust root choice.** The chosen move is the most visited root move (ties: higher Q, then
+  the lower id), not the one whose mean return is highest after few visits; the agent stops at
+  the best visited node instead when that stop's value is at least the chosen move's Q.
+- **Horizon 0** scores a move by its one-step reward ``D(s) - min(D(s), F_d(a))`` and a stop by
+  its value (ties: nearer ``F_d``): planning-free selection under the same stop rules.
 - Since untried actions come first, the first simulations expand the root's actions in a known
   order; a model with a ``prefetch(state, actions)`` method is handed exactly those (the ones
   the budget will expand, unvisited, nearest first) before the first simulation, so it can
@@ -75,6 +93,9 @@ class SearchConfig:
     rollout: str = "fast"
     """``"fast"``: rollouts walk the leaf's graph by ``F_d`` without imagining; ``"imagined"``:
     every rollout step is an imagined transition (see the module docstring)."""
+    literal: bool = False
+    """The paper's search word for word (losing stops searched and sampled, root by best Q);
+    False: known outcomes are not sampled and the root choice is robust (module docstring)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -98,7 +119,10 @@ class SearchModel(Protocol):
         """Whether choosing ``action`` at ``state`` means "go there and stop"."""
 
     def distances(self, state: Any) -> np.ndarray:
-        """``F_d`` (metres to the goal) of every node of the state's graph, ``[num_nodes]``."""
+        """``F_d`` (metres to the goal) of every node of the state's graph, ``[num_nodes]``.
+
+        A model may also offer ``stop_probabilities(state) -> [num_nodes]``, the probability
+        that each node lies within the stop radius (see the module docstring)."""
 
     def visited_nodes(self, state: Any) -> Sequence[int]:
         """The visited nodes of ``state`` (``D(s)`` is the minimum of ``F_d`` over them)."""
@@ -128,6 +152,7 @@ class Node:
     depth: int
     distances: np.ndarray
     d_value: float
+    stop_probabilities: np.ndarray | None = None
     visits: int = 0
     value: float = 0.0
     rollout_value: float = 0.0
@@ -145,6 +170,9 @@ class SearchResult:
     visits: dict[int, int]
     root: Node
     transitions: int
+    stop_values: dict[int, float] = field(default_factory=dict)
+    """The known value of stopping at each visited root node (kept out of the tree unless
+    ``literal``)."""
 
 
 class _Search:
@@ -158,17 +186,31 @@ class _Search:
         distances = np.asarray(self.model.distances(state), dtype=np.float64)
         visited = list(self.model.visited_nodes(state))
         d_value = float(distances[visited].min()) if visited else math.inf
-        return Node(state, depth, distances, d_value)
+        stop_probabilities = getattr(self.model, "stop_probabilities", None)
+        p = None if stop_probabilities is None else np.asarray(stop_probabilities(state), float)
+        return Node(state, depth, distances, d_value, p)
 
     def stop_reward(self, node: Node, action: int) -> float:
-        c = self.config
-        return c.stop_reward if node.distances[action] <= c.stop_radius_m else -c.stop_reward
+        return stop_value(node, action, self.config)
+
+    def pruned(self, node: Node, actions: list[int], visited) -> list[int]:
+        """``actions`` without the losing stops (value < 0), unless nothing else is left: then
+        the least bad stop alone. ``visited(a)`` says whether ``a`` is a stop. Literal: as is."""
+        if self.config.literal:
+            return actions
+        keep = [a for a in actions if not visited(a) or self.stop_reward(node, a) >= 0]
+        if keep or not actions:
+            return keep
+        return [max(actions, key=lambda a: (self.stop_reward(node, a), -a))]
 
     def allowed(self, node: Node) -> list[int]:
         actions = [int(a) for a in self.model.actions(node.state)]
         if node.depth >= self.config.horizon:
             actions = [a for a in actions if self.model.is_visited(node.state, a)]
-        return actions
+        if node.depth == 0 and not self.config.literal:
+            # The root's stops are valued directly (``search``), never simulated.
+            return [a for a in actions if not self.model.is_visited(node.state, a)]
+        return self.pruned(node, actions, lambda a: self.model.is_visited(node.state, a))
 
     def imagine(self, node: Node, action: int) -> Node:
         self.transitions += 1
@@ -196,9 +238,10 @@ class _Search:
         actions = [int(a) for a in self.model.actions(node.state)]
         total, discount, d_value = 0.0, 1.0, node.d_value
         for _ in range(c.horizon - node.depth):
-            if not actions:
+            options = self.pruned(node, actions, visited.__contains__)
+            if not options:
                 break
-            action = self.sample(distances, actions)
+            action = self.sample(distances, options)
             if action in visited:
                 return total + discount * self.stop_reward(node, action)
             after = min(d_value, float(distances[action]))
@@ -282,6 +325,17 @@ class _Search:
             node.value = (node.rollout_value + weighted) / node.visits
 
 
+def stop_value(node: Node, action: int, config: SearchConfig) -> float:
+    """The reward of stopping at visited node ``action`` of ``node``'s graph: the expectation
+    ``stop_reward * (2p - 1)`` under the model's stop probability ``p``, or ``+-stop_reward`` by
+    the radius test on ``F_d`` when the model has no stop probabilities."""
+    if node.stop_probabilities is not None:
+        p = float(np.clip(node.stop_probabilities[action], 0.0, 1.0))
+        return config.stop_reward * (2.0 * p - 1.0)
+    within = node.distances[action] <= config.stop_radius_m
+    return config.stop_reward if within else -config.stop_reward
+
+
 def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchResult:
     """Run ``config.iterations`` simulations from ``root_state``; return the best root action
     (see the module docstring). Raises ``ValueError`` when the root has no action."""
@@ -291,20 +345,57 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
     actions = [int(a) for a in model.actions(root_state)]
     if not actions:
         raise ValueError("the root state has no action to choose")
+    stops = [a for a in actions if model.is_visited(root_state, a)]
+    stop_values = {a: run.stop_reward(root, a) for a in stops}
     if config.horizon == 0:
-        q = {a: -float(root.distances[a]) for a in actions}
-        best = max(actions, key=lambda a: (q[a], -a))
-        return SearchResult(best, q, {a: 0 for a in actions}, root, 0)
+        q = _greedy_scores(root, actions, stop_values, config)
+        best = max(actions, key=lambda a: (q[a], -root.distances[a], -a))
+        return SearchResult(best, q, {a: 0 for a in actions}, root, 0, stop_values)
+    moves = [a for a in actions if a not in stop_values]
     prefetch = getattr(model, "prefetch", None)
     if prefetch is not None:
-        first = sorted(actions, key=lambda a: (root.distances[a], a))[: config.iterations]
+        expandable = actions if config.literal else moves
+        first = sorted(expandable, key=lambda a: (root.distances[a], a))[: config.iterations]
         prefetch(root_state, [a for a in first if not model.is_visited(root_state, a)])
-    for _ in range(config.iterations):
-        run.simulate(root)
+    if config.literal or moves:
+        for _ in range(config.iterations):
+            run.simulate(root)
     q = {a: e.q for a, e in root.edges.items()}
     visits = {a: e.visits for a, e in root.edges.items()}
-    best = max(q, key=lambda a: (q[a], visits[a], -a))
-    return SearchResult(best, q, visits, root, run.transitions)
+    if config.literal:
+        best = max(q, key=lambda a: (q[a], visits[a], -a))
+        return SearchResult(best, q, visits, root, run.transitions, stop_values)
+    best = _robust_choice(q, visits, stop_values)
+    return SearchResult(best, {**stop_values, **q}, visits, root, run.transitions, stop_values)
+
+
+def _greedy_scores(
+    root: Node, actions: list[int], stop_values: dict[int, float], config: SearchConfig
+) -> dict[int, float]:
+    """Horizon 0: literal ``-F_d`` for every action; otherwise a move's one-step reward and a
+    stop's value."""
+    if config.literal:
+        return {a: -float(root.distances[a]) for a in actions}
+    d = root.d_value
+    return {
+        a: stop_values[a] if a in stop_values else d - min(d, float(root.distances[a]))
+        for a in actions
+    }
+
+
+def _robust_choice(
+    q: dict[int, float], visits: dict[int, int], stop_values: dict[int, float]
+) -> int:
+    """The most visited move (ties: higher Q, lower id), unless the best stop's value is at
+    least that move's Q (or there is no move)."""
+    best_stop = max(stop_values, key=lambda a: (stop_values[a], -a)) if stop_values else None
+    if not q:
+        assert best_stop is not None
+        return best_stop
+    move = max(q, key=lambda a: (visits[a], q[a], -a))
+    if best_stop is not None and stop_values[best_stop] >= q[move]:
+        return best_stop
+    return move
 
 
 def tree_summary(node: Node, path: tuple[int, ...] = ()) -> list[dict[str, Any]]:
@@ -347,5 +438,6 @@ __all__ = [
     "SearchModel",
     "SearchResult",
     "search",
+    "stop_value",
     "tree_summary",
 ]
