@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import torch
 
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.generate import write_benchmark
@@ -24,6 +25,8 @@ from dreamwalker.perception.node_features import (
 from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.planning.agents import GreedyAgent
 from dreamwalker.planning.distance_checkpoint import load_distance_function
+from dreamwalker.planning.distance_model import DistanceFunctionConfig, distribution_targets
+from dreamwalker.planning.waypoint_agent import WaypointAgentConfig
 from dreamwalker.training.distance import (
     evaluate_distance_function,
     label_mean,
@@ -291,3 +294,78 @@ def test_imagined_visits_need_an_imagination(distance_benchmark, test_config):
     data = replace(test_config.distance.data, imagined_fraction=0.5)
     with pytest.raises(ValueError, match="needs an imagination"):
         house_distance_samples(scene, episodes, load_waypoint_predictor(None, "test"), data)
+
+
+# --- the distribution output and its stop probability -------------------------------------------
+
+
+def test_distribution_targets_sum_to_one_and_centre_on_the_label():
+    config = DistanceFunctionConfig(output="distribution", bins=20, bin_width_m=0.5)
+    labels = torch.tensor([0.1, 2.6, 7.3, 40.0])
+    targets = distribution_targets(labels, config)
+    assert targets.shape == (4, 20)
+    np.testing.assert_allclose(targets.sum(1).numpy(), 1.0, atol=1e-6)
+    means = (targets * torch.from_numpy(config.bin_centres_m)).sum(1)
+    assert abs(float(means[2]) - 7.3) < 0.05  # a label well inside the range
+    assert float(targets[3, -1]) == pytest.approx(1.0)  # beyond the last edge: the open bin
+    with pytest.raises(ValueError, match="bin edge"):
+        DistanceFunctionConfig(output="distribution", bin_width_m=0.4, stop_radius_m=3.0)
+
+
+@pytest.fixture(scope="module")
+def trained_distribution(grown, distance_benchmark, test_config):
+    vocab = read_episodes(distance_benchmark / "train" / "train.json.gz").vocab
+    config = replace(
+        test_config.distance,
+        model=replace(test_config.distance.model, output="distribution"),
+        optim=OptimConfig(epochs=30, batch_size=8, learning_rate=3e-3, weight_decay=1e-2),
+    )
+    model, history = train_distance_function(config, vocab, grown["train"], grown["val_seen"])
+    return model, history, config
+
+
+def test_the_distribution_output_learns_distance_and_stop(trained_distribution, grown):
+    model, history, _ = trained_distribution
+    assert model.has_stop
+    assert history[-1]["train_loss"] < 0.5 * history[0]["train_loss"]
+    train = grown["train"]
+    result = evaluate_distance_function(model, train, label_mean(train))
+    assert result.mae_m < 0.6 * result.mean_baseline_mae_m, result
+    # The stop probability ranks nodes within 3 m above the others (AUROC on training graphs).
+    probabilities, labels = [], []
+    choices = train.path_instructions()
+    for g in range(len(train)):
+        text = train.instructions[int(choices[int(train.graph_path[g])][0])]
+        ((_, p),) = model.predict_with_stop([train.graph(g)], model.sentence(text))
+        probabilities.append(p)
+        labels.append(train.graph_labels(g))
+    p, y = np.concatenate(probabilities), np.concatenate(labels)
+    known = np.isfinite(y)
+    near, far = p[known & (y < 3.0)], p[known & (y >= 3.0)]
+    assert near.size and far.size
+    auroc = (near[:, None] > far[None, :]).mean() + 0.5 * (near[:, None] == far[None, :]).mean()
+    assert auroc > 0.8, auroc
+
+
+def test_the_final_stop_ends_episodes_by_stop_before_the_action_limit(
+    trained, distance_benchmark, test_config
+):
+    """A greedy agent that never stops by its own rule (patience 1000, no radius) is cut off by
+    the action limit without the final stop, and stops at its best visited node with it."""
+    model, _, _ = trained
+    predictor = load_waypoint_predictor(None, "test")
+    limit = 90
+    env = VLNCEEnv(test_config.world, replace(test_config.env, max_actions=limit))
+    episode = split_episodes(distance_benchmark, "val_seen")[0]
+    ended = {}
+    for final_stop in (False, True):
+        config = WaypointAgentConfig(max_actions=limit, final_stop=final_stop)
+        agent = GreedyAgent(model, predictor, config, stop_radius_m=-1.0, patience=1000)
+        observations = env.reset(episode)
+        agent.reset(episode)
+        while not env.episode_over:
+            observations = env.step(agent.act(observations)).observations
+        ended[final_stop] = (env.stopped, agent.records[-1].decision)
+    assert ended[False][0] is False
+    stopped, decision = ended[True]
+    assert stopped and decision.stop

@@ -39,6 +39,8 @@ class GreedyConfig:
     """Go to the best node and stop once its ``F_d`` is within this (metres)."""
     patience: int = 2
     """Decisions in a row without ``F_d`` progress before stopping."""
+    stop_probability: float = 0.5
+    """With a stop head: stop once the best visited node's ``P(d < 3 m)`` reaches this."""
 
 
 @dataclass(frozen=True)

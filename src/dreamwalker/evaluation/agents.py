@@ -127,6 +127,7 @@ def build_agent(
             agent.loop,
             stop_radius_m=agent.greedy.stop_radius_m,
             patience=agent.greedy.patience,
+            stop_probability=agent.greedy.stop_probability,
         )
     from ..planning.dreamwalker_agent import DreamwalkerAgent
 

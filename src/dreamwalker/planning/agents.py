@@ -105,7 +105,9 @@ class GreedyAgent(WaypointAgent):
     when there are none, every selectable candidate in the graph (a frontier further back). The
     rule, in this order:
 
-    1. if ``D <= stop_radius_m`` (3 m, the stop reward's test): go to ``v*`` and stop there;
+    1. if ``D <= stop_radius_m`` (3 m, the stop reward's test): go to ``v*`` and stop there
+       (with a stop head, ``F_d``'s ``P(d < 3 m)``: ``v*`` is the visited node with the highest
+       one, and the test is that it reaches ``stop_probability``);
     2. if the last ``patience`` decisions in a row each went to a candidate and none of them
        lowered ``D`` (once visited, the candidates were no nearer than the best place already
        visited), or there is no choice: go to ``v*`` and stop there;
@@ -127,6 +129,8 @@ class GreedyAgent(WaypointAgent):
         config: loop rules (its node features are set to ``distance``'s).
         stop_radius_m: the stop radius.
         patience: decisions without progress before stopping.
+        stop_probability: with a stop head, stop once the best visited node's ``P(d < 3 m)``
+            reaches this.
     """
 
     def __init__(
@@ -136,9 +140,11 @@ class GreedyAgent(WaypointAgent):
         config: WaypointAgentConfig | None = None,
         stop_radius_m: float = SUCCESS_DISTANCE_M,
         patience: int = 2,
+        stop_probability: float = 0.5,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
+        self.stop_probability = float(stop_probability)
         if patience < 1:
             raise ValueError(f"patience must be >= 1, got {patience}")
         self.distance = distance
@@ -166,6 +172,12 @@ class GreedyAgent(WaypointAgent):
             "imagined": 0,
         }
 
+    def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray:
+        """``F_d``'s stop probability of every node, or ``-F_d`` without a stop head."""
+        assert self._sentence is not None, "reset() first"
+        ((d, p),) = self.distance.predict_with_stop([graph.arrays()], self._sentence)
+        return p if p is not None else -d
+
     def decide(self, graph: EnvironmentGraph) -> Decision:
         start = time.perf_counter()
         decision = self._decide(graph)
@@ -174,13 +186,18 @@ class GreedyAgent(WaypointAgent):
 
     def _decide(self, graph: EnvironmentGraph) -> Decision:
         assert self._sentence is not None, "reset() first"
-        (predicted,) = self.distance.predict([graph.arrays()], self._sentence)
+        ((predicted, stop),) = self.distance.predict_with_stop([graph.arrays()], self._sentence)
         self.last_distances = predicted
         visited = list(graph.visited_ids)
         best_visited = min(visited, key=lambda v: (float(predicted[v]), v))
         best_distance = float(predicted[best_visited])
         stalled = self._progress.update(best_distance)
-        if best_distance <= self.stop_radius_m or stalled >= self.patience:
+        if stop is not None:
+            best_visited = max(visited, key=lambda v: (float(stop[v]), -v))
+            arrived = float(stop[best_visited]) >= self.stop_probability
+        else:
+            arrived = best_distance <= self.stop_radius_m
+        if arrived or stalled >= self.patience:
             return Decision(best_visited, stop=True)
         selectable = self.selectable_candidates(graph)
         near = set(graph.neighbours(graph.current))

@@ -274,9 +274,18 @@ class DistanceNetwork(nn.Module):
     ``feature_dim``: width ``F`` of the node features; ``text_dim``: width of the sentence
     vector ``X``. See the module docstring for the architecture."""
 
-    def __init__(self, feature_dim: int, text_dim: int, config: DistanceNetConfig | None = None):
+    def __init__(
+        self,
+        feature_dim: int,
+        text_dim: int,
+        config: DistanceNetConfig | None = None,
+        outputs: int = 1,
+    ):
         super().__init__()
         config = config or DistanceNetConfig()
+        if outputs < 1:
+            raise ValueError(f"outputs must be >= 1, got {outputs}")
+        self.outputs = int(outputs)
         if feature_dim < 0 or text_dim < 1:
             raise ValueError(f"bad widths: feature_dim={feature_dim}, text_dim={text_dim}")
         self.feature_dim = int(feature_dim)
@@ -295,12 +304,13 @@ class DistanceNetwork(nn.Module):
             nn.Linear(text_dim, config.mlp_hidden, bias=False) if config.text_in_head else None
         )
         self.head_dropout = nn.Dropout(config.dropout)
-        self.head_out = nn.Linear(config.mlp_hidden, 1)
+        self.head_out = nn.Linear(config.mlp_hidden, self.outputs)
 
     def forward(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
         """``batch`` of G graphs / N nodes and ``sentence`` ``[T, text_dim]`` float32 (the
         instructions' sentence vectors; graph g uses row ``batch.graph_text[g]``; a single
-        ``[text_dim]`` vector is taken as T = 1) -> ``[N]`` predicted distances (m), unclamped."""
+        ``[text_dim]`` vector is taken as T = 1) -> ``[N]`` predicted distances (m), unclamped;
+        with ``outputs > 1``, ``[N, outputs]`` raw scores (the distance function's bin logits)."""
         if sentence.dim() == 1:
             sentence = sentence.unsqueeze(0)
         if sentence.dim() != 2 or sentence.shape[1] != self.text_dim:
@@ -332,7 +342,8 @@ class DistanceNetwork(nn.Module):
         else:
             z = self.head_in(h)
         z = self.head_dropout(torch.relu_(z))
-        return self.head_out(z).squeeze(-1)
+        out = self.head_out(z)
+        return out.squeeze(-1) if self.outputs == 1 else out
 
 
 @torch.no_grad()

@@ -12,6 +12,17 @@ node. The pieces:
   different scales enter the network alike;
 - ``planning.distance.DistanceNetwork`` (eq. 9) predicts ``distance / distance_scale_m`` per
   node, multiplied back to metres here (a target of order 1 trains faster than one of order 10).
+
+Two outputs (``DistanceFunctionConfig.output``):
+
+- ``"regression"`` (the paper's L2 regression): one number per node, the distance.
+- ``"distribution"`` (beyond the paper, for a calibrated stop): logits over ``bins`` distance
+  bins of ``bin_width_m`` (``[0, w), [w, 2w), ...``, the last one open-ended), trained by
+  cross-entropy against the true distance smeared by a Gaussian of ``label_sigma_m`` (the
+  "HL-Gauss" classification loss). The distance is the distribution's mean (bin centres; the
+  last bin counts at its centre), and the **stop probability** ``P(d < stop_radius_m)`` is the
+  mass of the bins below the radius (the radius must be a bin edge). The search's stop reward
+  is its expectation (``planning.mcts.stop_value``).
 """
 
 from __future__ import annotations
@@ -29,6 +40,8 @@ from ..perception.text import InstructionEncoder, InstructionEncoderConfig, enco
 from ..world_model.graph import GraphArrays
 from .distance import DistanceNetConfig, DistanceNetwork, GraphBatch, collate_graphs
 
+OUTPUTS = ("regression", "distribution")
+
 
 @dataclass(frozen=True)
 class DistanceFunctionConfig:
@@ -38,7 +51,32 @@ class DistanceFunctionConfig:
     network: DistanceNetConfig = field(default_factory=DistanceNetConfig)
     node_features: NodeFeatureConfig = field(default_factory=NodeFeatureConfig)
     distance_scale_m: float = 10.0
-    """The network predicts distance divided by this."""
+    """The network predicts distance divided by this (regression output)."""
+    output: str = "regression"
+    """``"regression"`` or ``"distribution"`` (see the module docstring)."""
+    bins: int = 50
+    """Distance bins of the distribution output."""
+    bin_width_m: float = 0.5
+    label_sigma_m: float = 0.5
+    """Standard deviation (m) of the Gaussian that smears each training label over the bins."""
+    stop_radius_m: float = 3.0
+    """The stop probability's radius (m); a bin edge."""
+
+    def __post_init__(self) -> None:
+        if self.output not in OUTPUTS:
+            raise ValueError(f"output must be one of {', '.join(OUTPUTS)}, got {self.output!r}")
+        if self.output == "distribution":
+            edges = self.stop_radius_m / self.bin_width_m
+            if self.bins < 2 or abs(edges - round(edges)) > 1e-6 or round(edges) >= self.bins:
+                raise ValueError(
+                    f"stop_radius_m ({self.stop_radius_m}) must be a bin edge below the last "
+                    f"of {self.bins} bins of {self.bin_width_m} m"
+                )
+
+    @property
+    def bin_centres_m(self) -> np.ndarray:
+        """``[bins]`` float32 centres (m) of the distribution's bins."""
+        return (np.arange(self.bins, dtype=np.float32) + 0.5) * self.bin_width_m
 
 
 class DistanceFunction(nn.Module):
@@ -66,9 +104,17 @@ class DistanceFunction(nn.Module):
         self.feature_dim = int(feature_dim)
         text_config = config.text if glove else replace(config.text, use_glove=False)
         self.text = InstructionEncoder.from_vocabulary(vocab, text_config)
-        self.network = DistanceNetwork(feature_dim, self.text.output_dim, config.network)
+        outputs = config.bins if config.output == "distribution" else 1
+        self.network = DistanceNetwork(feature_dim, self.text.output_dim, config.network, outputs)
         self.register_buffer("feature_mean", torch.zeros(feature_dim))
         self.register_buffer("feature_std", torch.ones(feature_dim))
+        self._centres = torch.from_numpy(config.bin_centres_m)
+        self._stop_bins = int(round(config.stop_radius_m / config.bin_width_m))
+
+    @property
+    def has_stop(self) -> bool:
+        """Whether this ``F_d`` gives stop probabilities (the distribution output)."""
+        return self.config.output == "distribution"
 
     def set_feature_normalisation(self, mean: np.ndarray, std: np.ndarray) -> None:
         """Standardise node features with these ``[F]`` statistics (std floored at 1e-3)."""
@@ -83,11 +129,26 @@ class DistanceFunction(nn.Module):
         """Sentence vectors ``[T, 2H]`` of token ids ``[T, L]``."""
         return self.text(token_ids).sentence
 
-    def distances(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
-        """Predicted distances ``[N]`` (m, unclamped) of a batch, given sentence vectors."""
+    def raw(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
+        """The network's output on standardised features: ``[N]`` scaled distances
+        (regression) or ``[N, bins]`` logits (distribution)."""
         features = (batch.node_features - self.feature_mean) / self.feature_std
-        normalised = replace(batch, node_features=features)
-        return self.network(normalised, sentence) * self.config.distance_scale_m
+        return self.network(replace(batch, node_features=features), sentence)
+
+    def distances(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
+        """Predicted distances ``[N]`` (m; regression unclamped, distribution its mean)."""
+        return self.distances_and_stop(batch, sentence)[0]
+
+    def distances_and_stop(
+        self, batch: GraphBatch, sentence: Tensor
+    ) -> tuple[Tensor, Tensor | None]:
+        """Predicted distances ``[N]`` (m) and stop probabilities ``P(d < stop_radius_m)``
+        ``[N]`` (None for the regression output)."""
+        out = self.raw(batch, sentence)
+        if not self.has_stop:
+            return out * self.config.distance_scale_m, None
+        p = torch.softmax(out, dim=-1)
+        return p @ self._centres, p[:, : self._stop_bins].sum(-1)
 
     def forward(self, batch: GraphBatch, token_ids: Tensor) -> Tensor:
         """Predicted distances ``[N]`` (m) for a batch whose ``graph_text`` indexes rows of
@@ -108,16 +169,41 @@ class DistanceFunction(nn.Module):
     def predict(self, graphs: Sequence[GraphArrays], sentence: Tensor) -> list[np.ndarray]:
         """Per graph, the predicted distances ``[N_i]`` float32 (m) of its nodes, all graphs in
         one batched call with one instruction's ``sentence`` ``[1, 2H]`` (eval mode)."""
+        return [d for d, _ in self.predict_with_stop(graphs, sentence)]
+
+    @torch.no_grad()
+    def predict_with_stop(
+        self, graphs: Sequence[GraphArrays], sentence: Tensor
+    ) -> list[tuple[np.ndarray, np.ndarray | None]]:
+        """Per graph, ``(distances [N_i], stop probabilities [N_i] or None)`` float32, all
+        graphs in one batched call (eval mode)."""
         if not graphs:
             return []
         was_training = self.training
         self.eval()
         try:
             batch = collate_graphs(graphs)
-            values = self.distances(batch, sentence).numpy()
+            d, p = self.distances_and_stop(batch, sentence)
         finally:
             self.train(was_training)
-        return np.split(values, batch.graph_offsets[1:-1].numpy())
+        cuts = batch.graph_offsets[1:-1].numpy()
+        ds = np.split(d.numpy(), cuts)
+        ps = np.split(p.numpy(), cuts) if p is not None else [None] * len(ds)
+        return list(zip(ds, ps, strict=True))
 
 
-__all__ = ["DistanceFunction", "DistanceFunctionConfig"]
+def distribution_targets(labels: Tensor, config: DistanceFunctionConfig) -> Tensor:
+    """``[N, bins]`` training targets of the distribution output: the mass of a Gaussian
+    ``N(label, label_sigma_m)`` in each bin (the first bin open below, the last open above, so
+    every row sums to 1). ``labels`` ``[N]`` metres, finite."""
+    w = config.bin_width_m
+    inner = torch.arange(1, config.bins, dtype=labels.dtype, device=labels.device) * w
+    cdf = 0.5 * (
+        1 + torch.erf((inner[None, :] - labels[:, None]) / (config.label_sigma_m * 2**0.5))
+    )
+    zeros = torch.zeros_like(labels)[:, None]
+    ones = torch.ones_like(labels)[:, None]
+    return torch.diff(torch.cat([zeros, cdf, ones], dim=1), dim=1)
+
+
+__all__ = ["OUTPUTS", "DistanceFunction", "DistanceFunctionConfig", "distribution_targets"]

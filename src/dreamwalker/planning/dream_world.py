@@ -9,7 +9,8 @@ imagination, with the panoramas (real or imagined) behind their visited nodes.
   node that predicted it (``imagination.imagine``: facing away from that node), runs the
   waypoint predictor on it, and visits ``a`` in a child graph (``imagined=True``) with the node
   features and candidates read from the imagined panorama, as a real visit would;
-- ``distances(s)`` is ``F_d`` over the state's graph with the episode's instruction.
+- ``distances(s)`` is ``F_d`` over the state's graph with the episode's instruction; an ``F_d``
+  with a stop head (``DistanceFunction.has_stop``) also gives ``stop_probabilities(s)``.
 
 Speed (``reuse=True``, the default; ``reuse=False`` is the straightforward version the
 benchmark compares with, and gives the same states):
@@ -83,6 +84,7 @@ class DreamWorld:
         self.adjust = adjust
         self._children: dict[tuple[int, int], WorldState] = {}
         self._distances: dict[int, np.ndarray] = {}
+        self._stops: dict[int, np.ndarray | None] = {}
         self._alive: list[WorldState] = []
         self._panoramas: OrderedDict[tuple[int, int, int], tuple[DreamState, DreamState]] = (
             OrderedDict()
@@ -95,6 +97,7 @@ class DreamWorld:
         kept for the next decisions."""
         self._children.clear()
         self._distances.clear()
+        self._stops.clear()
         self._alive.clear()
         self.imagined = 0
 
@@ -111,21 +114,36 @@ class DreamWorld:
 
     def distances(self, state: WorldState) -> np.ndarray:
         if not self.reuse:
-            (d,) = self.distance.predict([state.graph.arrays()], self.sentence)
+            ((d, _),) = self.distance.predict_with_stop([state.graph.arrays()], self.sentence)
             return self._adjusted(state, d)
         key = id(state)
         if key not in self._distances:
             self.distances_of([state])
         return self._distances[key]
 
+    def stop_probabilities(self, state: WorldState) -> np.ndarray | None:
+        """``P(d < stop radius)`` of every node of the state's graph ``[N]`` (None without a
+        stop head: the search then tests ``F_d`` against the radius)."""
+        if not self.distance.has_stop:
+            return None
+        if not self.reuse:
+            ((_, p),) = self.distance.predict_with_stop([state.graph.arrays()], self.sentence)
+            return p.astype(np.float64)
+        if id(state) not in self._stops:
+            self.distances_of([state])
+        return self._stops[id(state)]
+
     def distances_of(self, states: Sequence[WorldState]) -> list[np.ndarray]:
-        """``F_d`` of many states in one batched call (cached)."""
+        """``F_d`` of many states in one batched call (cached, with the stop probabilities)."""
         todo = [s for s in states if id(s) not in self._distances]
         if todo:
-            predicted = self.distance.predict([s.graph.arrays() for s in todo], self.sentence)
-            for s, d in zip(todo, predicted, strict=True):
+            predicted = self.distance.predict_with_stop(
+                [s.graph.arrays() for s in todo], self.sentence
+            )
+            for s, (d, p) in zip(todo, predicted, strict=True):
                 self._keep(s)
                 self._distances[id(s)] = self._adjusted(s, d)
+                self._stops[id(s)] = None if p is None else p.astype(np.float64)
         return [self._distances[id(s)] for s in states]
 
     def transition(self, state: WorldState, action: int) -> WorldState:

@@ -178,6 +178,15 @@ class DreamwalkerAgent(WaypointAgent):
                 return Decision(best, stop=True)
         return Decision(result.action, stop=graph.is_visited(result.action))
 
+    def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray:
+        """``F_d``'s stop probability of every node, or ``-F_d`` without a stop head (for the
+        final stop)."""
+        world = self._world
+        assert world is not None, "reset() first"
+        with torch.no_grad():
+            ((d, p),) = self.distance.predict_with_stop([graph.arrays()], world.sentence)
+        return p if p is not None else -d
+
     @property
     def observed(self) -> dict[int, DreamState]:
         """The real panorama (as a ``DreamState``) behind each visited graph node, by node id."""

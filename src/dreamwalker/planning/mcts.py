@@ -187,7 +187,8 @@ class _Search:
         visited = list(self.model.visited_nodes(state))
         d_value = float(distances[visited].min()) if visited else math.inf
         stop_probabilities = getattr(self.model, "stop_probabilities", None)
-        p = None if stop_probabilities is None else np.asarray(stop_probabilities(state), float)
+        p = None if stop_probabilities is None else stop_probabilities(state)
+        p = None if p is None else np.asarray(p, dtype=np.float64)
         return Node(state, depth, distances, d_value, p)
 
     def stop_reward(self, node: Node, action: int) -> float:

@@ -14,6 +14,14 @@ candidate is not chosen again from the node the walk started at; after ``max_att
 it is never chosen again. When no selectable candidate is
 left, the weaker peaks of the current heatmap are added once (``fallback_min_score``) before the
 policy is asked, and if even they give nothing, the depth baseline's freest directions.
+
+**The final stop** (``final_stop``, beyond the paper): before a decision, if this is the last
+decision the agent may take, or the actions left would not cover one more waypoint walk
+(``controller.max_actions_per_waypoint``) plus the walk back from there to the visited node with
+the best stop score (``stop_scores``, the policy's own estimate), the agent walks to that node
+and stops instead of asking the policy; so an episode ends by the agent's STOP, not by the
+action limit. The walk's cost is estimated from the graph: a forward step per
+``FORWARD_STEP_M`` with 20 % slack, six turns per edge, and the same again for the way out.
 """
 
 from __future__ import annotations
@@ -26,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from ..actions import Action
+from ..actions import FORWARD_STEP_M, MAX_EPISODE_ACTIONS, Action
 from ..data.schema import Episode
 from ..perception.depth_baseline import depth_baseline_waypoints
 from ..perception.nms import non_max_suppression
@@ -64,6 +72,11 @@ class WaypointAgentConfig:
     """When no selectable candidate is left, the heatmap of the panorama the agent stands at is
     read again with this lower NMS threshold and its weaker peaks join the graph (once per
     node); ``None`` turns this off (the agent then has to stop)."""
+    max_actions: int = MAX_EPISODE_ACTIONS
+    """The episode's action budget the agent plans within (the environment's limit)."""
+    final_stop: bool = True
+    """Walk to the best visited node and stop before the budget runs out (module docstring);
+    False: the paper's loop, which may be cut off by the action limit."""
 
 
 @dataclass
@@ -200,6 +213,11 @@ class WaypointAgent(ABC):
     def decide(self, graph: EnvironmentGraph) -> Decision:
         """The policy: which node to go to next, and whether to stop there."""
 
+    def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray | None:
+        """Per node of ``graph`` ``[N]``, how good stopping there looks (higher is better; only
+        visited nodes are read), for the final stop; None: stop where the agent stands."""
+        return None
+
     # --- helpers for policies -------------------------------------------------------------
     def selectable_candidates(self, graph: EnvironmentGraph) -> list[int]:
         """Candidate ids the agent may still choose: not yet failed from the node it stands on, and
@@ -287,6 +305,29 @@ class WaypointAgent(ABC):
         self.graph = graph
         return graph
 
+    def _final_stop(self, graph: EnvironmentGraph) -> Decision | None:
+        """The final stop's decision when the budget is about to run out, else None."""
+        if not self.config.final_stop:
+            return None
+        scores = self.stop_scores(graph)
+        best = graph.current
+        if scores is not None:
+            best = max(graph.visited_ids, key=lambda v: (float(scores[v]), -v))
+        if len(self.records) >= self.config.max_decisions - 1:
+            return Decision(best, stop=True)
+        path = graph.shortest_path(graph.current, best) or [graph.current]
+        metres = sum(
+            float(np.linalg.norm(graph.world_position(a) - graph.world_position(b)))
+            for a, b in zip(path, path[1:], strict=False)
+        )
+        back = math.ceil(1.2 * metres / FORWARD_STEP_M) + 6 * (len(path) - 1)
+        # One more waypoint walk, then back along it (about 3 m and a turn) and on to ``best``.
+        one_more = self.config.controller.max_actions_per_waypoint
+        reserve = one_more + math.ceil(1.2 * 3.0 / FORWARD_STEP_M) + 12 + back
+        if self._actions + reserve >= self.config.max_actions:
+            return Decision(best, stop=True)
+        return None
+
     def _next_decision(self, observations, position, heading) -> int:
         graph = self.graph
         assert graph is not None
@@ -294,7 +335,7 @@ class WaypointAgent(ABC):
             return self._issue(Action.STOP)
         if self.needs_more_candidates(graph):
             graph = self._add_weak_candidates(graph)
-        decision = self.decide(graph)
+        decision = self._final_stop(graph) or self.decide(graph)
         candidates = np.array(
             [graph.world_position(c) for c in self.selectable_candidates(graph)]
         ).reshape(-1, 2)

@@ -30,7 +30,11 @@ import torch
 
 from ..data.schema import Vocabulary
 from ..planning.distance import collate_graphs
-from ..planning.distance_model import DistanceFunction, DistanceFunctionConfig
+from ..planning.distance_model import (
+    DistanceFunction,
+    DistanceFunctionConfig,
+    distribution_targets,
+)
 from .checkpoint import save_trained
 from .distance_data import DistanceDataConfig, DistanceSamples
 from .loop import OptimConfig, train
@@ -65,6 +69,8 @@ class DistanceBatch:
     graphs: Any
     token_ids: torch.Tensor
     labels: torch.Tensor
+    weights: torch.Tensor | None = None
+    """``[N]`` per-node loss weights (``DistanceSamples.weights``; None: all 1)."""
 
 
 def _batch(
@@ -76,7 +82,12 @@ def _batch(
     batch = collate_graphs(graphs, [where[t] for t in texts])
     token_ids = model.tokens([samples.instructions[t] for t in unique])
     labels = torch.from_numpy(np.concatenate([samples.graph_labels(int(g)) for g in rows]))
-    return DistanceBatch(batch, token_ids, labels)
+    weights = None
+    if samples.weights is not None:
+        weights = torch.from_numpy(
+            np.concatenate([samples.graph_weights(int(g)) for g in rows]).astype(np.float32)
+        )
+    return DistanceBatch(batch, token_ids, labels, weights)
 
 
 def training_batches(
@@ -96,10 +107,21 @@ def training_batches(
 
 
 def distance_loss(model: DistanceFunction, batch: DistanceBatch) -> torch.Tensor:
-    """Mean squared error (m^2) over the batch's labelled nodes."""
-    predicted = model(batch.graphs, batch.token_ids)
+    """Over the batch's labelled nodes, weighted by ``batch.weights``: the mean squared error
+    (m^2) of the regression output, or the cross-entropy of the distribution output against
+    ``distribution_targets``."""
+    raw = model.raw(batch.graphs, model.encode(batch.token_ids))
     known = torch.isfinite(batch.labels)
-    return torch.mean((predicted[known] - batch.labels[known]) ** 2)
+    if batch.weights is not None:
+        known &= batch.weights > 0
+    labels = batch.labels[known]
+    weights = batch.weights[known] if batch.weights is not None else torch.ones_like(labels)
+    if model.has_stop:
+        targets = distribution_targets(labels, model.config)
+        per_node = -(targets * torch.log_softmax(raw[known], dim=-1)).sum(-1)
+    else:
+        per_node = (raw[known] * model.config.distance_scale_m - labels) ** 2
+    return (per_node * weights).sum() / weights.sum().clamp_min(1e-6)
 
 
 @dataclass(frozen=True)

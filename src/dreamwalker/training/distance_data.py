@@ -92,6 +92,9 @@ class DistanceSamples:
     ``[2, E]`` int32; edge_features ``[E, 3]`` float16; graph_path ``[G]`` int64 row of
     ``path_ids``; graph_step ``[G]`` int64 steps along the path. ``instructions`` are every
     instruction of every path, ``instruction_path`` ``[I]`` int64 the path row of each.
+    weights ``[N]`` float32 per-node loss weights, or None (all 1): the agent-grown graphs of
+    ``training.distance_rollouts`` give 0 to nodes whose input did not change since the
+    previous graph of the same episode (they would repeat a sample already counted).
     """
 
     features: np.ndarray
@@ -107,6 +110,7 @@ class DistanceSamples:
     instruction_path: np.ndarray
     path_ids: tuple[str, ...]
     instructions: tuple[str, ...]
+    weights: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(len(self.graph_path))
@@ -130,6 +134,13 @@ class DistanceSamples:
     def graph_labels(self, g: int) -> np.ndarray:
         """``[N_g]`` float32 labels of graph ``g``."""
         return self.labels[int(self.node_offsets[g]) : int(self.node_offsets[g + 1])]
+
+    def graph_weights(self, g: int) -> np.ndarray:
+        """``[N_g]`` float32 loss weights of graph ``g`` (ones without ``weights``)."""
+        a, b = int(self.node_offsets[g]), int(self.node_offsets[g + 1])
+        if self.weights is None:
+            return np.ones(b - a, np.float32)
+        return self.weights[a:b]
 
     def path_instructions(self) -> list[np.ndarray]:
         """Per path row, the ids (rows of ``instructions``) of its instructions."""
@@ -162,8 +173,10 @@ class DistanceSamples:
         instructions: Sequence[str],
         instruction_path: Sequence[int],
         feature_dim: int,
+        weights: Sequence[np.ndarray] | None = None,
     ) -> DistanceSamples:
-        """From ``(arrays, labels [N], path row, step)`` tuples."""
+        """From ``(arrays, labels [N], path row, step)`` tuples (and, optionally, per graph its
+        ``[N]`` loss weights)."""
         names = {
             "path_ids": tuple(path_ids),
             "instructions": tuple(instructions),
@@ -188,6 +201,7 @@ class DistanceSamples:
             edge_offsets=edges.astype(np.int64),
             graph_path=np.array([e for _, _, e, _ in graphs], dtype=np.int64),
             graph_step=np.array([s for _, _, _, s in graphs], dtype=np.int64),
+            weights=None if weights is None else np.concatenate(weights).astype(np.float32),
             **names,
         )
 
@@ -222,23 +236,37 @@ class DistanceSamples:
             ),
             path_ids=tuple(e for p in parts for e in p.path_ids),
             instructions=tuple(t for p in parts for t in p.instructions),
+            weights=None
+            if all(p.weights is None for p in parts)
+            else np.concatenate(
+                [
+                    p.weights if p.weights is not None else np.ones(len(p.labels), np.float32)
+                    for p in parts
+                ]
+            ),
         )
 
     def select_paths(self, rows: Sequence[int]) -> DistanceSamples:
         """The graphs and instructions of the paths in ``rows`` (renumbered in that order)."""
         keep = {int(r): k for k, r in enumerate(rows)}
+        chosen = [g for g in range(len(self)) if int(self.graph_path[g]) in keep]
         graphs = [
-            (self.graph(g), self.graph_labels(g), keep[int(self.graph_path[g])], int(s))
-            for g, s in enumerate(self.graph_step)
-            if int(self.graph_path[g]) in keep
+            (
+                self.graph(g),
+                self.graph_labels(g),
+                keep[int(self.graph_path[g])],
+                int(self.graph_step[g]),
+            )
+            for g in chosen
         ]
+        weights = None if self.weights is None else [self.graph_weights(g) for g in chosen]
         texts, owners = [], []
         for text, owner in zip(self.instructions, self.instruction_path.tolist(), strict=True):
             if owner in keep:
                 texts.append(text)
                 owners.append(keep[owner])
         return DistanceSamples.from_graphs(
-            graphs, [self.path_ids[r] for r in rows], texts, owners, self.feature_dim
+            graphs, [self.path_ids[r] for r in rows], texts, owners, self.feature_dim, weights
         )
 
     def to_npz_bytes(self) -> bytes:
