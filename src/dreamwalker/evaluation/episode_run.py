@@ -3,6 +3,8 @@
 The record is plain JSON: ``episode_id, scene_id, stopped, metrics, trajectory`` (positions in
 metres rounded to mm), ``actions, seconds``, and ``agent_info`` when the agent reports on its
 episode (an ``episode_info()`` method, e.g. Dreamwalker's planning time). ``metrics`` is ``None`` on a split without goals.
+Agents that keep ``distance_traces`` (``F_d`` at each decision) get them back labelled with the
+true distances, as ``distance_probe`` (``evaluation.distance_probe``), where the goal is known.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from ..actions import MAX_EPISODE_ACTIONS, Action
 from ..data.schema import Episode, GroundTruth
 from ..metrics import EpisodeMetrics, compute_episode_metrics
 from ..protocols import Agent, NavigationEnv
+from .distance_probe import label_traces
 from .errors import EvaluationError
 
 
@@ -92,7 +95,12 @@ def run_episode(
     positions = np.asarray(env.trajectory(), dtype=np.float64)
     metrics = _episode_metrics(env, episode, positions, actions, reference)
     info = getattr(agent, "episode_info", None)
-    extra = {} if info is None else {"agent_info": info()}
+    extra: dict[str, Any] = {} if info is None else {"agent_info": info()}
+    traces = getattr(agent, "distance_traces", None)
+    if traces and episode.goal_position is not None:
+        goal = np.asarray(episode.goal_position, dtype=np.float64)
+        floor_y = float(episode.start_position[1])
+        extra["distance_probe"] = label_traces(traces, env.geodesic_distance, goal, floor_y)
     return {
         "episode_id": episode.episode_id,
         "scene_id": episode.scene_id,

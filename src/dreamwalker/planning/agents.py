@@ -26,6 +26,7 @@ from ..perception.waypoints import WaypointPredictor
 from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
 from .distance_model import DistanceFunction
+from .distance_trace import DistanceTrace
 from .waypoint_agent import Decision, ProgressWatch, WaypointAgent, WaypointAgentConfig
 
 
@@ -198,10 +199,14 @@ class GreedyAgent(WaypointAgent):
         else:
             arrived = best_distance <= self.stop_radius_m
         if arrived or stalled >= self.patience:
+            self.distance_traces.append(DistanceTrace.of_graph(graph, predicted, stop, []))
             return Decision(best_visited, stop=True)
         selectable = self.selectable_candidates(graph)
         near = set(graph.neighbours(graph.current))
         choices = [c for c in selectable if c in near] or selectable
+        self.distance_traces.append(
+            DistanceTrace.of_graph(graph, predicted, stop, [c for c in selectable if c in near])
+        )
         if not choices:
             return Decision(best_visited, stop=True)
         return Decision(min(choices, key=lambda c: (float(predicted[c]), c)))

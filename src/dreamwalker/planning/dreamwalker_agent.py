@@ -32,6 +32,7 @@ from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
 from ..world_model.imagination import DreamState, Imagination
 from .distance_model import DistanceFunction
+from .distance_trace import DistanceTrace
 from .dream_world import DreamWorld, WorldState
 from .mcts import SearchConfig, SearchResult, search
 from .true_distance_mix import TrueDistanceMix
@@ -170,6 +171,7 @@ class DreamwalkerAgent(WaypointAgent):
         self.decision_imagined.append(world.imagined)
         if self.keep_trees:
             self.searches.append(result)
+        self.distance_traces.append(self._trace(graph, result, selectable))
         if self.patience is not None:
             # D(s0) of the real graph: did the last move bring a visited node nearer by F_d?
             if self._progress.update(float(result.root.d_value)) >= self.patience:
@@ -177,6 +179,29 @@ class DreamwalkerAgent(WaypointAgent):
                 best = min(visited, key=lambda v: (float(result.root.distances[v]), v))
                 return Decision(best, stop=True)
         return Decision(result.action, stop=graph.is_visited(result.action))
+
+    @staticmethod
+    def _trace(
+        graph: EnvironmentGraph, result: SearchResult, selectable: set[int]
+    ) -> DistanceTrace:
+        """This decision's ``F_d`` on the real graph and on the root's imagined children."""
+        root = result.root
+        near = set(graph.neighbours(graph.current))
+        trace = DistanceTrace.of_graph(
+            graph, root.distances, root.stop_probabilities, sorted(selectable & near)
+        )
+        children = [
+            (a, e.child)
+            for a, e in sorted(root.edges.items())
+            if not e.stop and e.child is not None
+        ]
+        trace.imagined_xz = np.array([graph.world_position(a) for a, _ in children]).reshape(-1, 2)
+        trace.imagined_distances = np.array([c.distances[a] for a, c in children], dtype=float)
+        if root.stop_probabilities is not None:
+            trace.imagined_stop = np.array(
+                [c.stop_probabilities[a] for a, c in children], dtype=float
+            )
+        return trace
 
     def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray:
         """``F_d``'s stop probability of every node, or ``-F_d`` without a stop head (for the

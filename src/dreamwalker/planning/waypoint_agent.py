@@ -170,6 +170,8 @@ class WaypointAgent(ABC):
         self._floor_y = 0.0
         self._seen: dict[int, _Seen] = {}
         self._fallback_done: set[int] = set()
+        self.distance_traces: list = []
+        """Per decision, a ``distance_trace.DistanceTrace`` when the policy uses ``F_d``."""
 
     # --- protocol -------------------------------------------------------------------------
     def reset(self, episode: Episode) -> None:
@@ -185,6 +187,7 @@ class WaypointAgent(ABC):
         self._floor_y = float(episode.start_position[1])
         self._seen = {}
         self._fallback_done = set()
+        self.distance_traces = []
 
     def act(self, observations: Mapping[str, Any]) -> int:
         pose = observations["pose"]

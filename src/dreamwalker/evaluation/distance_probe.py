@@ -1,0 +1,207 @@
+"""``F_d`` scored where the agent plans: on the graphs it built itself, decision by decision.
+
+The runner (which holds the goal; the agent never does) labels every node of every
+``planning.distance_trace.DistanceTrace`` with its true geodesic distance to the goal after the
+episode (``label_traces``) and stores them in the episode's record as ``distance_probe``.
+``probe_metrics`` then summarises one run's records:
+
+- mean absolute error over all nodes and by kind (visited, candidate, imagined), and by
+  true-distance bin (1 m bins up to 10 m, then one bin);
+- the calibration of the distance (mean true distance per predicted-distance bin) and of the
+  stop verdict (share truly within the radius per stop-score decile);
+- "within 3 m" as a detector: AUROC of the stop score (``P(d < 3 m)``, or ``-F_d`` without a stop
+  head) and the balanced accuracy of the verdict (``P >= 0.5``, or ``F_d <= 3``), over visited
+  nodes, where the agent can stop;
+- **sibling ranking**: at each decision with at least two siblings (selectable candidates next
+  to the agent) of known distance, whether the one with the least ``F_d`` is truly the nearest;
+  beside it, the chance rate (the mean of ``1 / siblings``).
+
+Every decision counts once: a node seen at ten decisions is ten samples, as the agent read it
+ten times.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import OffNavigableError
+
+BIN_EDGES_M = tuple(range(11))
+"""True-distance bins: [0, 1), ..., [9, 10), then [10, inf)."""
+
+
+def label_traces(
+    traces: Sequence[Any],
+    geodesic: Callable[[np.ndarray, np.ndarray], float],
+    goal: np.ndarray,
+    floor_y: float,
+) -> list[dict[str, Any]]:
+    """Each trace as JSON with ``true`` (``[N]``) and ``imagined_true`` (``[M]``) added: the
+    geodesic distance (m, to cm) from each node, at ``floor_y``, to ``goal``; None where the
+    node is off the navigable area or cut off. ``geodesic(a [3], b [3])`` is the environment's
+    (snapping as the success test does)."""
+    cache: dict[tuple[float, float], float | None] = {}
+
+    def truth(xz: np.ndarray) -> list[float | None]:
+        out = []
+        for x, z in np.asarray(xz, dtype=np.float64).reshape(-1, 2):
+            key = (round(float(x), 3), round(float(z), 3))
+            if key not in cache:
+                try:
+                    d = float(geodesic(np.array([x, floor_y, z]), goal))
+                except OffNavigableError:
+                    d = math.inf
+                cache[key] = round(d, 2) if math.isfinite(d) else None
+            out.append(cache[key])
+        return out
+
+    rows = []
+    for trace in traces:
+        row = trace.to_json()
+        row["true"] = truth(trace.xz)
+        row["imagined_true"] = truth(trace.imagined_xz)
+        rows.append(row)
+    return rows
+
+
+def _floats(values: Iterable[float | None] | None) -> np.ndarray:
+    if values is None:
+        return np.zeros(0)
+    return np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
+
+
+def auroc(scores: np.ndarray, positive: np.ndarray) -> float:
+    """Area under the ROC curve of ``scores`` for the boolean ``positive`` (ties count half;
+    NaN when one class is empty), by the rank-sum statistic."""
+    from scipy.stats import rankdata
+
+    pos = int(positive.sum())
+    neg = int(len(positive) - pos)
+    if pos == 0 or neg == 0:
+        return math.nan
+    ranks = rankdata(scores)
+    return float((ranks[positive].sum() - pos * (pos + 1) / 2) / (pos * neg))
+
+
+def balanced_accuracy(verdict: np.ndarray, positive: np.ndarray) -> float:
+    """Mean of the true-positive and true-negative rates (NaN when a class is empty)."""
+    if positive.all() or not positive.any():
+        return math.nan
+    return float(0.5 * (verdict[positive].mean() + (~verdict[~positive]).mean()))
+
+
+def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -> dict[str, Any]:
+    """The summary of ``distance_probe`` over a run's episode records (module docstring)."""
+    kinds = {"visited": [], "candidate": [], "imagined": []}
+    stop_scores, stop_truth, has_stop = [], [], True
+    sibling_right, sibling_chance = [], []
+    decisions = 0
+    for record in records:
+        for row in record.get("distance_probe") or []:
+            decisions += 1
+            fd, true = _floats(row["fd"]), _floats(row["true"])
+            visited = np.array(row["visited"], dtype=bool)
+            stop = None if row.get("stop") is None else _floats(row["stop"])
+            has_stop &= stop is not None
+            kinds["visited"].append((fd[visited], true[visited]))
+            kinds["candidate"].append((fd[~visited], true[~visited]))
+            kinds["imagined"].append((_floats(row["imagined_fd"]), _floats(row["imagined_true"])))
+            score = stop if stop is not None else -fd
+            stop_scores.append(score[visited])
+            stop_truth.append(true[visited])
+            siblings = [s for s in row["siblings"] if np.isfinite(true[s])]
+            if len(siblings) >= 2:
+                chosen = min(siblings, key=lambda s: (fd[s], s))
+                nearest = min(true[s] for s in siblings)
+                sibling_right.append(bool(true[chosen] <= nearest + 1e-6))
+                sibling_chance.append(1.0 / len(siblings))
+    out: dict[str, Any] = {"decisions": decisions, "stop_head": bool(has_stop and decisions)}
+    if not decisions:
+        return out
+    every = {k: _joined(v) for k, v in kinds.items()}
+    fd_all = np.concatenate([every[k][0] for k in kinds])
+    true_all = np.concatenate([every[k][1] for k in kinds])
+    known = np.isfinite(true_all) & np.isfinite(fd_all)
+    error = fd_all[known] - true_all[known]
+    out["nodes"] = int(known.sum())
+    out["mae_m"] = float(np.abs(error).mean()) if error.size else math.nan
+    for kind, (f, t) in every.items():
+        k = np.isfinite(t) & np.isfinite(f)
+        out[f"{kind}_nodes"] = int(k.sum())
+        out[f"{kind}_mae_m"] = float(np.abs(f[k] - t[k]).mean()) if k.any() else math.nan
+    out["by_true_distance"] = _bins(true_all[known], fd_all[known], "true")
+    out["calibration_distance"] = _bins(fd_all[known], true_all[known], "predicted")
+    score = np.concatenate(stop_scores)
+    truth = np.concatenate(stop_truth)
+    k = np.isfinite(truth) & np.isfinite(score)
+    positive = truth[k] < radius_m
+    verdict = score[k] >= 0.5 if has_stop else -score[k] <= radius_m
+    out["visited_samples"] = int(k.sum())
+    out["visited_within_share"] = float(positive.mean()) if k.any() else math.nan
+    out["within_auroc"] = auroc(score[k], positive)
+    out["within_balanced_accuracy"] = balanced_accuracy(verdict, positive)
+    out["within_accuracy"] = float((verdict == positive).mean()) if k.any() else math.nan
+    out["calibration_stop"] = _stop_calibration(score[k], positive) if has_stop else []
+    out["sibling_decisions"] = len(sibling_right)
+    out["sibling_right"] = float(np.mean(sibling_right)) if sibling_right else math.nan
+    out["sibling_chance"] = float(np.mean(sibling_chance)) if sibling_chance else math.nan
+    return out
+
+
+def _joined(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    if not parts:
+        return np.zeros(0), np.zeros(0)
+    return np.concatenate([a for a, _ in parts]), np.concatenate([b for _, b in parts])
+
+
+def _bins(key: np.ndarray, other: np.ndarray, name: str) -> list[dict[str, float]]:
+    """Per 1-m bin of ``key`` (the last open): count, mean of ``other`` and the mean absolute
+    and signed error of the prediction (``predicted - true``, whichever of the two is which)."""
+    rows = []
+    edges = list(BIN_EDGES_M) + [math.inf]
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        inside = (key >= lo) & (key < hi)
+        if not inside.any():
+            continue
+        signed = other[inside] - key[inside]
+        if name == "true":  # key is the truth, other the prediction
+            bias = signed
+        else:  # key is the prediction, other the truth
+            bias = -signed
+        rows.append(
+            {
+                f"{name}_from_m": float(lo),
+                f"{name}_to_m": float(hi),
+                "nodes": int(inside.sum()),
+                "mean_other_m": float(other[inside].mean()),
+                "mae_m": float(np.abs(signed).mean()),
+                "bias_m": float(bias.mean()),
+            }
+        )
+    return rows
+
+
+def _stop_calibration(score: np.ndarray, positive: np.ndarray) -> list[dict[str, float]]:
+    """Per tenth of the stop probability: samples, mean probability, share truly within."""
+    rows = []
+    for lo in np.arange(0.0, 1.0, 0.1):
+        hi = lo + 0.1
+        inside = (score >= lo) & ((score < hi) if hi < 1.0 - 1e-9 else (score <= 1.0))
+        if inside.any():
+            rows.append(
+                {
+                    "from": round(float(lo), 1),
+                    "to": round(float(hi), 1),
+                    "samples": int(inside.sum()),
+                    "mean_probability": float(score[inside].mean()),
+                    "within_share": float(positive[inside].mean()),
+                }
+            )
+    return rows
+
+
+__all__ = ["auroc", "balanced_accuracy", "label_traces", "probe_metrics"]
