@@ -34,6 +34,13 @@ def test_train_distance_writes_a_checkpoint_with_its_command(tmp_path, tiny_benc
     assert "--epochs 2" in card["command"]
     assert len(card["history"]) == 2
     assert card["metrics"]["val_unseen"]["nodes"] > 0
+    # The test preset's one DAgger round walked training episodes and added their graphs, and
+    # each round is scored on the graphs the plain greedy agent builds on val_unseen.
+    rounds = card["data"]["dagger_rounds"]
+    assert [r["round"] for r in rounds] == [0, 1]
+    assert rounds[0]["added_graphs"] == 0 and rounds[1]["added_graphs"] > 0
+    assert all(r["own_graphs"]["graphs"] > 0 for r in rounds)
+    assert (run / "round_1.safetensors").is_file()
     # A rerun resumes from the finished state instead of training again.
     again = invoke(
         "train",

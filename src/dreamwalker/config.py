@@ -25,6 +25,7 @@ from .planning.distance import DistanceNetConfig
 from .planning.distance_model import DistanceFunctionConfig
 from .training.distance import PAPER_LEARNING_RATE, DistanceTrainingConfig
 from .training.distance_data import DistanceDataConfig
+from .training.distance_rollouts import DaggerConfig
 from .training.loop import OptimConfig
 from .training.segmenter import SegmenterTrainingConfig
 from .training.synthesizer import SynthesizerTrainingConfig
@@ -93,6 +94,7 @@ def _paper() -> Config:
     )
     distance = DistanceTrainingConfig(
         model=DistanceFunctionConfig(
+            output="distribution",
             text=InstructionEncoderConfig(hidden_dim=256),
             network=DistanceNetConfig(hidden_dim=256, heads=8, num_layers=2, mlp_hidden=1024),
         ),
@@ -103,6 +105,7 @@ def _paper() -> Config:
             weight_decay=1e-2,
             grad_clip=1.0,
         ),
+        dagger=DaggerConfig(rounds=3),
     )
     synthesizer = SynthesizerTrainingConfig(
         model=SynthesizerConfig(
@@ -126,10 +129,12 @@ def _cpu() -> Config:
     synthesizer = SynthesizerTrainingConfig(
         optim=OptimConfig(epochs=4, batch_size=8, learning_rate=1e-3, weight_decay=1e-4)
     )
+    distance = DistanceTrainingConfig(dagger=DaggerConfig(rounds=2))
     return Config(
         "cpu",
         WorldConfig(render=RenderConfig(view_size_px=64)),
         EnvConfig(),
+        distance=distance,
         synthesizer=synthesizer,
     )
 
@@ -164,10 +169,12 @@ def _test() -> Config:
     )
     distance = DistanceTrainingConfig(
         model=DistanceFunctionConfig(
+            output="distribution",
             text=InstructionEncoderConfig(hidden_dim=16, dropout=0.0),
             network=DistanceNetConfig(hidden_dim=32, heads=2, num_layers=2, mlp_hidden=64),
         ),
         data=DistanceDataConfig(max_random_visits=3, max_path_steps=8),
+        dagger=DaggerConfig(rounds=1, epochs=5, expert_probability=(0.5,)),
         optim=OptimConfig(
             epochs=25, batch_size=8, learning_rate=3e-3, weight_decay=1e-2, grad_clip=1.0
         ),

@@ -227,6 +227,13 @@ def run_train_distance(
             on_step=on_step,
             init=initial,
         )
+        rounds = []
+        if training.dagger.rounds > 0:
+            model, rounds = _dagger_rounds(
+                model, training, config, vocab, splits, train_samples, eval_samples,
+                run_dir=run_dir, waypoints=waypoint_weights, preset=preset, workers=workers,
+                command=command, console=console,
+            )  # fmt: skip
         evaluation = evaluate_distance_function(model, eval_samples, train_mean)
         phase_two = {}
         if before:
@@ -251,12 +258,20 @@ def run_train_distance(
     }
     if phase_two:
         data_card["phase_two"] = phase_two
+    if rounds:
+        data_card["dagger_rounds"] = rounds
     write_distance_checkpoint(weights, model, training, evaluation, history, data_card, command)
     seconds = time.perf_counter() - started
     atomic_write_bytes(
         run_dir / "metrics.json",
         json.dumps(
-            {"val_unseen": metrics, "phase_two": phase_two, "seconds": seconds}, indent=2
+            {
+                "val_unseen": metrics,
+                "phase_two": phase_two,
+                "dagger_rounds": rounds,
+                "seconds": seconds,
+            },
+            indent=2,
         ).encode(),
     )
     console.print(distance_table(metrics))
@@ -264,6 +279,92 @@ def run_train_distance(
         console.print(phase_two_table(phase_two))
     console.print(f"wrote {weights} in {seconds / 60:.1f} min")
     return metrics
+
+
+def _dagger_rounds(
+    model,
+    training,
+    config,
+    vocab,
+    splits,
+    train_samples,
+    eval_samples,
+    *,
+    run_dir: Path,
+    waypoints: Path,
+    preset: str,
+    workers: int,
+    command: str,
+    console: Console,
+):
+    """The DAgger rounds (``training.distance_rollouts``): walk the training episodes with the
+    greedy agent on the latest ``F_d`` mixed with the expert, add the labelled graphs, and go
+    on training on the union; each round's ``F_d`` is saved as ``RUN/round_K.safetensors`` (a
+    rerun resumes from the last one saved). Each round is scored on the val_unseen reference
+    graphs and on val_unseen graphs the plain greedy agent (no expert) builds with it.
+    Returns the final model and one summary per round (round 0: before the first)."""
+    from ..training.distance_data import DistanceSamples
+    from ..training.distance_rollouts import build_rollout_samples
+
+    dagger = training.dagger
+    train_mean = label_mean(train_samples)
+    previous = run_dir / "round_0.safetensors"
+    if not previous.is_file():
+        first = evaluate_distance_function(model, eval_samples, train_mean)
+        write_distance_checkpoint(previous, model, training, first, [], {}, command)
+    val_config = replace(dagger, expert_probability=(0.0,))
+
+    def walked(round_index: int, weights: Path, split: str, cfg) -> DistanceSamples:
+        episodes = splits[split]
+        name = f"{split}_round_{round_index}"
+        houses = len({e.scene_id for e in episodes})
+        with progress_bar(f"walk {split} episodes, round {round_index} (houses)", houses) as adv:
+            return build_rollout_samples(
+                episodes, config.world, config.env, config.agent, cfg, max(round_index, 1),
+                distance=weights, waypoints=waypoints, preset=preset,
+                cache_dir=run_dir / "rollouts" / name, workers=workers, on_house=adv,
+            )  # fmt: skip
+
+    def summary(round_index: int, m, own: DistanceSamples, added: int) -> dict:
+        ref = evaluate_distance_function(m, eval_samples, train_mean).to_dict()
+        agent = evaluate_distance_function(m, own, train_mean).to_dict()
+        keys = ("mae_m", "within_3m_accuracy", "within_3m_auroc", "within_3m_balanced_accuracy")
+        return {
+            "round": round_index,
+            "expert_probability": dagger.probability(round_index) if round_index else None,
+            "added_graphs": added,
+            "reference_graphs": {k: ref[k] for k in keys + ("swapped_mae_m",)},
+            "own_graphs": {k: agent[k] for k in keys} | {"graphs": agent["graphs"]},
+        }
+
+    extra: list[DistanceSamples] = []
+    rounds = []
+    own = walked(0, previous, "val_unseen", val_config)
+    rounds.append(summary(0, model, own, 0))
+    for k in range(1, dagger.rounds + 1):
+        added = walked(k, previous, "train", dagger)
+        extra.append(added)
+        saved = run_dir / f"round_{k}.safetensors"
+        if saved.is_file():
+            model = load_distance_function(saved, preset)
+        else:
+            union = DistanceSamples.concatenate([train_samples, *extra])
+            round_training = replace(training, optim=replace(training.optim, epochs=dagger.epochs))
+            steps = -(-len(union) // round_training.optim.batch_size)
+            bar = training_bar(f"train distance, round {k}", steps, dagger.epochs, "{:.3f}")
+            (run_dir / f"round_{k}").mkdir(parents=True, exist_ok=True)
+            with bar as on_step:
+                model, history = train_distance_function(
+                    round_training, vocab, union, eval_samples,
+                    run_dir=run_dir / f"round_{k}", on_step=on_step, init=model,
+                )  # fmt: skip
+            result = evaluate_distance_function(model, eval_samples, train_mean)
+            write_distance_checkpoint(saved, model, training, result, history, {}, command)
+        previous = saved
+        own = walked(k, saved, "val_unseen", val_config)
+        rounds.append(summary(k, model, own, len(added)))
+        console.print(f"round {k}: {json.dumps(rounds[-1])}")
+    return model, rounds
 
 
 __all__ = ["distance_table", "ensure_benchmark", "phase_two_table", "run_train_distance"]

@@ -37,6 +37,7 @@ from ..planning.distance_model import (
 )
 from .checkpoint import save_trained
 from .distance_data import DistanceDataConfig, DistanceSamples
+from .distance_rollouts import DaggerConfig
 from .loop import OptimConfig, train
 
 KIND = "distance_function"
@@ -48,8 +49,13 @@ PAPER_LEARNING_RATE = 2.5e-5
 class DistanceTrainingConfig:
     """Everything ``dreamwalker train distance`` needs besides the world and the benchmark."""
 
-    model: DistanceFunctionConfig = field(default_factory=DistanceFunctionConfig)
+    model: DistanceFunctionConfig = field(
+        default_factory=lambda: DistanceFunctionConfig(output="distribution")
+    )
+    """The ``F_d`` to train: by default the distribution output with its stop probability."""
     data: DistanceDataConfig = field(default_factory=DistanceDataConfig)
+    dagger: DaggerConfig = field(default_factory=DaggerConfig)
+    """Rounds of training graphs from the agent's own walks (``distance_rollouts``)."""
     optim: OptimConfig = field(
         default_factory=lambda: OptimConfig(
             epochs=12, batch_size=16, learning_rate=1e-3, weight_decay=1e-2, grad_clip=1.0
@@ -148,6 +154,10 @@ class DistanceEvaluation:
     visited_bias_m: float
     candidate_bias_m: float
     by_true_distance: list[dict[str, float]]
+    within_3m_auroc: float = math.nan
+    """AUROC of the stop score (``P(d < 3 m)``, or ``-F_d`` without a stop head) for "truly
+    within 3 m", over all labelled nodes."""
+    within_3m_balanced_accuracy: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -159,40 +169,64 @@ def predict_samples(
 ) -> np.ndarray:
     """Predicted distances ``[N]`` (m) of every node of ``samples``: each graph with its path's
     first instruction, or (``swap``) the first instruction of the next path row."""
+    return predict_samples_with_stop(model, samples, swap, batch_graphs)[0]
+
+
+@torch.no_grad()
+def predict_samples_with_stop(
+    model: DistanceFunction, samples: DistanceSamples, swap: bool = False, batch_graphs: int = 64
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``predict_samples`` and the stop probabilities ``[N]`` (None without a stop head)."""
     model.eval()
     firsts = [int(options[0]) for options in samples.path_instructions()]
     paths = len(samples.path_ids)
-    out = []
+    out, stops = [], []
     for start in range(0, len(samples), batch_graphs):
         rows = np.arange(start, min(start + batch_graphs, len(samples)))
         owner = samples.graph_path[rows]
         if swap:
             owner = (owner + 1) % max(paths, 1)
         batch = _batch(model, samples, rows, [firsts[int(p)] for p in owner])
-        out.append(model(batch.graphs, batch.token_ids).numpy())
-    return np.concatenate(out) if out else np.zeros(0, np.float32)
+        d, p = model.distances_and_stop(batch.graphs, model.encode(batch.token_ids))
+        out.append(d.numpy())
+        if p is not None:
+            stops.append(p.numpy())
+    distances = np.concatenate(out) if out else np.zeros(0, np.float32)
+    if not model.has_stop:
+        return distances, None
+    return distances, np.concatenate(stops) if stops else np.zeros(0, np.float32)
 
 
 def evaluate_distance_function(
     model: DistanceFunction, samples: DistanceSamples, train_mean_m: float
 ) -> DistanceEvaluation:
     """Score ``model`` on ``samples`` (see ``DistanceEvaluation``)."""
-    predicted = predict_samples(model, samples)
+    predicted, stop = predict_samples_with_stop(model, samples)
     swapped = predict_samples(model, samples, swap=True)
-    return score_predictions(samples, predicted, swapped, train_mean_m)
+    return score_predictions(samples, predicted, swapped, train_mean_m, stop)
 
 
 def score_predictions(
-    samples: DistanceSamples, predicted: np.ndarray, swapped: np.ndarray, train_mean_m: float
+    samples: DistanceSamples,
+    predicted: np.ndarray,
+    swapped: np.ndarray,
+    train_mean_m: float,
+    stop: np.ndarray | None = None,
 ) -> DistanceEvaluation:
     """``DistanceEvaluation`` of predictions ``[N]`` (m) of every node of ``samples``, with
-    their own instructions (``predicted``) and swapped ones (``swapped``)."""
+    their own instructions (``predicted``) and swapped ones (``swapped``), and the stop
+    probabilities ``stop`` ``[N]`` where ``F_d`` has a stop head."""
+    from ..evaluation.distance_probe import auroc, balanced_accuracy
+
     labels = samples.labels
     known = np.isfinite(labels)
     error = predicted[known] - labels[known]
     absolute = np.abs(error)
     true_within = labels[known] < STOP_RADIUS_M
-    verdict = predicted[known] <= STOP_RADIUS_M
+    if stop is not None:
+        score, verdict = stop[known], stop[known] >= 0.5
+    else:
+        score, verdict = -predicted[known], predicted[known] <= STOP_RADIUS_M
     visited = samples.visited[known]
     bins = []
     top = int(math.ceil(float(labels[known].max()))) if known.any() else 0
@@ -221,6 +255,8 @@ def score_predictions(
         visited_bias_m=float(error[visited].mean()) if visited.any() else math.nan,
         candidate_bias_m=float(error[~visited].mean()) if (~visited).any() else math.nan,
         by_true_distance=bins,
+        within_3m_auroc=auroc(score, true_within),
+        within_3m_balanced_accuracy=balanced_accuracy(verdict, true_within),
     )
 
 
@@ -308,6 +344,7 @@ __all__ = [
     "label_mean",
     "new_distance_function",
     "predict_samples",
+    "predict_samples_with_stop",
     "score_predictions",
     "train_distance_function",
     "training_batches",
