@@ -167,9 +167,11 @@ def test_samples_round_trip_through_npz(grown, tmp_path):
 
 @pytest.fixture(scope="module")
 def trained(grown, distance_benchmark, test_config):
+    """The paper's F_d: the regression output."""
     vocab = read_episodes(distance_benchmark / "train" / "train.json.gz").vocab
     config = replace(
         test_config.distance,
+        model=replace(test_config.distance.model, output="regression"),
         optim=OptimConfig(epochs=30, batch_size=8, learning_rate=3e-3, weight_decay=1e-2),
     )
     model, history = train_distance_function(config, vocab, grown["train"], grown["val_seen"])
