@@ -257,6 +257,12 @@ def train_distance(
     synthesizer: Path | None = typer.Option(
         None, help="Scene synthesizer for imagined visits (default: the shipped one)."
     ),
+    set_fields: list[str] = typer.Option(
+        [],
+        "--set",
+        help="Override a config field, e.g. distance.model.output=regression or "
+        "distance.dagger.rounds=0.",
+    ),
 ):
     """Train the distance function F_d (instruction + environment graph -> metres to the goal)."""
     from .commands.train_distance import run_train_distance
@@ -276,6 +282,7 @@ def train_distance(
         command += f" --imagined-fraction {imagined_fraction:g}"
     if synthesizer is not None:
         command += f" --synthesizer {synthesizer}"
+    command += "".join(f" --set {assignment}" for assignment in set_fields)
     run_train_distance(
         preset=preset,
         data=data,
@@ -289,6 +296,7 @@ def train_distance(
         init=init,
         imagined_fraction=imagined_fraction,
         synthesizer=synthesizer,
+        assignments=set_fields,
     )
 
 
@@ -579,6 +587,48 @@ def experiments_semantics(
         workers=workers,
         agents=agents or AGENTS,
         assignments=set_fields,
+    )
+
+
+@experiments_app.command("planning")
+@friendly_errors
+def experiments_planning(
+    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: Path | None = typer.Option(
+        None,
+        help="Benchmark folder (default runs/bench_PRESET; generated there first if missing).",
+    ),
+    distance_run: Path = typer.Option(
+        ..., help="A `dreamwalker train distance` run folder with round_K.safetensors."
+    ),
+    regression: Path = typer.Option(
+        ..., help="A regression F_d checkpoint trained on reference graphs (the paper's)."
+    ),
+    rounds: int = typer.Option(2, help="DAgger rounds of the distance run."),
+    runs: Path | None = typer.Option(
+        None, help="Folder for the per-run results (default runs/planning_PRESET)."
+    ),
+    out: Path = typer.Option(Path("docs/results/planning.md"), help="Markdown to write."),
+    workers: int = typer.Option(2, help="Worker processes."),
+    only: list[str] | None = typer.Option(
+        None, help="Run only these rows (keys such as dw_paper); repeatable."
+    ),
+):
+    """The ablation of planning's levers on the ablation subset of val_unseen: the paper's
+    agent, then the search fix, the final stop, the calibrated stop and each DAgger round, each
+    paired with the row before; greedy and horizon 0 beside (resumable)."""
+    from .commands.planning_experiment import run_planning_experiment
+
+    run_planning_experiment(
+        data=benchmark_folder(data, preset, workers),
+        preset=preset,
+        runs=runs or Path("runs") / f"planning_{preset}",
+        out=out,
+        distance_run=distance_run,
+        regression=regression,
+        rounds=rounds,
+        workers=workers,
+        only=only or (),
     )
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..config import apply_overrides
 from ..data.digest import recorded_digest
 from ..data.generate import house_jobs, write_benchmark
 from ..data.io import read_episodes
@@ -112,6 +113,7 @@ def run_train_distance(
     init: Path | None = None,
     imagined_fraction: float | None = None,
     synthesizer: Path | None = None,
+    assignments: tuple[str, ...] | list[str] = (),
 ) -> dict:
     """Train the preset's ``F_d`` (optionally with another learning rate or epoch count);
     returns the final val_unseen metrics.
@@ -120,13 +122,15 @@ def run_train_distance(
     ``imagined_fraction`` of the visits in the training graphs are observed through the scene
     synthesizer (``synthesizer``, default the shipped one). Then val_unseen graphs are grown
     both ways (real, and imagined at the same fraction) and ``F_d`` is scored on both, before
-    and after (``phase_two`` in ``metrics.json`` and on the card)."""
+    and after (``phase_two`` in ``metrics.json`` and on the card). ``assignments``
+    (``"field=value"``) override the preset's config first, e.g.
+    ``distance.model.output=regression`` or ``distance.dagger.rounds=0``."""
     console = Console()
     run_dir = ensure_output_dir(run_dir or Path("runs") / f"train_distance_{preset}")
     weights = weights or run_dir / f"distance_{preset}.safetensors"
     started = time.perf_counter()
     folder = ensure_benchmark(data, run_dir, preset, workers)
-    config = benchmark_config(folder, preset)
+    config = apply_overrides(benchmark_config(folder, preset), assignments)
     training = config.distance
     if learning_rate is not None or epochs is not None:
         optim = replace(

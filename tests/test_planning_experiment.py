@@ -1,0 +1,61 @@
+"""`dreamwalker experiments planning`: the ablation's rows, their pairs, and a real run of its
+cheap rows on the test preset with the page written from what finished."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from dreamwalker.commands.planning_experiment import (
+    checkpoint_paths,
+    planning_rows,
+    run_planning_experiment,
+)
+from dreamwalker.planning.distance_checkpoint import shipped_distance_weights
+
+
+def test_each_lever_is_paired_with_the_row_before():
+    rows = planning_rows(2)
+    keys = [row.key for row in rows]
+    assert keys[:6] == ["dw_paper", "dw_search", "dw_final", "dw_round_0", "dw_round_1",
+                        "dw_round_2"]  # fmt: skip
+    by_key = {row.key: row for row in rows}
+    assert all(by_key[k].versus == keys[i] for i, k in enumerate(keys[1:6]))
+    assert "agent.search.literal=true" in by_key["dw_paper"].settings
+    assert "agent.search.horizon=0" in by_key["dw_horizon_0"].settings
+    assert by_key["dw_horizon_0"].distance == "round_2"
+
+
+def test_missing_checkpoints_are_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="round_0"):
+        checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1)
+
+
+def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_path):
+    distance_run = tmp_path / "distance"
+    distance_run.mkdir()
+    for k in (0, 1):
+        for suffix in (".safetensors", ".json"):
+            source = shipped_distance_weights("test").with_suffix(suffix)
+            shutil.copy(source, distance_run / f"round_{k}{suffix}")
+    out = tmp_path / "planning.md"
+    markdown = run_planning_experiment(
+        data=tiny_benchmark,
+        preset="test",
+        runs=tmp_path / "runs",
+        out=out,
+        distance_run=distance_run,
+        regression=shipped_distance_weights("test"),
+        rounds=1,
+        workers=1,
+        only=("greedy_regression", "greedy_round_1"),
+    )
+    assert out.read_text() == markdown
+    assert "2 of 9 runs are done" in markdown
+    assert "Dreamwalker, the paper's agent" in markdown.split("not run yet:")[1]
+    stored = json.loads(out.with_suffix(".json").read_text())
+    assert set(stored["runs"]) == {"greedy_regression", "greedy_round_1"}
+    probe = stored["runs"]["greedy_regression"]["probe"]
+    assert probe["decisions"] > 0 and probe["nodes"] > 0
