@@ -291,3 +291,40 @@ def test_learns_a_distance_that_needs_neighbours_and_text():
     assert candidate.mean() > 0.5
     assert error.mean() < 0.5 * baseline.mean()
     assert error[candidate].mean() < 0.5 * baseline[candidate].mean()
+
+
+# ---- progress inputs and the graph readout ------------------------------------------------------
+
+
+def test_progress_inputs_and_readout_see_what_two_hops_cannot():
+    """A chain of 8 nodes: moving the far end changes node 0's output only with the readout
+    (two layers see two hops); moving the whole graph away from the start changes it with the
+    progress inputs (positions reach F_d); batched still equals per graph."""
+    rng = np.random.default_rng(1)
+    n = 8
+    positions = np.stack([np.arange(n, dtype=float), np.zeros(n)], 1)
+    features = rng.standard_normal((n, D))
+    visited = [True] * 4 + [False] * 4
+    pairs = [(i, i + 1) for i in range(n - 1)]
+    base = make_arrays(positions, visited, features, pairs)
+    far = features.copy()
+    far[-1] += 1.0
+    far_changed = make_arrays(positions, visited, far, pairs)
+    shifted = make_arrays(positions + [3.0, 0.0], visited, features, pairs)
+    sentence = torch.randn(1, T)
+    plain = model()
+    readout = model(DistanceNetConfig(**{**vars(SMALL), "graph_readout": True}))
+    progress = model(DistanceNetConfig(**{**vars(SMALL), "progress_inputs": True}))
+
+    def node0(net, arrays):
+        return predict_distances(net, [arrays], sentence)[0][0]
+
+    assert node0(plain, base) == pytest.approx(node0(plain, far_changed), abs=1e-6)
+    assert node0(readout, base) != pytest.approx(node0(readout, far_changed), abs=1e-6)
+    assert node0(plain, base) == pytest.approx(node0(plain, shifted), abs=1e-5)
+    assert node0(progress, base) != pytest.approx(node0(progress, shifted), abs=1e-6)
+    graphs = [base, random_arrays(rng, 5), shifted]
+    for net in (readout, progress):
+        batched = predict_distances(net, graphs, sentence)
+        for g, b in zip(graphs, batched, strict=True):
+            np.testing.assert_allclose(b, predict_distances(net, [g], sentence)[0], atol=1e-5)

@@ -91,6 +91,11 @@ class DistanceNetConfig:
     dropout: dropout on the attention coefficients and in the head (training only).
     negative_slope: LeakyReLU slope of GATv2's attention score.
     text_in_head: also give the sentence vector ``X`` to the distance head.
+    progress_inputs: beyond the paper, give every node how far the agent has come: its
+        start-frame position ``(x, z)`` and distance from the start (each / 10 m) and the
+        number of visited nodes of its graph (/ 10), beside its features.
+    graph_readout: beyond the paper, give the distance head the mean node state of the whole
+        graph too (two attention layers see two hops; the readout sees everything).
     """
 
     hidden_dim: int = 128
@@ -100,6 +105,8 @@ class DistanceNetConfig:
     dropout: float = 0.0
     negative_slope: float = 0.2
     text_in_head: bool = True
+    progress_inputs: bool = False
+    graph_readout: bool = False
 
     def __post_init__(self) -> None:
         if self.hidden_dim < 1 or self.heads < 1 or self.mlp_hidden < 1:
@@ -123,6 +130,7 @@ class GraphBatch:
     """A disjoint union of G graphs with N nodes and E directed edges in all.
 
     node_features: ``[N, F]`` float32 node features (eq. 1), graph after graph.
+    positions: ``[N, 2]`` float32 start-frame ``(x, z)`` metres of the nodes.
     visited: ``[N]`` float32, 1 for visited nodes and 0 for candidates.
     edge_index: ``[2, E]`` int64 (source, target) into the batch's nodes (already offset).
     edge_features: ``[E, 3]`` float32 ``(cos theta, sin theta, distance_m)``.
@@ -141,6 +149,7 @@ class GraphBatch:
     graph_text: Tensor
     graph_offsets: Tensor
     num_graphs: int
+    positions: Tensor | None = None
 
     @property
     def num_nodes(self) -> int:
@@ -163,6 +172,7 @@ class GraphBatch:
             self.graph_text.to(device),
             self.graph_offsets.to(device),
             self.num_graphs,
+            None if self.positions is None else self.positions.to(device),
         )
 
     def split(self, values: Tensor) -> list[Tensor]:
@@ -218,6 +228,9 @@ def collate_graphs(
         graph_text=torch.from_numpy(graph_text),
         graph_offsets=torch.from_numpy(offsets),
         num_graphs=count,
+        positions=torch.from_numpy(
+            np.concatenate([a.positions for a in arrays], axis=0, dtype=np.float32).reshape(-1, 2)
+        ),
     )
 
 
@@ -293,7 +306,8 @@ class DistanceNetwork(nn.Module):
         self.config = config
         hidden = config.hidden_dim
         # Linear([v_features, visited, X]) as a sum of per-part maps (see module docstring).
-        self.node_in = nn.Linear(feature_dim + 1, hidden)
+        extra = PROGRESS_INPUTS if config.progress_inputs else 0
+        self.node_in = nn.Linear(feature_dim + 1 + extra, hidden)
         self.node_text = nn.Linear(text_dim, hidden, bias=False)
         self.layers = nn.ModuleList(
             _EdgeGATLayer(hidden, text_dim, config) for _ in range(config.num_layers)
@@ -302,6 +316,9 @@ class DistanceNetwork(nn.Module):
         self.head_in = nn.Linear(hidden, config.mlp_hidden)
         self.head_text = (
             nn.Linear(text_dim, config.mlp_hidden, bias=False) if config.text_in_head else None
+        )
+        self.head_readout = (
+            nn.Linear(hidden, config.mlp_hidden, bias=False) if config.graph_readout else None
         )
         self.head_dropout = nn.Dropout(config.dropout)
         self.head_out = nn.Linear(config.mlp_hidden, self.outputs)
@@ -327,7 +344,10 @@ class DistanceNetwork(nn.Module):
             )
         graph_x = sentence.index_select(0, batch.graph_text)  # [G, T]
         node_graph = batch.node_graph
-        nodes = torch.cat([batch.node_features, batch.visited.to(sentence.dtype)[:, None]], 1)
+        parts = [batch.node_features, batch.visited.to(sentence.dtype)[:, None]]
+        if self.config.progress_inputs:
+            parts.append(progress_inputs(batch).to(sentence.dtype))
+        nodes = torch.cat(parts, 1)
         h = self.node_in(nodes) + self.node_text(graph_x).index_select(0, node_graph)
         source, target = batch.edge_index[0], batch.edge_index[1]
         edge_ids = torch.arange(batch.num_edges, device=target.device)
@@ -341,9 +361,37 @@ class DistanceNetwork(nn.Module):
             z = per_graph.index_select(0, node_graph).addmm_(h, self.head_in.weight.t())
         else:
             z = self.head_in(h)
+        if self.head_readout is not None:
+            z = z + self.head_readout(graph_means(h, node_graph, batch.num_graphs))[node_graph]
         z = self.head_dropout(torch.relu_(z))
         out = self.head_out(z)
         return out.squeeze(-1) if self.outputs == 1 else out
+
+
+PROGRESS_INPUTS = 4
+"""Per node: start-frame ``x / 10``, ``z / 10``, distance from the start ``/ 10`` (m) and the
+graph's visited-node count ``/ 10``."""
+
+
+def progress_inputs(batch: GraphBatch) -> Tensor:
+    """``[N, 4]`` float32 progress inputs of every node (see ``PROGRESS_INPUTS``)."""
+    if batch.positions is None:
+        raise ValueError("progress inputs need the nodes' positions in the batch")
+    xz = batch.positions / 10.0
+    radius = torch.linalg.vector_norm(xz, dim=1, keepdim=True)
+    visited = torch.zeros(batch.num_graphs, dtype=xz.dtype, device=xz.device)
+    visited.index_add_(0, batch.node_graph, batch.visited.to(xz.dtype))
+    count = (visited / 10.0).index_select(0, batch.node_graph)[:, None]
+    return torch.cat([xz, radius, count], dim=1)
+
+
+def graph_means(h: Tensor, node_graph: Tensor, num_graphs: int) -> Tensor:
+    """``[G, H]``: the mean of the node states ``h`` ``[N, H]`` of each graph."""
+    sums = torch.zeros(num_graphs, h.shape[1], dtype=h.dtype, device=h.device)
+    sums.index_add_(0, node_graph, h)
+    counts = torch.zeros(num_graphs, dtype=h.dtype, device=h.device)
+    counts.index_add_(0, node_graph, torch.ones_like(node_graph, dtype=h.dtype))
+    return sums / counts.clamp_min(1.0)[:, None]
 
 
 @torch.no_grad()
