@@ -71,13 +71,15 @@ def parse(path: Path) -> _Tags:
     return tags
 
 
-def decisions_of(run: Path, episode_id: str) -> int:
-    """How many decisions the run's agent makes on the episode (rebuilt independently)."""
+def decisions_of(run: Path, episode_id: str) -> tuple[int, int]:
+    """How many decisions the run's agent makes on the episode (rebuilt independently), and how
+    many of them are final stops (taken without a search)."""
     setup = load_run(run)
     env = setup.make_env()
     agent = setup.build_agent(env)
+    agent.keep_trees = True
     run_episode(env, agent, setup.episode(episode_id), None)
-    return len(agent.records)
+    return len(agent.records), sum(result is None for result in agent.searches)
 
 
 def test_page_has_a_tree_per_decision_and_its_images_beside_it(
@@ -91,12 +93,14 @@ def test_page_has_a_tree_per_decision_and_its_images_beside_it(
         assert not src.startswith(("/", "file:")), f"{src} is not a relative path"
         assert src.startswith(f"episode_{episode_id}_files/")
         assert (page.parent / unquote(src)).is_file(), f"{src} does not exist"
-    count = decisions_of(dreamwalker_run, episode_id)
+    count, final = decisions_of(dreamwalker_run, episode_id)
     assert count >= 1
-    assert tags.trees == [str(t) for t in range(1, count + 1)]
+    # One tree per searched decision; a final stop (the last decision) is told without one.
+    assert tags.trees == [str(t) for t in range(1, count - final + 1)]
     text = page.read_text(encoding="utf-8")
     assert 'data-trajectory="match"' in text
-    assert text.count('class="decision"') == count
+    assert text.count('class="decision"') == count - final
+    assert text.count("Final stop:") == final
     # The page moves with its folder.
     moved = tmp_path / "moved"
     shutil.copytree(page.parent, moved)

@@ -314,6 +314,13 @@ def _branch_html(
 def _decision_html(t: int, run: _EpisodeRun, images: PageImages) -> str:
     """Decision ``t``'s section: facts, tree, Q/N table, the real view now and two branches."""
     record, result = run.agent.records[t], run.agent.searches[t]
+    if result is None:
+        return (
+            f'<section id="decision-{t + 1}"><h2>Decision {t + 1}</h2><p>The agent stands at node '
+            f"{record.node} after {record.actions_before} actions. Final stop: the budget was "
+            f"about to run out, so it walks to node {record.decision.node}, the visited node "
+            "with the best stop score, and stops there, without a search.</p></section>"
+        )
     decision, root = record.decision, result.root
     verb = "stop at" if decision.stop else "go to"
     facts = (

@@ -100,7 +100,7 @@ class DreamwalkerAgent(WaypointAgent):
         self.privileged = self.true_distance_fraction > 0
         self.env = env
         self._goal: np.ndarray | None = None
-        self.searches: list[SearchResult] = []
+        self.searches: list[SearchResult | None] = []
         self.decision_seconds: list[float] = []
         self.decision_imagined: list[int] = []
         self._world: DreamWorld | None = None
@@ -179,6 +179,12 @@ class DreamwalkerAgent(WaypointAgent):
                 best = min(visited, key=lambda v: (float(result.root.distances[v]), v))
                 return Decision(best, stop=True)
         return Decision(result.action, stop=graph.is_visited(result.action))
+
+    def took_final_stop(self, graph: EnvironmentGraph, decision: Decision) -> None:
+        """No search at a final stop: ``searches`` (with ``keep_trees``) gets ``None`` there, so
+        it stays aligned with ``records``."""
+        if self.keep_trees:
+            self.searches.append(None)
 
     @staticmethod
     def _trace(

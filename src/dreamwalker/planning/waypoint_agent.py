@@ -216,6 +216,11 @@ class WaypointAgent(ABC):
     def decide(self, graph: EnvironmentGraph) -> Decision:
         """The policy: which node to go to next, and whether to stop there."""
 
+    def took_final_stop(self, graph: EnvironmentGraph, decision: Decision) -> None:
+        """Called when the final stop replaces the policy at a decision (``decide`` is not);
+        by default nothing happens."""
+        return None
+
     def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray | None:
         """Per node of ``graph`` ``[N]``, how good stopping there looks (higher is better; only
         visited nodes are read), for the final stop; None: stop where the agent stands."""
@@ -338,7 +343,10 @@ class WaypointAgent(ABC):
             return self._issue(Action.STOP)
         if self.needs_more_candidates(graph):
             graph = self._add_weak_candidates(graph)
-        decision = self._final_stop(graph) or self.decide(graph)
+        final = self._final_stop(graph)
+        if final is not None:
+            self.took_final_stop(graph, final)
+        decision = final or self.decide(graph)
         candidates = np.array(
             [graph.world_position(c) for c in self.selectable_candidates(graph)]
         ).reshape(-1, 2)
