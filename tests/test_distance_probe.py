@@ -37,7 +37,8 @@ def test_runs_record_f_d_beside_the_true_distances(name, tiny_benchmark, test_co
     episode = split_episodes(tiny_benchmark, "val_unseen")[0]
     record = run_episode(env, agent, episode, None)
     probe = record["distance_probe"]
-    assert len(probe) == len(agent.records)  # one trace per decision
+    # one trace per decision but a final stop
+    assert len(probe) == len(agent.records) - agent.final_stops
     goal = np.asarray(episode.goal_position)
     floor_y = episode.start_position[1]
     first = probe[0]

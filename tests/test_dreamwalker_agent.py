@@ -42,7 +42,10 @@ def test_dreamwalker_plans_every_decision_and_follows_the_search(
     run_episode(agent, env, episode)
     assert env.episode_over
     assert len(agent.records) == len(agent.searches) >= 1
-    for record, result in zip(agent.records, agent.searches, strict=True):
+    for t, (record, result) in enumerate(zip(agent.records, agent.searches, strict=True)):
+        if result is None:  # the final stop: the last decision, a stop, no search
+            assert t == len(agent.records) - 1 and record.decision.stop
+            continue
         assert record.decision.node == result.action
         assert result.action in result.q
         assert result.root.visits == 7  # 1 + iterations
@@ -50,7 +53,7 @@ def test_dreamwalker_plans_every_decision_and_follows_the_search(
     for record in agent.records:
         if record.decision.stop:
             assert agent.graph.is_visited(record.decision.node)
-    imagined = sum(r.transitions for r in agent.searches)
+    imagined = sum(r.transitions for r in agent.searches if r is not None)
     assert imagined > 0  # it did imagine
 
 
@@ -98,7 +101,7 @@ def test_horizon_zero_is_greedy_selection_by_f_d(tiny_benchmark, test_config):
     agent.keep_trees = True
     episode = split_episodes(tiny_benchmark, "val_unseen")[0]
     run_episode(agent, env, episode)
-    for result in agent.searches:
+    for result in filter(None, agent.searches):
         assert result.transitions == 0
         d = result.root.distances
         assert result.action == max(result.q, key=lambda a: (result.q[a], -d[a], -a))
@@ -125,7 +128,7 @@ def test_reuse_across_decisions_saves_imaginations_and_changes_no_decision(
     assert len(fast.records) >= 2, "the episode should take several decisions"
     assert sum(fast.decision_imagined) < sum(slow.decision_imagined)
     info = fast.episode_info()
-    assert info["decisions"] == len(fast.records)
+    assert info["decisions"] == len(fast.records) - fast.final_stops  # searched decisions
     assert info["imagined"] == sum(fast.decision_imagined) and info["search_seconds"] > 0
 
 

@@ -220,7 +220,8 @@ def run_train_distance(
         f"({time.perf_counter() - started:.0f} s)"
     )
     steps = -(-len(train_samples) // training.optim.batch_size)
-    bar = training_bar("train distance", steps, training.optim.epochs, "{:.3f} m²")
+    unit = "{:.3f} m²" if training.model.output == "regression" else "{:.3f} nats"
+    bar = training_bar("train distance", steps, training.optim.epochs, unit)
     with torch_threads(1), bar as on_step:
         model, history = train_distance_function(
             training,
@@ -355,7 +356,8 @@ def _dagger_rounds(
             union = DistanceSamples.concatenate([train_samples, *extra])
             round_training = replace(training, optim=replace(training.optim, epochs=dagger.epochs))
             steps = -(-len(union) // round_training.optim.batch_size)
-            bar = training_bar(f"train distance, round {k}", steps, dagger.epochs, "{:.3f}")
+            unit = "{:.3f} m²" if training.model.output == "regression" else "{:.3f} nats"
+            bar = training_bar(f"train distance, round {k}", steps, dagger.epochs, unit)
             (run_dir / f"round_{k}").mkdir(parents=True, exist_ok=True)
             with bar as on_step:
                 model, history = train_distance_function(

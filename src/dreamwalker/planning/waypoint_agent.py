@@ -171,7 +171,10 @@ class WaypointAgent(ABC):
         self._seen: dict[int, _Seen] = {}
         self._fallback_done: set[int] = set()
         self.distance_traces: list = []
-        """Per decision, a ``distance_trace.DistanceTrace`` when the policy uses ``F_d``."""
+        """Per decision the policy took, a ``distance_trace.DistanceTrace`` when it uses
+        ``F_d`` (a final stop adds none)."""
+        self.final_stops = 0
+        """Decisions of this episode the final stop took (0 or 1)."""
 
     # --- protocol -------------------------------------------------------------------------
     def reset(self, episode: Episode) -> None:
@@ -188,6 +191,7 @@ class WaypointAgent(ABC):
         self._seen = {}
         self._fallback_done = set()
         self.distance_traces = []
+        self.final_stops = 0
 
     def act(self, observations: Mapping[str, Any]) -> int:
         pose = observations["pose"]
@@ -345,6 +349,7 @@ class WaypointAgent(ABC):
             graph = self._add_weak_candidates(graph)
         final = self._final_stop(graph)
         if final is not None:
+            self.final_stops += 1
             self.took_final_stop(graph, final)
         decision = final or self.decide(graph)
         candidates = np.array(
