@@ -31,6 +31,9 @@ def test_each_lever_is_paired_with_the_row_before():
 def test_missing_checkpoints_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="round_0"):
         checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1)
+    # Only the checkpoints of the rows to run must exist.
+    paths = checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1, ["regression"])
+    assert paths["round_1"] == tmp_path / "round_1.safetensors"
 
 
 def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_path):

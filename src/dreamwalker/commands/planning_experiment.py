@@ -139,14 +139,17 @@ def planning_rows(rounds: int) -> list[PlanningRow]:
     return rows
 
 
-def checkpoint_paths(distance_run: Path, regression: Path, rounds: int) -> dict[str, Path]:
-    """The ``F_d`` of each row's ``distance`` key; ``FileNotFoundError`` naming a missing one."""
+def checkpoint_paths(
+    distance_run: Path, regression: Path, rounds: int, needed: Sequence[str] | None = None
+) -> dict[str, Path]:
+    """The ``F_d`` of each row's ``distance`` key; ``FileNotFoundError`` naming a missing one
+    of the ``needed`` keys (default: all)."""
     paths = {"regression": Path(regression)}
     for k in range(rounds + 1):
         paths[f"round_{k}"] = Path(distance_run) / f"round_{k}.safetensors"
-    for name, path in paths.items():
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: the F_d checkpoint for {name!r} is missing")
+    for name in paths if needed is None else needed:
+        if not paths[name].is_file():
+            raise FileNotFoundError(f"{paths[name]}: the F_d checkpoint for {name!r} is missing")
     return paths
 
 
@@ -248,7 +251,8 @@ def run_planning_experiment(
             f"unknown rows {', '.join(sorted(unknown))}; choose from "
             f"{', '.join(row.key for row in rows)}"
         )
-    paths = checkpoint_paths(distance_run, regression, rounds)
+    todo = [row for row in rows if not only or row.key in only]
+    paths = checkpoint_paths(distance_run, regression, rounds, {r.distance for r in todo})
     configs = {
         row.key: eval_config(
             preset, {"agent.checkpoints.distance": paths[row.distance]}, list(row.settings)
@@ -298,7 +302,6 @@ def run_planning_experiment(
         return markdown
 
     markdown = rewrite()
-    todo = [row for row in rows if not only or row.key in only]
     for number, row in enumerate(todo, 1):
         if finished_summary(runs / row.key, spec(row), len(split_all)) is not None:
             continue
