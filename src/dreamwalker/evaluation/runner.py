@@ -37,6 +37,7 @@ from typing import Any
 
 from ..data.schema import Episode, GroundTruth
 from ..metrics import EpisodeMetrics, aggregate
+from ..parallel import torch_threads
 from .episode_run import reference_path, run_episode
 from .errors import EvaluationError
 from .results_file import (
@@ -266,8 +267,11 @@ def _execute(
     writer = _JsonlWriter(folder / EPISODES_FILE)
     new: list[dict[str, Any]] = []
     start = time.perf_counter()
+    # One torch thread, as in every worker: the same numbers whatever ``workers`` is, and no
+    # oversubscription when other work shares the cores (two threads on a shared core ran a
+    # Dreamwalker decision about five times slower here).
     try:
-        with _progress_bar(progress) as bar:
+        with torch_threads(1), _progress_bar(progress) as bar:
             job = bar.add_task("eval", total=total, completed=total - len(tasks), sr="–", rate="–")
             for record in source:
                 writer.write(record)
