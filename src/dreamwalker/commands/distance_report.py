@@ -31,7 +31,12 @@ from ..paths import atomic_write_bytes
 from ..perception.waypoint_checkpoint import shipped_waypoint_weights
 from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
 from ..training.checkpoint import read_card
-from ..training.distance import KIND, predict_samples, score_predictions
+from ..training.distance import (
+    KIND,
+    predict_samples,
+    predict_samples_with_stop,
+    score_predictions,
+)
 from ..training.distance_data import build_distance_samples
 from .evaluate import benchmark_config, eval_config, run_eval_summary, split_episodes
 from .paired_section import ClaimedPair, paired_section
@@ -137,9 +142,9 @@ def run_distance_report(
         )
     train_mean = float(card.get("data", {}).get("train_label_mean_m", np.nanmean(samples.labels)))
     with torch_threads(1):
-        predicted = predict_samples(model, samples)
+        predicted, stop = predict_samples_with_stop(model, samples)
         swapped = predict_samples(model, samples, swap=True)
-    evaluation = score_predictions(samples, predicted, swapped, train_mean)
+    evaluation = score_predictions(samples, predicted, swapped, train_mean, stop)
     plot = draw_error_plot(samples.labels, predicted, swapped, images / "distance_error.png")
 
     tables, comparisons = {}, {}
@@ -182,6 +187,7 @@ def run_distance_report(
         distance_table(metrics),
         f"![F_d against the true distance]({_relative(plot, out)})\n",
         _bins_table(metrics["by_true_distance"]),
+        _rounds_section(card.get("data", {}).get("dagger_rounds") or []),
     ]
     for split, (count, rows) in tables.items():
         sections.append(f"## Agents on {split} ({count} episodes)\n")
@@ -208,6 +214,32 @@ def run_distance_report(
     }
     atomic_write_bytes(out.with_suffix(".json"), json.dumps(summary, indent=2).encode())
     return markdown
+
+
+def _rounds_section(rounds: list[dict]) -> str:
+    """The card's DAgger rounds as a table (empty without rounds)."""
+    if not rounds:
+        return ""
+    lines = [
+        "## What each DAgger round bought\n",
+        "Read from the checkpoint's card (`dagger_rounds`): after each round, F_d on the "
+        "val_unseen reference graphs and on the graphs the plain greedy agent (no expert) "
+        "builds on val_unseen with that round's F_d (one episode per path). AUROC and balanced "
+        'accuracy are those of "within 3 m" over all labelled nodes.\n',
+        "| round | expert share | graphs added | MAE, reference | AUROC, reference | MAE, own "
+        "| AUROC, own | balanced acc., own |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rounds:
+        ref, own = row["reference_graphs"], row["own_graphs"]
+        share = row.get("expert_probability")
+        lines.append(
+            f"| {row['round']} | {'-' if share is None else f'{share:.2f}'} | "
+            f"{row['added_graphs']} | {ref['mae_m']:.2f} m | {ref['within_3m_auroc']:.3f} | "
+            f"{own['mae_m']:.2f} m | {own['within_3m_auroc']:.3f} | "
+            f"{100 * own['within_3m_balanced_accuracy']:.1f} % |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def _bins_table(bins: list[dict]) -> str:

@@ -78,6 +78,9 @@ def distance_table(metrics: dict) -> str:
         f"| predicting the training mean | {format_value(metrics['mean_baseline_mae_m'], 1, 'm')} |",
         f"| with another path's instruction | {format_value(metrics['swapped_mae_m'], 1, 'm')} |",
         f"| 'within 3 m' verdict right | {format_value(metrics['within_3m_accuracy'], 100, '%')} |",
+        f"| 'within 3 m' AUROC / balanced accuracy | "
+        f"{metrics.get('within_3m_auroc', float('nan')):.3f} / "
+        f"{format_value(metrics.get('within_3m_balanced_accuracy', float('nan')), 100, '%')} |",
         f"| nodes / graphs | {metrics['nodes']} / {metrics['graphs']} |",
     ]
     return "\n".join(rows) + "\n"
