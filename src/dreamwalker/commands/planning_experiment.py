@@ -90,9 +90,20 @@ def planning_rows(rounds: int) -> list[PlanningRow]:
         PlanningRow(
             "dw_paper", "Dreamwalker, the paper's agent", "dreamwalker", "regression", PAPER
         ),
-        PlanningRow("dw_search", "+ search fix", "dreamwalker", "regression", FIXED, "dw_paper"),
-        PlanningRow("dw_final", "+ final stop", "dreamwalker", "regression", FINAL, "dw_search"),
-        PlanningRow("dw_round_0", "+ calibrated stop", "dreamwalker", "round_0", FINAL, "dw_final"),
+        PlanningRow(
+            "dw_search", "Dreamwalker + search fix", "dreamwalker", "regression", FIXED, "dw_paper"
+        ),  # fmt: skip
+        PlanningRow(
+            "dw_final", "Dreamwalker + final stop", "dreamwalker", "regression", FINAL, "dw_search"
+        ),  # fmt: skip
+        PlanningRow(
+            "dw_round_0",
+            "Dreamwalker + calibrated stop",
+            "dreamwalker",
+            "round_0",
+            FINAL,
+            "dw_final",
+        ),  # fmt: skip
     ]
     for k in range(1, rounds + 1):
         before = rows[-1].key
@@ -154,15 +165,23 @@ def checkpoint_paths(
 
 
 def _pairs(rows: Sequence[PlanningRow]) -> list[ClaimedPair]:
+    """Each row against its ``versus`` (a lever claimed to help; greedy and horizon 0 claimed
+    to lose to planning), then every Dreamwalker row with levers against the paper's agent
+    (the levers so far together, claimed to help)."""
     labels = {row.key: row.label for row in rows}
     pairs = []
     for row in rows:
         if row.versus is None:
             continue
-        # A lever is claimed to help; greedy and horizon 0 are claimed to lose to planning.
-        claim = "greater" if row.agent == "dreamwalker" and row.key != "dw_horizon_0" else "less"
+        lever = row.agent == "dreamwalker" and row.key != "dw_horizon_0"
+        claim = "greater" if lever else "less"
         for metric in ("sr", "spl"):
             pairs.append(ClaimedPair(row.label, labels[row.versus], claim, metric))
+    first = rows[0]
+    for row in rows[2:]:
+        if row.agent == "dreamwalker" and row.key != "dw_horizon_0":
+            for metric in ("sr", "spl"):
+                pairs.append(ClaimedPair(row.label, first.label, "greater", metric))
     return pairs
 
 
@@ -207,7 +226,9 @@ def planning_markdown(
             "## Each lever against the row before\n",
             "Each Dreamwalker row against the one before it, claimed higher; greedy and "
             "horizon 0 against the Dreamwalker row with the same F_d and stop rules, claimed "
-            "lower (paired on the same episodes, 95 % house-bootstrap interval).\n",
+            "lower; then each Dreamwalker row from the final stop on against the paper's agent "
+            "(the levers so far together), claimed higher (paired on the same episodes, 95 % "
+            "house-bootstrap interval).\n",
             findings.strip() + "\n" if findings.strip() else "(no pair finished yet)\n",
             "## F_d on the agent's own states\n",
             "Over every decision of each run (scored after the episode; the agent never sees "
