@@ -109,7 +109,12 @@ def planning_rows(rounds: int) -> list[PlanningRow]:
         before = rows[-1].key
         rows.append(
             PlanningRow(
-                f"dw_round_{k}", f"+ DAgger round {k}", "dreamwalker", f"round_{k}", FINAL, before
+                f"dw_round_{k}",
+                f"Dreamwalker + DAgger round {k}",
+                "dreamwalker",
+                f"round_{k}",
+                FINAL,
+                before,
             )  # fmt: skip
         )
     dw_last = rows[-1].key
