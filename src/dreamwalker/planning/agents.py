@@ -152,6 +152,7 @@ class GreedyAgent(WaypointAgent):
         self.stop_radius_m = float(stop_radius_m)
         self.patience = int(patience)
         self._sentence: torch.Tensor | None = None
+        self._last: tuple | None = None
         self._progress = ProgressWatch()
         self._decision_seconds: list[float] = []
         self.last_distances: np.ndarray | None = None
@@ -160,6 +161,7 @@ class GreedyAgent(WaypointAgent):
     def reset(self, episode: Episode) -> None:
         super().reset(episode)
         self._sentence = self.distance.sentence(episode.instruction.instruction_text)
+        self._last = None
         self._progress = ProgressWatch()
         self.last_distances = None
         self._decision_seconds = []
@@ -173,10 +175,18 @@ class GreedyAgent(WaypointAgent):
             "imagined": 0,
         }
 
+    def _f_d(self, graph: EnvironmentGraph) -> tuple[np.ndarray, np.ndarray | None]:
+        """``F_d`` and the stop probabilities of ``graph``'s nodes, computed once per graph
+        (graphs are immutable values: the final-stop check and ``decide`` share one pass)."""
+        assert self._sentence is not None, "reset() first"
+        if self._last is None or self._last[0] is not graph:
+            ((d, p),) = self.distance.predict_with_stop([graph.arrays()], self._sentence)
+            self._last = (graph, d, p)
+        return self._last[1], self._last[2]
+
     def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray:
         """``F_d``'s stop probability of every node, or ``-F_d`` without a stop head."""
-        assert self._sentence is not None, "reset() first"
-        ((d, p),) = self.distance.predict_with_stop([graph.arrays()], self._sentence)
+        d, p = self._f_d(graph)
         return p if p is not None else -d
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
@@ -186,8 +196,7 @@ class GreedyAgent(WaypointAgent):
         return decision
 
     def _decide(self, graph: EnvironmentGraph) -> Decision:
-        assert self._sentence is not None, "reset() first"
-        ((predicted, stop),) = self.distance.predict_with_stop([graph.arrays()], self._sentence)
+        predicted, stop = self._f_d(graph)
         self.last_distances = predicted
         visited = list(graph.visited_ids)
         best_visited = min(visited, key=lambda v: (float(predicted[v]), v))
