@@ -540,14 +540,42 @@ def build_distance_samples(
     by_scene: dict[str, list[Episode]] = {}
     for episode in episodes:
         by_scene.setdefault(episode.scene_id, []).append(episode)
+    jobs = {
+        scene_id: (
+            scene_id,
+            tuple(eps),
+            world,
+            scene_dir,
+            weights,
+            preset,
+            config,
+            synthesizer,
+            segmenter,
+        )  # fmt: skip
+        for scene_id, eps in by_scene.items()
+    }
+    return cached_house_samples(jobs, _job, cache_dir, workers, on_house)
+
+
+def cached_house_samples(
+    jobs: dict[str, tuple],
+    job: Callable[[tuple], tuple[str, DistanceSamples]],
+    cache_dir: Path | None,
+    workers: int,
+    on_house: Callable[[int, int], None] | None,
+) -> DistanceSamples:
+    """Run ``job`` (``args -> (scene_id, samples)``, in worker processes with one torch
+    thread) for every scene of ``jobs`` (``{scene_id: args}``) not already cached as
+    ``cache_dir/SCENE.npz``; save each as it finishes; return all, in ``jobs`` order.
+    ``on_house(done, total)`` reports progress."""
     done: dict[str, DistanceSamples] = {}
     if cache_dir is not None:
         cache_dir.mkdir(parents=True, exist_ok=True)
-        for scene_id in by_scene:
+        for scene_id in jobs:
             path = cache_dir / _cache_name(scene_id)
             if path.is_file():
                 done[scene_id] = DistanceSamples.from_npz(path)
-    total = len(by_scene)
+    total = len(jobs)
 
     def finished(scene_id: str, samples: DistanceSamples) -> None:
         done[scene_id] = samples
@@ -558,19 +586,16 @@ def build_distance_samples(
 
     if on_house:
         on_house(len(done), total)
-    jobs = [
-        (scene_id, tuple(eps), world, scene_dir, weights, preset, config, synthesizer, segmenter)
-        for scene_id, eps in by_scene.items()
-        if scene_id not in done
-    ]
-    run_jobs(_job, jobs, workers, lambda job, result: finished(*result), _worker_init)
-    return DistanceSamples.concatenate([done[s] for s in by_scene])
+    todo = [args for scene_id, args in jobs.items() if scene_id not in done]
+    run_jobs(job, todo, workers, lambda _, result: finished(*result), _worker_init)
+    return DistanceSamples.concatenate([done[s] for s in jobs])
 
 
 __all__ = [
     "DistanceDataConfig",
     "DistanceSamples",
     "build_distance_samples",
+    "cached_house_samples",
     "path_rng",
     "house_distance_samples",
 ]

@@ -35,12 +35,10 @@ import numpy as np
 from ..data.schema import Episode
 from ..errors import OffNavigableError
 from ..metrics import SUCCESS_DISTANCE_M
-from ..parallel import run_jobs
-from ..paths import atomic_write_bytes
 from ..planning.agents import GreedyAgent
 from ..planning.waypoint_agent import Decision
 from ..world_model.graph import EnvironmentGraph, GraphArrays
-from .distance_data import DistanceSamples, path_rng
+from .distance_data import DistanceSamples, cached_house_samples, path_rng
 
 
 @dataclass(frozen=True)
@@ -214,12 +212,6 @@ def _job(args) -> tuple[str, DistanceSamples]:
     return scene_id, house_rollouts(env, agent, episodes, config, tag)
 
 
-def _worker_init() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-
-
 def build_rollout_samples(
     episodes: Sequence[Episode],
     world,
@@ -246,29 +238,11 @@ def build_rollout_samples(
         if episode.goal_position is None:
             raise ValueError(f"episode {episode.episode_id}: DAgger needs the goal")
         by_scene.setdefault(episode.scene_id, []).append(episode)
-    done: dict[str, DistanceSamples] = {}
-    if cache_dir is not None:
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        for scene_id in by_scene:
-            path = cache_dir / (scene_id.replace("/", "_") + ".npz")
-            if path.is_file():
-                done[scene_id] = DistanceSamples.from_npz(path)
-    total = len(by_scene)
-
-    def finished(scene_id: str, samples: DistanceSamples) -> None:
-        done[scene_id] = samples
-        if cache_dir is not None:
-            name = scene_id.replace("/", "_") + ".npz"
-            atomic_write_bytes(cache_dir / name, samples.to_npz_bytes())
-        if on_house:
-            on_house(len(done), total)
-
-    if on_house:
-        on_house(len(done), total)
     paths = {"distance": distance, "waypoints": waypoints, "segmenter": segmenter}
     probability = config.probability(round_index)
-    jobs = [
-        (
+    tag = f"round{round_index}"
+    jobs = {
+        scene_id: (
             scene_id,
             tuple(eps),
             world,
@@ -279,13 +253,11 @@ def build_rollout_samples(
             agent_config,
             config,
             probability,
-            f"round{round_index}",
+            tag,
         )  # fmt: skip
         for scene_id, eps in by_scene.items()
-        if scene_id not in done
-    ]
-    run_jobs(_job, jobs, workers, lambda job, result: finished(*result), _worker_init)
-    return DistanceSamples.concatenate([done[s] for s in by_scene])
+    }
+    return cached_house_samples(jobs, _job, cache_dir, workers, on_house)
 
 
 __all__ = [
