@@ -11,10 +11,13 @@ in it; not the real observation or the walk), with the count of panoramas freshl
 (``decision_imagined``).
 
 - ``fast_s_per_step`` (50 iterations, horizon 4, the cpu preset's search): the default search,
-  with fast rollouts and the world model's caches and batches (``DreamWorld(reuse=True)``);
-- ``straightforward_s_per_step``: the same search without caches or batches
-  (``reuse=False``: every transition imagined anew, ``F_d`` one graph per call), same run and
-  same decisions; ``speedup`` is the ratio;
+  with fast rollouts, the world model's caches and batches (``DreamWorld(reuse=True)``) and the
+  default engine (``auto``: ONNX Runtime for the synthesizer's U-Nets and the waypoint CNNs);
+- ``fast_torch_s_per_step``: the same with eager torch (``engine="torch"``);
+  ``engine_speedup`` is the ratio;
+- ``straightforward_s_per_step``: the same search without caches, batches or engine
+  (``reuse=False``: every transition imagined anew, ``F_d`` one graph per call; eager torch),
+  same run and same decisions; ``speedup`` is the ratio to ``fast``;
 - ``imagined_rollouts_*``: rollouts that imagine each step (``SearchConfig(rollout=
   "imagined")``), with and without the caches (the slowest is what a direct transcription of
   the paper's algorithm costs);
@@ -58,9 +61,13 @@ def _episodes(folder: Path, count: int):
     return list(episodes)[:count]
 
 
-def _plan(env, episodes, search: dict, reuse: bool, decisions: int) -> tuple[float, float]:
+def _plan(
+    env, episodes, search: dict, reuse: bool, decisions: int, engine: str = "auto"
+) -> tuple[float, float]:
     """Mean search seconds and fresh imaginations per decision over ``episodes``."""
-    settings = AgentConfig(search=replace(SearchConfig(), **search), semantics="ground-truth")
+    settings = AgentConfig(
+        search=replace(SearchConfig(), **search), semantics="ground-truth", engine=engine
+    )
     agent = build_agent("dreamwalker", env, settings, preset="cpu")
     agent.reuse = reuse
     agent.config = replace(agent.config, max_decisions=decisions)
@@ -81,18 +88,20 @@ def run(quick: bool = False) -> dict:
         env = VLNCEEnv(config.world, config.env)
         out["episodes"] = len(episodes)
 
-        def record(name: str, search: dict, reuse: bool = True) -> float:
-            seconds, imagined = _plan(env, episodes, search, reuse, decisions)
+        def record(name: str, search: dict, reuse: bool = True, engine: str = "auto") -> float:
+            seconds, imagined = _plan(env, episodes, search, reuse, decisions, engine)
             out[f"{name}_s_per_step"] = round(seconds, 4)
             out[f"{name}_imagined_per_step"] = round(imagined, 2)
             return seconds
 
         fast = record("fast", PAPER_SEARCH)
-        slow = record("straightforward", PAPER_SEARCH, reuse=False)
+        eager = record("fast_torch", PAPER_SEARCH, engine="torch")
+        out["engine_speedup"] = round(eager / fast, 2)
+        slow = record("straightforward", PAPER_SEARCH, reuse=False, engine="torch")
         out["speedup"] = round(slow / fast, 2)
         imagined = {**PAPER_SEARCH, "rollout": "imagined"}
         record("imagined_rollouts_cached", imagined)
-        naive = record("imagined_rollouts_straightforward", imagined, reuse=False)
+        naive = record("imagined_rollouts_straightforward", imagined, reuse=False, engine="torch")
         out["speedup_over_imagined_straightforward"] = round(naive / fast, 2)
         for iterations in (10, 30, 70):
             record(f"iterations_{iterations}", {**PAPER_SEARCH, "iterations": iterations})

@@ -66,3 +66,17 @@ def sample_json(sample_dir: Path) -> dict:
     """The raw JSON of the sample's ``val_seen.json.gz`` (one copy per module: deep-copy it
     before changing it)."""
     return read_raw(sample_dir / "val_seen.json.gz")
+
+
+@pytest.fixture(autouse=True, scope="session")
+def engine_cache(tmp_path_factory):
+    """ONNX exports (``dreamwalker.onnx_engine``) go to a folder of the test session, not the
+    user's cache; worker processes inherit it through the environment."""
+    folder = tmp_path_factory.mktemp("engine_cache")
+    before = os.environ.get("DREAMWALKER_CACHE")
+    os.environ["DREAMWALKER_CACHE"] = str(folder)
+    yield folder
+    if before is None:
+        os.environ.pop("DREAMWALKER_CACHE", None)
+    else:
+        os.environ["DREAMWALKER_CACHE"] = before

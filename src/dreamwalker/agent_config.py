@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from .planning.mcts import SearchConfig
 from .planning.waypoint_agent import WaypointAgentConfig
 
+ENGINES = ("auto", "torch", "onnxruntime")
+"""What may run the networks (``dreamwalker.onnx_engine``)."""
 SEMANTICS = ("predicted", "ground-truth")
 """Where non-privileged agents' ``semantic`` images come from: the shipped segmenter's
 prediction from RGB-D (the paper's RedNet), or the renderer's ground truth (privileged)."""
@@ -69,6 +71,10 @@ class AgentConfig:
     by the true geodesic distance."""
     forward_steps: int = 40
     """The forward baseline's steps."""
+    engine: str = "auto"
+    """What runs the synthesizer's U-Nets and the waypoint predictor's CNNs: ``torch``,
+    ``onnxruntime`` or ``auto`` (ONNX Runtime when installed and equal to torch within
+    ``onnx_engine.TOLERANCE``, else torch); see ``dreamwalker.onnx_engine``."""
 
     def __post_init__(self) -> None:
         if self.semantics not in SEMANTICS:
@@ -79,3 +85,5 @@ class AgentConfig:
             raise ValueError(
                 f"imagination must be one of {', '.join(IMAGINATIONS)}, got {self.imagination!r}"
             )
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")

@@ -126,8 +126,10 @@ def _paper() -> Config:
 
 
 def _cpu() -> Config:
+    # Two epochs over the 100 training houses: about the optimiser steps of the four epochs
+    # over 40 houses that the first cpu checkpoint took, with 2.5 times the houses.
     synthesizer = SynthesizerTrainingConfig(
-        optim=OptimConfig(epochs=4, batch_size=8, learning_rate=1e-3, weight_decay=1e-4)
+        optim=OptimConfig(epochs=2, batch_size=8, learning_rate=1e-3, weight_decay=1e-4)
     )
     distance = DistanceTrainingConfig(dagger=DaggerConfig(rounds=2))
     return Config(

@@ -69,9 +69,15 @@ class SceneRenderer:
 
 
 def build_imagination(
-    variant: str, env: VLNCEEnv, predictor, preset: str, synthesizer: str | None = None
+    variant: str,
+    env: VLNCEEnv,
+    predictor,
+    preset: str,
+    synthesizer: str | None = None,
+    engine: str = "torch",
 ):
-    """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``)."""
+    """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``);
+    ``engine`` runs the learned synthesizer's networks (``onnx_engine.ENGINES``)."""
     from ..world_model.imagination import (
         CopyMemoryImagination,
         LearnedImagination,
@@ -82,7 +88,11 @@ def build_imagination(
     view = env.world.render.view_size_px
     model = load_synthesizer(synthesizer, preset)
     if variant == "learned":
-        return LearnedImagination(model, predictor, view)
+        from ..onnx_engine import accelerate_synthesizer
+        from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
+
+        weights = Path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
+        return LearnedImagination(accelerate_synthesizer(model, weights, engine), predictor, view)
     if variant == "copy_memory":
         return CopyMemoryImagination(predictor, view, model.config.height_px)
     if variant == "perfect":
@@ -108,9 +118,14 @@ def build_agent(
         return OracleAgent(env, SceneFollower(env))
     if name not in WAYPOINT_AGENTS:
         raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
-    from ..perception.waypoint_checkpoint import load_waypoint_predictor
+    from ..onnx_engine import accelerate_waypoint_predictor
+    from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
 
     predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
+    waypoint_weights = (
+        Path(checkpoints.waypoints) if checkpoints.waypoints else shipped_waypoint_weights(preset)
+    )
+    predictor = accelerate_waypoint_predictor(predictor, waypoint_weights, agent.engine)
     if name == "perfect-distance":
         from ..planning.agents import PerfectDistanceAgent
 
@@ -135,7 +150,9 @@ def build_agent(
     return DreamwalkerAgent(
         distance,
         predictor,
-        build_imagination(agent.imagination, env, predictor, preset, checkpoints.synthesizer),
+        build_imagination(
+            agent.imagination, env, predictor, preset, checkpoints.synthesizer, agent.engine
+        ),
         replace(agent.search, seed=agent.seed),
         agent.loop,
         true_distance_fraction=agent.true_distance_fraction,

@@ -1,0 +1,137 @@
+"""The ONNX Runtime engine: exported networks give torch's outputs within the stated tolerance,
+for any batch size; exports are cached by the weights' digest; a failed check falls back to
+torch (``auto``) or raises (``onnxruntime``); and agents decide the same with either engine."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+import dreamwalker.onnx_engine as engine
+from data_helpers import agent_settings
+from dreamwalker.agent_config import AgentConfig
+from dreamwalker.commands.evaluate import split_episodes
+from dreamwalker.evaluation.agents import build_agent
+from dreamwalker.evaluation.episode_run import run_episode
+from dreamwalker.perception.waypoint_checkpoint import (
+    load_waypoint_predictor,
+    shipped_waypoint_weights,
+)
+from dreamwalker.world.env import VLNCEEnv
+from dreamwalker.world_model.synthesizer import EquirectBatch
+from dreamwalker.world_model.synthesizer_checkpoint import (
+    load_synthesizer,
+    shipped_synthesizer_weights,
+)
+
+pytest.importorskip("onnxruntime")
+TORCH_THREADS = 1
+
+
+def _source_panorama(height: int, seed: int) -> EquirectBatch:
+    g = torch.Generator().manual_seed(seed)
+    w = 2 * height
+    return EquirectBatch(
+        rgb=torch.rand(1, height, w, 3, generator=g),
+        range_m=0.5 + 4 * torch.rand(1, height, w, generator=g),
+        semantic=torch.randint(0, 32, (1, height, w), generator=g),
+        valid=torch.ones(1, height, w, dtype=torch.bool),
+        position=torch.tensor([[1.0, 0.0, 2.0]]),
+        heading=torch.tensor([0.3]),
+    )
+
+
+def test_the_accelerated_synthesizer_imagines_what_torch_imagines():
+    reference = load_synthesizer(None, "test")
+    fast = engine.accelerate_synthesizer(
+        load_synthesizer(None, "test"), shipped_synthesizer_weights("test"), "onnxruntime"
+    )
+    assert isinstance(fast.structure, engine.OnnxSubmodule)
+    assert isinstance(fast.image, engine.OnnxSubmodule)
+    h = reference.config.height_px
+    # Three targets: a batch size the export never saw (it was made with two).
+    source = EquirectBatch.concatenate([_source_panorama(h, s) for s in range(3)])
+    positions = torch.tensor([[1.5, 0.0, 2.0], [1.0, 0.0, 3.0], [0.2, 0.0, 1.1]])
+    headings = torch.tensor([0.0, 1.2, -2.0])
+    expected = reference.synthesize(source, positions, headings)
+    got = fast.synthesize(source, positions, headings)
+    assert got.rgb.shape == expected.rgb.shape == (3, h, 2 * h, 3)
+    assert float((got.rgb - expected.rgb).abs().max()) <= engine.TOLERANCE
+    assert float((got.range_m - expected.range_m).abs().max()) <= 10 * engine.TOLERANCE
+    agree = (got.semantic == expected.semantic).float().mean()
+    assert float(agree) >= 0.999
+
+
+def test_the_accelerated_waypoint_predictor_finds_the_same_heatmap():
+    reference = load_waypoint_predictor(None, "test")
+    fast = engine.accelerate_waypoint_predictor(
+        load_waypoint_predictor(None, "test"), shipped_waypoint_weights("test"), "onnxruntime"
+    )
+    assert isinstance(fast.encoder.rgb, engine.OnnxSubmodule)
+    g = torch.Generator().manual_seed(4)
+    s = 16
+    rgb = torch.randint(0, 256, (5, 12, s, s, 3), generator=g, dtype=torch.uint8)
+    depth = 0.3 + 5 * torch.rand(5, 12, s, s, generator=g)
+    with torch.no_grad():
+        expected = reference.heatmap(rgb, depth)
+        got = fast.heatmap(rgb, depth)
+    assert float((got - expected).abs().max()) <= engine.TOLERANCE
+
+
+def test_exports_are_cached_by_the_weights_digest(tmp_path, engine_cache):
+    weights = shipped_synthesizer_weights("test")
+    first = engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "onnxruntime")
+    path = first.structure.path
+    assert path.parent.parent == engine_cache and path.exists()
+    stamp = path.stat().st_mtime_ns
+    again = engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "onnxruntime")
+    assert again.structure.path == path and path.stat().st_mtime_ns == stamp  # not re-exported
+    copy = tmp_path / "synthesizer_test.safetensors"
+    copy.write_bytes(weights.read_bytes() + b"")
+    same = engine.accelerate_synthesizer(load_synthesizer(None, "test"), copy, "onnxruntime")
+    assert same.structure.path == path  # same bytes, same export
+    changed = tmp_path / "other" / "synthesizer_test.safetensors"
+    changed.parent.mkdir()
+    changed.write_bytes(weights.read_bytes() + b"\0")  # other bytes: another key
+    assert engine.onnx_submodule(
+        load_synthesizer(None, "test").structure,
+        [torch.rand(1, 2 * 4 + 7, 16, 32)],
+        changed,
+        "structure",
+    ).path != path
+
+
+def test_a_failed_check_falls_back_to_torch_or_raises(monkeypatch):
+    monkeypatch.setattr(engine, "TOLERANCE", -1.0)  # no output can pass
+    weights = shipped_synthesizer_weights("test")
+    with pytest.warns(UserWarning, match="torch runs it"):
+        model = engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "auto")
+    assert isinstance(model.structure, torch.nn.Module)
+    assert not isinstance(model.structure, engine.OnnxSubmodule)
+    with pytest.raises(engine.EngineError, match="differs from torch's"):
+        engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "onnxruntime")
+
+
+def test_the_torch_engine_changes_nothing_and_bad_names_are_refused():
+    model = load_synthesizer(None, "test")
+    structure = model.structure
+    engine.accelerate_synthesizer(model, shipped_synthesizer_weights("test"), "torch")
+    assert model.structure is structure
+    with pytest.raises(ValueError, match="engine must be one of"):
+        engine.resolve_engine("tensorrt")
+    with pytest.raises(ValueError, match="engine must be one of"):
+        AgentConfig(engine="tensorrt")
+
+
+@pytest.mark.parametrize("name", ["greedy", "dreamwalker"])
+def test_agents_decide_the_same_with_either_engine(name, tiny_benchmark, test_config):
+    env = VLNCEEnv(test_config.world, test_config.env)
+    episodes = split_episodes(tiny_benchmark, "val_unseen")[:2]
+    runs = {}
+    for which in ("torch", "onnxruntime"):
+        settings = agent_settings(f"engine={which}", "search.iterations=6", "search.horizon=2")
+        agent = build_agent(name, env, settings, preset="test")
+        runs[which] = [run_episode(env, agent, e, None)["actions"] for e in episodes]
+    assert runs["torch"] == runs["onnxruntime"]
+    assert all(len(actions) > 1 for actions in runs["torch"])
