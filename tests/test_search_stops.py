@@ -121,3 +121,54 @@ def test_the_robust_choice_prefers_visits_and_a_stop_that_is_worth_more():
     assert _robust_choice(q, visits, {0: -5.0}) == 2  # not the lucky single visit
     assert _robust_choice(q, visits, {0: 2.5}) == 0  # a stop worth the move's Q wins
     assert _robust_choice({}, {}, {0: -5.0, 3: -1.0}) == 3
+
+
+class LineWorld(RevealingWorld):
+    """``RevealingWorld`` laid out on a line: place k stands k metres east of the start (so the
+    places revealed later lie 11 m and more away), with stop probabilities that grow as the
+    estimates fall (1 at 0.5 m)."""
+
+    def positions(self, state):
+        self.actions(state)
+        return np.array([[float(k), 0.0] for k in range(len(self.estimate))])
+
+    def current(self, state):
+        return state[1]
+
+    def stop_probabilities(self, state):
+        self.actions(state)
+        return np.clip(1.0 - (np.asarray(self.estimate) - 0.5) / 2.5, 0.0, 1.0)
+
+
+def test_a_step_cost_makes_a_likely_stop_beat_walking_on():
+    """At the start, stopping is worth 5 (2 p - 1) = +2.0 (p = 0.7 at 1.25 m). Walking on
+    reaches places the stop head calls certain (+5), so a search where walking is free walks;
+    with a cost of 1 per metre, every walk costs more than the certain stop can add."""
+
+    def choose(cost: float) -> int:
+        world = LineWorld(start_m=1.25, first_m=1.0, others_m=1.2)
+        config = SearchConfig(iterations=50, horizon=4, seed=0, step_cost_per_m=cost)
+        result = search(world.start(), world, config)
+        return result.action, result
+
+    free, result = choose(0.0)
+    assert free != 0
+    assert result.stop_values[0] == pytest.approx(2.0)
+    costly, result = choose(1.0)
+    assert costly == 0
+    assert result.stop_values[0] == pytest.approx(2.0)  # standing still costs nothing
+    assert all(q < 2.0 for a, q in result.q.items() if a != 0)
+
+
+def test_the_step_cost_is_charged_per_metre_at_horizon_0():
+    world = LineWorld(start_m=6.0, first_m=4.0, others_m=5.5)
+    plain = search(world.start(), world, SearchConfig(horizon=0, step_cost_per_m=0.0))
+    costly = search(world.start(), world, SearchConfig(horizon=0, step_cost_per_m=0.25))
+    # Place 1 is 1 m away, place 10 is 10 m away (both one-step rewards: 2.0 and 0.5 m).
+    assert plain.q[1] == pytest.approx(2.0) and costly.q[1] == pytest.approx(2.0 - 0.25)
+    assert plain.q[10] == pytest.approx(0.5) and costly.q[10] == pytest.approx(0.5 - 2.5)
+
+
+def test_a_negative_step_cost_is_refused():
+    with pytest.raises(ValueError, match="step_cost_per_m"):
+        SearchConfig(step_cost_per_m=-0.1)

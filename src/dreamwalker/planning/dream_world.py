@@ -112,6 +112,14 @@ class DreamWorld:
     def visited_nodes(self, state: WorldState) -> Sequence[int]:
         return state.graph.visited_ids
 
+    def positions(self, state: WorldState) -> np.ndarray:
+        """Planar node positions ``[N, 2]`` (metres, the graph's start frame)."""
+        return state.graph.positions
+
+    def current(self, state: WorldState) -> int:
+        """The node the agent stands at (imagined, after a transition)."""
+        return state.graph.current
+
     def distances(self, state: WorldState) -> np.ndarray:
         if not self.reuse:
             ((d, _),) = self.distance.predict_with_stop([state.graph.arrays()], self.sentence)

@@ -54,6 +54,12 @@ search above, word for word, so tables can show both):
 - **A robust root choice.** The chosen move is the most visited root move (ties: higher Q, then
   the lower id), not the one whose mean return is highest after few visits; the agent stops at
   the best visited node instead when that stop's value is at least the chosen move's Q.
+- **A step cost** (``step_cost_per_m``, 0 by default and in the paper). The paper's move
+  reward ``D(s) - D(s')`` is never negative, since ``D`` is a minimum over visited nodes that
+  only grow, so walking is free and a search that can imagine a winning stop somewhere ahead
+  keeps walking. With a cost, every walk (a move, or going to a visited node to stop) loses
+  ``step_cost_per_m`` times its straight-line length (``positions``/``current`` of the model),
+  in the tree, in rollouts, in the root's stop values and at horizon 0.
 - **Horizon 0** scores a move by its one-step reward ``D(s) - min(D(s), F_d(a))`` and a stop by
   its value (ties: nearer ``F_d``): planning-free selection under the same stop rules.
 - Since untried actions come first, the first simulations expand the root's actions in a known
@@ -96,6 +102,9 @@ class SearchConfig:
     literal: bool = False
     """The paper's search word for word (losing stops searched and sampled, root by best Q);
     False: known outcomes are not sampled and the root choice is robust (module docstring)."""
+    step_cost_per_m: float = 0.0
+    """Beyond the paper: every walk (a move, or going to a visited node to stop there) costs
+    this much reward per metre of straight-line length (0: walking is free, as in the paper)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -107,6 +116,8 @@ class SearchConfig:
             raise ValueError(f"horizon must be >= 0, got {self.horizon}")
         if self.rollout_temperature_m <= 0:
             raise ValueError("rollout_temperature_m must be > 0")
+        if self.step_cost_per_m < 0:
+            raise ValueError(f"step_cost_per_m must be >= 0, got {self.step_cost_per_m}")
 
 
 class SearchModel(Protocol):
@@ -125,7 +136,11 @@ class SearchModel(Protocol):
         that each node lies within the stop radius (see the module docstring)."""
 
     def visited_nodes(self, state: Any) -> Sequence[int]:
-        """The visited nodes of ``state`` (``D(s)`` is the minimum of ``F_d`` over them)."""
+        """The visited nodes of ``state`` (``D(s)`` is the minimum of ``F_d`` over them).
+
+        For a step cost (``SearchConfig.step_cost_per_m``) a model also offers
+        ``positions(state) -> [num_nodes, 2]`` (planar metres) and ``current(state) -> int``
+        (the node the agent stands at in that state); without them walking is free."""
 
     def transition(self, state: Any, action: int) -> Any:
         """The imagined state after walking to the unvisited waypoint ``action``."""
@@ -158,6 +173,10 @@ class Node:
     rollout_value: float = 0.0
     edges: dict[int, Edge] = field(default_factory=dict)
     terminal: bool = False
+    positions: np.ndarray | None = None
+    """Planar node positions ``[N, 2]`` (metres), when a step cost needs them."""
+    current: int | None = None
+    """The node the agent stands at in this state, when a step cost needs it."""
 
 
 @dataclass(frozen=True)
@@ -189,7 +208,18 @@ class _Search:
         stop_probabilities = getattr(self.model, "stop_probabilities", None)
         p = None if stop_probabilities is None else stop_probabilities(state)
         p = None if p is None else np.asarray(p, dtype=np.float64)
-        return Node(state, depth, distances, d_value, p)
+        node = Node(state, depth, distances, d_value, p)
+        if self.config.step_cost_per_m > 0 and hasattr(self.model, "positions"):
+            node.positions = np.asarray(self.model.positions(state), dtype=np.float64)
+            node.current = int(self.model.current(state))
+        return node
+
+    def walk_cost(self, node: Node, start: int | None, action: int) -> float:
+        """The step cost of walking from node ``start`` to ``action`` of ``node``'s graph."""
+        if node.positions is None or start is None:
+            return 0.0
+        length = float(np.linalg.norm(node.positions[action] - node.positions[start]))
+        return self.config.step_cost_per_m * length
 
     def stop_reward(self, node: Node, action: int) -> float:
         return stop_value(node, action, self.config)
@@ -237,18 +267,19 @@ class _Search:
         distances = node.distances
         visited = {int(v) for v in self.model.visited_nodes(node.state)}
         actions = [int(a) for a in self.model.actions(node.state)]
-        total, discount, d_value = 0.0, 1.0, node.d_value
+        total, discount, d_value, here = 0.0, 1.0, node.d_value, node.current
         for _ in range(c.horizon - node.depth):
             options = self.pruned(node, actions, visited.__contains__)
             if not options:
                 break
             action = self.sample(distances, options)
+            cost = self.walk_cost(node, here, action)
             if action in visited:
-                return total + discount * self.stop_reward(node, action)
+                return total + discount * (self.stop_reward(node, action) - cost)
             after = min(d_value, float(distances[action]))
-            total += discount * (d_value - after)
+            total += discount * (d_value - after - cost)
             discount *= c.gamma
-            d_value = after
+            d_value, here = after, action
             visited.add(action)
         return total
 
@@ -261,10 +292,11 @@ class _Search:
             if not actions:
                 return total
             action = self.sample(current.distances, actions)
+            cost = self.walk_cost(current, current.current, action)
             if self.model.is_visited(current.state, action):
-                return total + discount * self.stop_reward(current, action)
+                return total + discount * (self.stop_reward(current, action) - cost)
             after = self.imagine(current, action)
-            total += discount * (current.d_value - after.d_value)
+            total += discount * (current.d_value - after.d_value - cost)
             discount *= c.gamma
             current = after
         return total
@@ -299,14 +331,17 @@ class _Search:
             path.append((node, edge))
             if edge.stop:
                 if edge.child is None:
-                    edge.reward = self.stop_reward(node, edge.action)
+                    edge.reward = self.stop_reward(node, edge.action) - self.walk_cost(
+                        node, node.current, edge.action
+                    )
                     edge.child = Node(None, node.depth, node.distances, node.d_value, terminal=True)
                     edge.child.visits = 0
                 edge.child.visits += 1
                 break
             if edge.child is None:
                 child = self.imagine(node, edge.action)
-                edge.reward = node.d_value - child.d_value
+                cost = self.walk_cost(node, node.current, edge.action)
+                edge.reward = node.d_value - child.d_value - cost
                 edge.child = child
                 child.rollout_value = self.rollout(child)
                 child.visits = 1
@@ -347,9 +382,10 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
     if not actions:
         raise ValueError("the root state has no action to choose")
     stops = [a for a in actions if model.is_visited(root_state, a)]
-    stop_values = {a: run.stop_reward(root, a) for a in stops}
+    stop_values = {a: run.stop_reward(root, a) - run.walk_cost(root, root.current, a) for a in stops}
     if config.horizon == 0:
-        q = _greedy_scores(root, actions, stop_values, config)
+        costs = {a: run.walk_cost(root, root.current, a) for a in actions}
+        q = _greedy_scores(root, actions, stop_values, config, costs)
         best = max(actions, key=lambda a: (q[a], -root.distances[a], -a))
         return SearchResult(best, q, {a: 0 for a in actions}, root, 0, stop_values)
     moves = [a for a in actions if a not in stop_values]
@@ -371,15 +407,19 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
 
 
 def _greedy_scores(
-    root: Node, actions: list[int], stop_values: dict[int, float], config: SearchConfig
+    root: Node,
+    actions: list[int],
+    stop_values: dict[int, float],
+    config: SearchConfig,
+    costs: dict[int, float],
 ) -> dict[int, float]:
-    """Horizon 0: literal ``-F_d`` for every action; otherwise a move's one-step reward and a
-    stop's value."""
+    """Horizon 0: literal ``-F_d`` for every action; otherwise a move's one-step reward less
+    its walk cost, and a stop's value (its walk cost included)."""
     if config.literal:
         return {a: -float(root.distances[a]) for a in actions}
     d = root.d_value
     return {
-        a: stop_values[a] if a in stop_values else d - min(d, float(root.distances[a]))
+        a: stop_values[a] if a in stop_values else d - min(d, float(root.distances[a])) - costs[a]
         for a in actions
     }
 
