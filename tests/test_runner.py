@@ -271,3 +271,20 @@ def test_multi_agent_table_keeps_row_order_and_marks_missing_values():
     assert lines[3].startswith("| random | 6.20 | 12.50 | 12.5 | 25.0 | 10.0 | – |")
     custom = results_table_markdown(rows, columns=[Column("sr", "SR", percent=True, digits=0)])
     assert custom.splitlines()[2] == "| oracle | 100 |"
+
+
+def test_a_field_added_since_a_run_counts_as_the_same_only_at_its_default():
+    from dreamwalker.evaluation.results_file import same_settings
+
+    defaults = {"agent": {"engine": "auto", "search": {"step_cost_per_m": 0.0, "horizon": 4}}}
+    old = {"preset": "cpu", "agent": {"search": {"horizon": 4}}}
+    new = {"preset": "cpu", "agent": {"engine": "auto", "search": {"horizon": 4,
+                                                                  "step_cost_per_m": 0.0}}}  # fmt: skip
+    assert same_settings(old, new, defaults)
+    changed = {"preset": "cpu", "agent": {"engine": "auto", "search": {"horizon": 4,
+                                                                      "step_cost_per_m": 0.5}}}  # fmt: skip
+    assert not same_settings(old, changed, defaults)
+    assert not same_settings(old, {"preset": "cpu", "agent": {"search": {"horizon": 2}}}, defaults)
+    # A key the run had and the code no longer has is a difference too.
+    assert not same_settings({"a": 1, "gone": 2}, {"a": 1}, {})
+    assert not same_settings({"a": 1}, {"a": 1, "unknown": 3}, {})

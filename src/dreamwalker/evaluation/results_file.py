@@ -109,14 +109,43 @@ def _write_summary(output_dir: Path, config: EvalConfig, metrics: dict[str, floa
     (output_dir / SUMMARY_MD).write_text(title + table, encoding="utf-8")
 
 
+def _agent_defaults() -> dict[str, Any]:
+    """The ``AgentConfig`` defaults as plain JSON (what a field added later stood for)."""
+    from ..agent_config import AgentConfig
+
+    return json.loads(_to_json(asdict(AgentConfig())))
+
+
+def same_settings(previous: Any, current: Any, defaults: Any) -> bool:
+    """Whether recorded settings ``previous`` are ``current``, where a key that ``current`` has
+    and ``previous`` lacks (a field added to the code after the run was written) counts as
+    the same only when its current value is its default in ``defaults`` (new fields default to
+    the behaviour from before they existed). Keys only in ``previous`` are differences."""
+    if isinstance(previous, dict) and isinstance(current, dict):
+        if set(previous) - set(current):
+            return False
+        defaults = defaults if isinstance(defaults, dict) else {}
+        for key, value in current.items():
+            if key in previous:
+                if not same_settings(previous[key], value, defaults.get(key)):
+                    return False
+            elif key not in defaults or value != defaults[key]:
+                return False
+        return True
+    return previous == current
+
+
 def _check_same_run(output_dir: Path, config: EvalConfig) -> None:
-    """Refuse to resume a folder written for another split, agent or agent arguments."""
+    """Refuse to resume a folder written for another split, agent or agent arguments (see
+    ``same_settings`` for fields added since)."""
     path = output_dir / CONFIG_JSON
     if not path.exists():
         return
     previous = json.loads(path.read_text(encoding="utf-8"))
+    defaults = {"agent": _agent_defaults()}
     for key in ("split", "agent", "agent_kwargs"):
-        if key in previous and previous[key] != json.loads(_to_json(getattr(config, key))):
+        current = json.loads(_to_json(getattr(config, key)))
+        if key in previous and not same_settings(previous[key], current, defaults):
             raise EvaluationError(
                 f"{output_dir} holds results for {key}={previous[key]!r}, not "
                 f"{getattr(config, key)!r}: use another output folder or resume=False"
