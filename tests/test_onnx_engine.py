@@ -4,7 +4,6 @@ torch (``auto``) or raises (``onnxruntime``); and agents decide the same with ei
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 import torch
 
@@ -94,12 +93,15 @@ def test_exports_are_cached_by_the_weights_digest(tmp_path, engine_cache):
     changed = tmp_path / "other" / "synthesizer_test.safetensors"
     changed.parent.mkdir()
     changed.write_bytes(weights.read_bytes() + b"\0")  # other bytes: another key
-    assert engine.onnx_submodule(
-        load_synthesizer(None, "test").structure,
-        [torch.rand(1, 2 * 4 + 7, 16, 32)],
-        changed,
-        "structure",
-    ).path != path
+    assert (
+        engine.onnx_submodule(
+            load_synthesizer(None, "test").structure,
+            [torch.rand(1, 2 * 4 + 7, 16, 32)],
+            changed,
+            "structure",
+        ).path
+        != path
+    )
 
 
 def test_a_failed_check_falls_back_to_torch_or_raises(monkeypatch):

@@ -288,3 +288,34 @@ def test_a_field_added_since_a_run_counts_as_the_same_only_at_its_default():
     # A key the run had and the code no longer has is a difference too.
     assert not same_settings({"a": 1, "gone": 2}, {"a": 1}, {})
     assert not same_settings({"a": 1}, {"a": 1, "unknown": 3}, {})
+
+
+def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_benchmark, tmp_path):
+    import shutil
+
+    from safetensors.torch import load_file, save_file
+
+    from dreamwalker.commands.evaluate import eval_config, run_eval_summary
+    from dreamwalker.evaluation.errors import EvaluationError
+    from dreamwalker.planning.distance_checkpoint import shipped_distance_weights
+
+    weights = tmp_path / "distance_test.safetensors"
+    shutil.copy(shipped_distance_weights("test"), weights)
+    shutil.copy(shipped_distance_weights("test").with_suffix(".json"), weights.with_suffix(".json"))
+    config = eval_config("test", {"agent.checkpoints.distance": str(weights)})
+
+    def run():
+        return run_eval_summary(data=tiny_benchmark, split="val_unseen", agent="greedy",
+                                out=tmp_path / "run", config=config, workers=1, max_episodes=1)  # fmt: skip
+
+    run()
+    recorded = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert set(recorded["agent_kwargs"]["checkpoint_digests"]) == {"waypoints", "segmenter",
+                                                                   "distance"}  # fmt: skip
+    run()  # the same weights: resumed
+    tensors = load_file(weights)
+    name = sorted(tensors)[0]
+    tensors[name] = tensors[name] + 1e-3  # retrained in place
+    save_file(tensors, weights)
+    with pytest.raises(EvaluationError, match="holds results for agent_kwargs"):
+        run()

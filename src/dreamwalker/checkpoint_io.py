@@ -12,6 +12,7 @@ model without importing training code; ``training.checkpoint`` re-exports these 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import typing
 from dataclasses import fields, is_dataclass
@@ -24,6 +25,15 @@ from safetensors.torch import load_file
 from torch import nn
 
 from .errors import CheckpointError
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def card_path(weights: Path) -> Path:

@@ -33,11 +33,11 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import torch
 from torch import nn
 
 from .agent_config import ENGINES
+from .checkpoint_io import file_digest
 
 TOLERANCE = 1e-3
 """Largest absolute difference allowed between ONNX Runtime's and torch's outputs on the check
@@ -81,15 +81,6 @@ def cache_folder() -> Path:
     return Path(base) / "dreamwalker"
 
 
-def file_digest(path: Path) -> str:
-    """SHA-256 of a file's bytes (hex)."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 class OnnxSubmodule(nn.Module):
     """A module's forward run by an ONNX Runtime session: float32 tensors in, one float32
     tensor out, the batch dimension free. Holds no parameters (inference only)."""
@@ -104,9 +95,7 @@ class OnnxSubmodule(nn.Module):
         options.log_severity_level = 3
         self.path = Path(path)
         self.input_names = tuple(input_names)
-        self.session = ort.InferenceSession(
-            str(path), options, providers=["CPUExecutionProvider"]
-        )
+        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
         feeds = {

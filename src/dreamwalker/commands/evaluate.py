@@ -123,7 +123,11 @@ def run_eval_summary(
         make_env,
         make_agent,
         folder,
-        agent_kwargs={"preset": config.preset, "agent": asdict(settings)},
+        agent_kwargs={
+            "preset": config.preset,
+            "agent": asdict(settings),
+            **_digests_entry(checkpoint_digests(agent, settings, config.preset)),
+        },
         benchmark={
             "data": str(data),
             "digest": recorded_digest(data),
@@ -169,6 +173,37 @@ def check_checkpoints(agent: str, settings: AgentConfig, preset: str) -> None:
         from ..perception.segmenter_checkpoint import load_segmenter
 
         load_segmenter(checkpoints.segmenter, preset)
+
+
+def _digests_entry(digests: dict[str, str]) -> dict[str, dict[str, str]]:
+    # Left out when empty, so the folders of agents without learned parts keep their key set.
+    return {"checkpoint_digests": digests} if digests else {}
+
+
+def checkpoint_digests(agent: str, settings: AgentConfig, preset: str) -> dict[str, str]:
+    """The SHA-256 (16 hex digits) of every checkpoint file the agent's results depend on, by
+    kind (empty for agents without learned parts). Recorded with a run, so that a folder made
+    with other weights (a shipped checkpoint retrained since, say) is never resumed."""
+    from ..checkpoint_io import file_digest
+    from ..perception.segmenter_checkpoint import shipped_segmenter_weights
+    from ..perception.waypoint_checkpoint import shipped_waypoint_weights
+    from ..planning.distance_checkpoint import shipped_distance_weights
+    from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
+
+    checkpoints = settings.checkpoints
+    needed: dict[str, tuple[str | None, Path]] = {}
+    if agent in WAYPOINT_AGENTS:
+        needed["waypoints"] = (checkpoints.waypoints, shipped_waypoint_weights(preset))
+        if settings.semantics == "predicted":
+            needed["segmenter"] = (checkpoints.segmenter, shipped_segmenter_weights(preset))
+    if agent in DISTANCE_AGENTS:
+        needed["distance"] = (checkpoints.distance, shipped_distance_weights(preset))
+    if agent == "dreamwalker" and settings.imagination == "learned":
+        needed["synthesizer"] = (checkpoints.synthesizer, shipped_synthesizer_weights(preset))
+    return {
+        kind: file_digest(Path(given) if given else shipped)[:16]
+        for kind, (given, shipped) in needed.items()
+    }
 
 
 def run_eval(**kwargs) -> str:

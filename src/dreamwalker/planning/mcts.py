@@ -382,7 +382,9 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
     if not actions:
         raise ValueError("the root state has no action to choose")
     stops = [a for a in actions if model.is_visited(root_state, a)]
-    stop_values = {a: run.stop_reward(root, a) - run.walk_cost(root, root.current, a) for a in stops}
+    stop_values = {
+        a: run.stop_reward(root, a) - run.walk_cost(root, root.current, a) for a in stops
+    }
     if config.horizon == 0:
         costs = {a: run.walk_cost(root, root.current, a) for a in actions}
         q = _greedy_scores(root, actions, stop_values, config, costs)
