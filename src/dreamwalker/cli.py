@@ -13,6 +13,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from .errors import DreamwalkerError
 
@@ -36,7 +37,10 @@ def friendly_errors(command):
         try:
             return command(*args, **kwargs)
         except (DreamwalkerError, ValueError, FileNotFoundError, PermissionError) as error:
-            console.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
+            # Escaped: a message's own brackets ("dreamwalker[ray]", paths) are not markup.
+            console.print(
+                f"[bold red]error:[/] {escape(str(error))}", highlight=False, soft_wrap=True
+            )
             raise typer.Exit(2) from None
 
     return wrapper
@@ -108,7 +112,13 @@ def evaluate(
         help="Agent: random, forward, oracle, perfect-distance (privileged), greedy (F_d) or dreamwalker (MCTS in imagination).",
     ),
     out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
-    workers: int = typer.Option(2, help="Worker processes."),
+    workers: int = typer.Option(2, help="Worker processes (with --backend ray: Ray workers)."),
+    backend: str = typer.Option(
+        "local", help="Where episodes run: local (processes here) or ray (Ray workers)."
+    ),
+    address: str | None = typer.Option(
+        None, help="Ray cluster address, e.g. HEAD:6379 (default: a local Ray instance)."
+    ),
     resume: bool = typer.Option(True, help="Skip episodes already in the results folder."),
     max_episodes: int | None = typer.Option(None, help="Evaluate only the first N episodes."),
     seed: int | None = typer.Option(None, help="Agent seed (default: the config's, 0)."),
@@ -197,6 +207,8 @@ def evaluate(
         spread=spread,
         scene_dir=scene_dir,
         swap_instructions=swap_instructions,
+        backend=backend,
+        address=address,
     )
     console.print(summary, highlight=False)
 

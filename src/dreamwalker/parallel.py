@@ -7,6 +7,10 @@ go. With ``workers <= 1`` (or a single job) everything runs in this process, in 
 the jobs run in "spawn" processes (``fn`` and the jobs must be picklable) and results arrive in
 completion order. The pool fails loudly: a worker that dies raises ``BrokenProcessPool``
 instead of hanging, and an interrupt or error cancels the jobs still queued.
+
+With ``backend="ray"`` the jobs run on ``workers`` Ray workers instead, on the cluster at
+``address`` or a local Ray instance (``ray_backend.run_jobs_on_ray``); a worker that dies there
+has its job re-run on another.
 """
 
 from __future__ import annotations
@@ -27,9 +31,18 @@ def run_jobs(
     workers: int,
     on_result: Callable[[J, R], Any],
     initializer: Callable[[], None] | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> None:
     """Run ``fn`` over ``jobs`` (see the module docstring); ``initializer`` runs once in each
-    worker process (not in this process)."""
+    worker process (not in this process). ``backend``: ``local`` or ``ray``; ``address``: the
+    Ray cluster (``ray`` only; ``None`` starts a local Ray instance)."""
+    if backend != "local" or address is not None:
+        from .ray_backend import check_backend, run_jobs_on_ray
+
+        check_backend(backend, address)
+        run_jobs_on_ray(fn, jobs, workers, on_result, initializer, address)
+        return
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
             on_result(job, fn(job))

@@ -89,6 +89,8 @@ def run_eval_summary(
     spread: bool = False,
     scene_dir: Path | None = None,
     swap_instructions: bool = False,
+    backend: str = "local",
+    address: str | None = None,
 ) -> EvalSummary:
     """Evaluate the agent named ``agent`` on one split of the benchmark in ``data``; returns
     the runner's summary. Its whole setting is ``config.agent`` (default: ``preset``'s), with
@@ -96,7 +98,7 @@ def run_eval_summary(
     ``swap_instructions`` gives every episode another path's instruction
     (``evaluation.language_check``). ``max_episodes`` takes the first episodes, or with
     ``spread`` that many spread evenly over the split (one per path where it can, across all
-    houses)."""
+    houses). ``backend`` and ``address`` say where the episodes run (``run_evaluation``)."""
     config = config or get_preset(preset)
     config = replace(config, world=benchmark_config(data, config.preset).world)
     settings = config.agent
@@ -144,6 +146,8 @@ def run_eval_summary(
         agent=agent,
         ground_truth=split_ground_truth(data, split),
         resolved_config=json.loads(config.to_json()),
+        backend=backend,
+        address=address,
     )
 
 

@@ -19,7 +19,9 @@ timings in ``agent_info`` aside).
 
 Workers are ``multiprocessing`` processes started with "spawn": ``make_env`` and ``make_agent``
 must be picklable (top-level functions or ``functools.partial`` of them). Each worker builds its
-environment and agent once and reuses them for all its episodes.
+environment and agent once and reuses them for all its episodes. With ``backend="ray"`` the
+workers are Ray actors on a cluster (``address``) or a local Ray instance (``ray_backend``);
+the parent still writes every line, so resuming works the same.
 
 This module is the entry point (``run_evaluation``, ``run_from_config``) and shows progress;
 one episode is driven in ``episode_run``, the folder's files are read and written in
@@ -30,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,6 +40,7 @@ from typing import Any
 from ..data.schema import Episode, GroundTruth
 from ..metrics import EpisodeMetrics, aggregate
 from ..parallel import torch_threads
+from ..ray_backend import check_backend
 from .episode_run import reference_path, run_episode
 from .errors import EvaluationError
 from .results_file import (
@@ -191,6 +194,8 @@ def run_evaluation(
     benchmark: Mapping[str, Any] | None = None,
     ground_truth: Mapping[str, GroundTruth] | None = None,
     resolved_config: Mapping[str, Any] | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> EvalSummary:
     """Evaluate an agent on ``episodes`` and write the results folder (see the module doc).
 
@@ -206,7 +211,11 @@ def run_evaluation(
         ground_truth: ``{str(episode_id): GroundTruth}``; its dense ``locations`` are then the
             nDTW reference (as VLN-CE), else the episode's ``reference_path`` is.
         resolved_config: the run's whole ``Config`` as a dict, recorded in ``config.json``.
+        backend: ``local`` (this process or a local process pool) or ``ray`` (``workers`` Ray
+            workers; see ``ray_backend``).
+        address: the Ray cluster to run on (``ray`` only; ``None``: a local Ray instance).
     """
+    check_backend(backend, address)
     config = EvalConfig(
         split=split,
         agent=agent,
@@ -230,7 +239,8 @@ def run_evaluation(
     kept = [r for r in records if str(r["episode_id"]) in wanted_ids]
     tasks = _pending_tasks(wanted, {str(r["episode_id"]) for r in records}, ground_truth)
     start = time.perf_counter()
-    records += _execute(tasks, make_env, make_agent, folder, workers, progress, len(wanted), kept)
+    source = _source(tasks, make_env, make_agent, workers, backend, address)
+    records += _execute(source, len(tasks), folder, progress, len(wanted), kept)
     metrics = _summarise(records, wanted)
     _write_summary(folder, config, metrics)
     return EvalSummary(
@@ -245,24 +255,37 @@ def run_evaluation(
     )
 
 
-def _execute(
+def _source(
     tasks: Sequence[Task],
     make_env: MakeEnv,
     make_agent: MakeAgent,
-    folder: Path,
     workers: int,
+    backend: str,
+    address: str | None,
+) -> Iterator[dict[str, Any]]:
+    """The records of ``tasks`` as they finish: serial, a local process pool or Ray workers.
+    Nothing starts before the first record is asked for."""
+    if backend == "ray":
+        from ..ray_backend import run_episode_tasks
+
+        return run_episode_tasks(tasks, make_env, make_agent, workers, address)
+    if workers == 1:
+        return _run_serial(tasks, make_env, make_agent)
+    return _run_parallel(tasks, make_env, make_agent, workers)
+
+
+def _execute(
+    source: Iterator[dict[str, Any]],
+    count: int,
+    folder: Path,
     progress: bool,
     total: int,
     previous: Sequence[Mapping[str, Any]],
 ) -> list[dict[str, Any]]:
-    """Run ``tasks``, appending each record to the JSONL as it arrives; return the new ones."""
-    if not tasks:
+    """Take the ``count`` records of ``source``, appending each to the JSONL as it arrives;
+    return the new ones."""
+    if not count:
         return []
-    source = (
-        _run_serial(tasks, make_env, make_agent)
-        if workers == 1
-        else _run_parallel(tasks, make_env, make_agent, workers)
-    )
     tally = _Tally(previous)
     writer = _JsonlWriter(folder / EPISODES_FILE)
     new: list[dict[str, Any]] = []
@@ -272,7 +295,7 @@ def _execute(
     # Dreamwalker decision about five times slower here).
     try:
         with torch_threads(1), _progress_bar(progress) as bar:
-            job = bar.add_task("eval", total=total, completed=total - len(tasks), sr="–", rate="–")
+            job = bar.add_task("eval", total=total, completed=total - count, sr="–", rate="–")
             for record in source:
                 writer.write(record)
                 new.append(record)
