@@ -60,12 +60,24 @@ def read_mark(_: int) -> str:
 
 
 @pytest.fixture(scope="module")
-def ray_module():
+def ray_module(tmp_path_factory):
     """``ray``, with this module's functions pickled by value: Ray's workers cannot import
-    the tests folder."""
+    the tests folder. Held under a lock shared by the test session's xdist workers, so that two
+    workers never run local Ray instances at the same time (they compete for the same ports
+    and session folders, and for the 2 CPUs each instance claims)."""
+    import fcntl
+
     ray = pytest.importorskip("ray")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    return ray
+    shared = tmp_path_factory.getbasetemp().parent  # the same for every xdist worker
+    with open(shared / "ray_tests.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield ray
+        finally:
+            if ray.is_initialized():
+                ray.shutdown()
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 @pytest.fixture(scope="module")

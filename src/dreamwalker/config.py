@@ -23,6 +23,7 @@ from .perception.text import InstructionEncoderConfig
 from .perception.waypoints import WaypointPredictorConfig
 from .planning.distance import DistanceNetConfig
 from .planning.distance_model import DistanceFunctionConfig
+from .planning.mcts import SearchConfig
 from .training.distance import PAPER_LEARNING_RATE, DistanceTrainingConfig
 from .training.distance_data import DistanceDataConfig
 from .training.distance_rollouts import DaggerConfig
@@ -132,12 +133,16 @@ def _cpu() -> Config:
         optim=OptimConfig(epochs=2, batch_size=8, learning_rate=1e-3, weight_decay=1e-4)
     )
     distance = DistanceTrainingConfig(dagger=DaggerConfig(rounds=2))
+    # Dreamwalker's step cost, chosen on the val_unseen ablation subset (docs/protocol.md):
+    # 0.1 per metre against 0 and 0.5.
+    agent = AgentConfig(search=SearchConfig(step_cost_per_m=0.1))
     return Config(
         "cpu",
         WorldConfig(render=RenderConfig(view_size_px=64)),
         EnvConfig(),
         distance=distance,
         synthesizer=synthesizer,
+        agent=agent,
     )
 
 
