@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 from typer.testing import CliRunner
@@ -14,6 +15,7 @@ from dreamwalker.agent_config import AgentConfig
 from dreamwalker.cli import app
 from dreamwalker.commands.evaluate import load_run
 from dreamwalker.config import apply_overrides, preset
+from dreamwalker.planning.mcts import SearchConfig
 
 TORCH_THREADS = 1
 
@@ -34,7 +36,9 @@ def test_overrides_set_nested_fields_with_their_types():
     assert agent.search.gamma == 0.9 and agent.patience == 3
     assert agent.semantics == "ground-truth" and agent.checkpoints.distance == "x.safetensors"
     assert apply_overrides(config, ["agent.patience=none"]).agent.patience is None
-    assert preset("cpu").agent == AgentConfig(), "the preset itself is untouched"
+    untouched = preset("cpu").agent
+    assert untouched.search.iterations == 50 and untouched.patience is None, "preset untouched"
+    assert untouched == replace(AgentConfig(), search=replace(SearchConfig(), step_cost_per_m=0.1))
 
 
 @pytest.mark.parametrize(
