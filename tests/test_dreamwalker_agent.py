@@ -153,3 +153,26 @@ def test_patience_stops_at_the_best_visited_node_once_f_d_stops_improving(
     assert all(b < a for a, b in zip(d_values[:-2], d_values[1:-1], strict=True))
     with pytest.raises(ValueError, match="patience"):
         build_agent("dreamwalker", env, agent_settings("patience=0"), preset="test")
+
+
+def test_a_reached_stop_probability_stops_without_searching(tiny_benchmark, test_config):
+    env = VLNCEEnv(test_config.world, test_config.env)
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    settings = agent_settings("stop_probability=1e-9", "search.iterations=4", "search.horizon=2")
+    agent = build_agent("dreamwalker", env, settings, preset="test")
+    agent.keep_trees = True
+    run_episode(agent, env, episode)
+    # Any visited node is "probable enough": the first decision stops where the agent stands.
+    assert len(agent.records) == 1 and agent.records[0].decision.stop
+    assert agent.searches == [None] and agent.decision_seconds == []
+    assert agent.episode_info()["satisficed_stops"] == 1
+    assert len(agent.distance_traces) == 1  # the probe still sees the decision
+    plain = build_agent("dreamwalker", env, agent_settings("search.iterations=4"), preset="test")
+    run_episode(plain, env, episode)
+    assert plain.episode_info()["satisficed_stops"] == 0 and plain.decision_seconds
+
+
+def test_a_stop_probability_outside_0_1_is_refused(test_config):
+    env = VLNCEEnv(test_config.world, test_config.env)
+    with pytest.raises(ValueError, match="stop_probability must be in"):
+        build_agent("dreamwalker", env, agent_settings("stop_probability=1.5"), preset="test")

@@ -66,6 +66,10 @@ class AgentConfig:
     patience: int | None = None
     """Dreamwalker, beyond the paper: stop after this many decisions without ``F_d``
     progress (``None``: never)."""
+    stop_probability: float | None = None
+    """Dreamwalker, beyond the paper: stop at the most probable visited node without searching
+    once its ``P(d < 3 m)`` reaches this (greedy's stop rule; ``None``: the search decides
+    every stop)."""
     true_distance_fraction: float = 0.0
     """Dreamwalker, the Fig. 3 probe (privileged): share of places whose ``F_d`` is replaced
     by the true geodesic distance."""

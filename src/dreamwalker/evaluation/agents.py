@@ -158,6 +158,7 @@ def build_agent(
         true_distance_fraction=agent.true_distance_fraction,
         env=env if probe else None,  # the probe alone reads the simulator
         patience=agent.patience,
+        stop_probability=agent.stop_probability,
     )
 
 

@@ -59,6 +59,10 @@ class DreamwalkerAgent(WaypointAgent):
         patience: beyond the paper: when set, after this many decisions in a row without
             ``D(s0)`` (the least ``F_d`` of a real visited node) falling, go to that node and
             stop, whatever the search says (the greedy agent's rule 2).
+        stop_probability: beyond the paper: when set and ``F_d`` has a stop head, before each
+            search, if the visited node with the highest ``P(d < 3 m)`` on the real graph has at
+            least this probability, walk there and stop without searching (the greedy agent's
+            stop rule; the search still chooses every move).
     """
 
     def __init__(
@@ -73,6 +77,7 @@ class DreamwalkerAgent(WaypointAgent):
         true_distance_fraction: float = 0.0,
         env: NavigationEnv | None = None,
         patience: int | None = None,
+        stop_probability: float | None = None,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
@@ -84,6 +89,11 @@ class DreamwalkerAgent(WaypointAgent):
         if patience is not None and patience < 1:
             raise ValueError(f"patience must be >= 1, got {patience}")
         self.patience = patience
+        if stop_probability is not None and not 0.0 < stop_probability <= 1.0:
+            raise ValueError(f"stop_probability must be in (0, 1], got {stop_probability}")
+        self.stop_probability = stop_probability
+        self.satisficed_stops = 0
+        """Decisions that stopped by ``stop_probability`` in this episode (no search)."""
         self._progress = ProgressWatch()
         if not 0.0 <= true_distance_fraction <= 1.0:
             raise ValueError(
@@ -123,6 +133,7 @@ class DreamwalkerAgent(WaypointAgent):
         self.searches = []
         self.decision_seconds = []
         self.decision_imagined = []
+        self.satisficed_stops = 0
         self._progress = ProgressWatch()
 
     def _true_distance_mix(self, episode: Episode) -> TrueDistanceMix | None:
@@ -161,6 +172,9 @@ class DreamwalkerAgent(WaypointAgent):
         assert world is not None, "reset() first"
         world.reset()
         selectable = set(self.selectable_candidates(graph))
+        satisficed = self._satisficed_stop(graph, selectable)
+        if satisficed is not None:
+            return satisficed
         excluded = frozenset(c for c in graph.candidate_ids if c not in selectable)
         root = WorldState(graph, dict(self._dreams), excluded)
         seed = self.search_config.seed * 1_000_003 + len(self.records)
@@ -179,6 +193,28 @@ class DreamwalkerAgent(WaypointAgent):
                 best = min(visited, key=lambda v: (float(result.root.distances[v]), v))
                 return Decision(best, stop=True)
         return Decision(result.action, stop=graph.is_visited(result.action))
+
+    def _satisficed_stop(self, graph: EnvironmentGraph, selectable: set[int]) -> Decision | None:
+        """The stop at the most probable visited node when its ``P(d < 3 m)`` reaches
+        ``stop_probability`` (recorded as a decision without a search), else None."""
+        if self.stop_probability is None or not self.distance.has_stop:
+            return None
+        world = self._world
+        assert world is not None
+        with torch.no_grad():
+            ((d, p),) = self.distance.predict_with_stop([graph.arrays()], world.sentence)
+        assert p is not None
+        best = max(graph.visited_ids, key=lambda v: (float(p[v]), -v))
+        if float(p[best]) < self.stop_probability:
+            return None
+        self.satisficed_stops += 1
+        if self.keep_trees:
+            self.searches.append(None)
+        near = set(graph.neighbours(graph.current))
+        self.distance_traces.append(
+            DistanceTrace.of_graph(graph, d, p, sorted(selectable & near))
+        )
+        return Decision(best, stop=True)
 
     def took_final_stop(self, graph: EnvironmentGraph, decision: Decision) -> None:
         """No search at a final stop: ``searches`` (with ``keep_trees``) gets ``None`` there, so
@@ -229,6 +265,7 @@ class DreamwalkerAgent(WaypointAgent):
             "decisions": len(self.decision_seconds),
             "search_seconds": round(float(sum(self.decision_seconds)), 4),
             "imagined": int(sum(self.decision_imagined)),
+            "satisficed_stops": self.satisficed_stops,
         }
 
 
