@@ -211,9 +211,7 @@ class DreamwalkerAgent(WaypointAgent):
         if self.keep_trees:
             self.searches.append(None)
         near = set(graph.neighbours(graph.current))
-        self.distance_traces.append(
-            DistanceTrace.of_graph(graph, d, p, sorted(selectable & near))
-        )
+        self.distance_traces.append(DistanceTrace.of_graph(graph, d, p, sorted(selectable & near)))
         return Decision(best, stop=True)
 
     def took_final_stop(self, graph: EnvironmentGraph, decision: Decision) -> None:
