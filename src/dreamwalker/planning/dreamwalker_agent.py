@@ -199,10 +199,7 @@ class DreamwalkerAgent(WaypointAgent):
         ``stop_probability`` (recorded as a decision without a search), else None."""
         if self.stop_probability is None or not self.distance.has_stop:
             return None
-        world = self._world
-        assert world is not None
-        with torch.no_grad():
-            ((d, p),) = self.distance.predict_with_stop([graph.arrays()], world.sentence)
+        d, p = self._real_distances(graph)
         assert p is not None
         best = max(graph.visited_ids, key=lambda v: (float(p[v]), -v))
         if float(p[best]) < self.stop_probability:
@@ -246,11 +243,17 @@ class DreamwalkerAgent(WaypointAgent):
     def stop_scores(self, graph: EnvironmentGraph) -> np.ndarray:
         """``F_d``'s stop probability of every node, or ``-F_d`` without a stop head (for the
         final stop)."""
+        d, p = self._real_distances(graph)
+        return p if p is not None else -d
+
+    def _real_distances(self, graph: EnvironmentGraph) -> tuple[np.ndarray, np.ndarray | None]:
+        """``F_d`` ``[N]`` (metres) and the stop probabilities ``[N]`` (None without a stop
+        head) of the real graph, with this episode's instruction."""
         world = self._world
         assert world is not None, "reset() first"
         with torch.no_grad():
             ((d, p),) = self.distance.predict_with_stop([graph.arrays()], world.sentence)
-        return p if p is not None else -d
+        return d, p
 
     @property
     def observed(self) -> dict[int, DreamState]:
