@@ -28,6 +28,23 @@ def test_each_lever_is_paired_with_the_row_before():
     assert by_key["dw_horizon_0"].distance == "round_2"
 
 
+def test_the_presets_step_cost_is_the_last_lever_and_the_rows_before_run_without_it():
+    rows = planning_rows(2, 0.1)
+    by_key = {row.key: row for row in rows}
+    keys = [row.key for row in rows]
+    assert keys.index("dw_step_cost") == keys.index("dw_round_2") + 1
+    assert by_key["dw_step_cost"].versus == "dw_round_2"
+    assert "agent.search.step_cost_per_m=0.1" in by_key["dw_step_cost"].settings
+    for key in ("dw_paper", "dw_search", "dw_final", "dw_round_0", "dw_round_2"):
+        assert "agent.search.step_cost_per_m=0" in by_key[key].settings
+    horizon_0 = by_key["dw_horizon_0"]
+    assert horizon_0.versus == "dw_step_cost"
+    assert "agent.search.step_cost_per_m=0.1" in horizon_0.settings
+    assert by_key["greedy_round_2"].versus == "dw_step_cost"
+    # Without a step cost in the preset there is no such row.
+    assert "dw_step_cost" not in {row.key for row in planning_rows(2)}
+
+
 def test_missing_checkpoints_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="round_0"):
         checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1)
@@ -56,7 +73,7 @@ def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_p
         only=("greedy_regression", "greedy_round_1"),
     )
     assert out.read_text() == markdown
-    assert "2 of 9 runs are done" in markdown
+    assert "2 of 9 runs are done" in markdown  # the test preset has no step cost
     assert "Dreamwalker, the paper's agent" in markdown.split("not run yet:")[1]
     stored = json.loads(out.with_suffix(".json").read_text())
     assert set(stored["runs"]) == {"greedy_regression", "greedy_round_1"}

@@ -9,7 +9,9 @@ turn; every row is paired with the row before it (SR and SPL, 95 % house-bootstr
 2. + the search fix (known stop outcomes are not sampled, robust root choice);
 3. + the final stop (walk to the best visited node and stop before the budget runs out);
 4. + the calibrated stop (the distribution ``F_d`` with ``P(d < 3 m)``, reference graphs only);
-5. + each DAgger round's ``F_d``.
+5. + each DAgger round's ``F_d``;
+6. + the preset's step cost (``search.step_cost_per_m``; rows 1–5 run without it, as the paper
+   does), when the preset has one: this row is the preset's agent.
 
 Beside them: greedy selection with each ``F_d`` (under the same stop rules as the row it sits
 next to), and Dreamwalker at horizon 0 with the last ``F_d`` (planning-free selection under
@@ -34,6 +36,7 @@ from typing import Any
 
 from rich.console import Console
 
+from ..config import preset as preset_config
 from ..data.digest import recorded_digest
 from ..evaluation.distance_probe import probe_metrics
 from ..evaluation.paired import counted
@@ -78,13 +81,16 @@ class PlanningRow:
     versus: str | None = None
 
 
-PAPER = ("agent.search.literal=true", "agent.loop.final_stop=false")
-FIXED = ("agent.search.literal=false", "agent.loop.final_stop=false")
-FINAL = ("agent.search.literal=false", "agent.loop.final_stop=true")
+NO_COST = "agent.search.step_cost_per_m=0"
+PAPER = ("agent.search.literal=true", "agent.loop.final_stop=false", NO_COST)
+FIXED = ("agent.search.literal=false", "agent.loop.final_stop=false", NO_COST)
+FINAL = ("agent.search.literal=false", "agent.loop.final_stop=true", NO_COST)
 
 
-def planning_rows(rounds: int) -> list[PlanningRow]:
-    """The ablation's runs for a ``train distance`` run of ``rounds`` DAgger rounds."""
+def planning_rows(rounds: int, step_cost_per_m: float = 0.0) -> list[PlanningRow]:
+    """The ablation's runs for a ``train distance`` run of ``rounds`` DAgger rounds; a
+    ``step_cost_per_m`` above 0 (the preset's) adds it as the last lever, and the horizon-0 row
+    then uses it too."""
     last = f"round_{rounds}"
     rows = [
         PlanningRow(
@@ -115,6 +121,19 @@ def planning_rows(rounds: int) -> list[PlanningRow]:
                 f"round_{k}",
                 FINAL,
                 before,
+            )  # fmt: skip
+        )
+    final = FINAL
+    if step_cost_per_m > 0:
+        final = (*FINAL[:2], f"agent.search.step_cost_per_m={step_cost_per_m:g}")
+        rows.append(
+            PlanningRow(
+                "dw_step_cost",
+                f"Dreamwalker + step cost {step_cost_per_m:g}/m",
+                "dreamwalker",
+                last,
+                final,
+                rows[-1].key,
             )  # fmt: skip
         )
     dw_last = rows[-1].key
@@ -148,7 +167,7 @@ def planning_rows(rounds: int) -> list[PlanningRow]:
             f"Dreamwalker at horizon 0, F_d of round {rounds}",
             "dreamwalker",
             last,
-            (*FINAL, "agent.search.horizon=0"),
+            (*final, "agent.search.horizon=0"),
             dw_last,
         ),  # fmt: skip
     ]
@@ -270,7 +289,8 @@ def run_planning_experiment(
     split_all = split_episodes(data, split)
     count = selection.ablation_episodes(len(split_all))
     chosen = spread_episodes(split_all, count)
-    rows = planning_rows(rounds)
+    step_cost = preset_config(preset).agent.search.step_cost_per_m
+    rows = planning_rows(rounds, step_cost)
     unknown = set(only) - {row.key for row in rows}
     if unknown:
         raise ValueError(
