@@ -21,6 +21,7 @@ from dreamwalker.commands.paper_experiments import (
     run_paper_experiments,
 )
 from dreamwalker.commands.paper_findings import findings
+from dreamwalker.evaluation.errors import EvaluationError
 from dreamwalker.evaluation.paired import PairingError
 from dreamwalker.planning.true_distance_mix import TrueDistanceMix
 
@@ -181,6 +182,13 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     assert len(files) == total
     assert run_paper_experiments(**kwargs) == markdown
     assert files == {p: p.stat().st_mtime_ns for p in runs.glob("*/episodes.jsonl")}
+    # A finished folder made with another setting is refused, never reused for this one.
+    recorded_path = runs / default.key / "config.json"
+    recorded = json.loads(recorded_path.read_text())
+    recorded["agent_kwargs"]["agent"]["search"]["horizon"] = 7
+    recorded_path.write_text(json.dumps(recorded))
+    with pytest.raises(EvaluationError, match=r"agent_kwargs\.agent\.search\.horizon is 7 there"):
+        run_paper_experiments(**kwargs)
 
 
 def test_write_only_runs_nothing_and_says_what_is_missing(tiny_benchmark, tmp_path):

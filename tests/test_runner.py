@@ -317,5 +317,6 @@ def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_b
     name = sorted(tensors)[0]
     tensors[name] = tensors[name] + 1e-3  # retrained in place
     save_file(tensors, weights)
-    with pytest.raises(EvaluationError, match="holds results for agent_kwargs"):
+    wrong = r"another run \(agent_kwargs\.checkpoint_digests\.distance is"
+    with pytest.raises(EvaluationError, match=wrong):
         run()

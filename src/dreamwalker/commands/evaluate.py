@@ -6,6 +6,7 @@ import json
 from dataclasses import asdict, dataclass, replace
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +26,7 @@ from ..evaluation.agents import (
     build_agent,
     make_eval_env,
 )
+from ..evaluation.results_file import check_same_run
 from ..evaluation.runner import EvalSummary, run_evaluation
 from ..evaluation.tables import results_table_markdown
 from ..paths import ensure_output_dir
@@ -125,11 +127,7 @@ def run_eval_summary(
         make_env,
         make_agent,
         folder,
-        agent_kwargs={
-            "preset": config.preset,
-            "agent": asdict(settings),
-            **_digests_entry(checkpoint_digests(agent, settings, config.preset)),
-        },
+        agent_kwargs=recorded_agent_kwargs(agent, config),
         benchmark={
             "data": str(data),
             "digest": recorded_digest(data),
@@ -148,6 +146,26 @@ def run_eval_summary(
         resolved_config=json.loads(config.to_json()),
         backend=backend,
         address=address,
+    )
+
+
+def recorded_agent_kwargs(agent: str, config: Config) -> dict[str, Any]:
+    """What a results folder records as the agent's arguments: the preset, the whole agent
+    setting and the digests of the checkpoints it reads (``checkpoint_digests``)."""
+    settings = config.agent
+    return {
+        "preset": config.preset,
+        "agent": asdict(settings),
+        **_digests_entry(checkpoint_digests(agent, settings, config.preset)),
+    }
+
+
+def check_finished_run(folder: Path, *, split: str, agent: str, config: Config) -> None:
+    """Refuse a results folder that ``run_eval_summary`` with these arguments would not resume
+    (another split, agent, agent setting or checkpoint), naming the first field that differs,
+    so a finished folder is never reused for a run it is not."""
+    check_same_run(
+        folder, split=split, agent=agent, agent_kwargs=recorded_agent_kwargs(agent, config)
     )
 
 

@@ -48,11 +48,12 @@ from pathlib import Path
 from rich.console import Console
 
 from ..actions import MAX_EPISODE_ACTIONS
+from ..config import Config
 from ..evaluation.results_file import SUMMARY_JSON
 from ..evaluation.runner import load_results
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
 from ..planning.mcts import SearchConfig
-from .evaluate import eval_config, run_eval_summary
+from .evaluate import check_finished_run, eval_config, run_eval_summary
 from .paper_comparisons import judged, plan_comparisons
 from .paper_tables import comparison_records, paper_markdown, save_paper_plots
 
@@ -247,6 +248,23 @@ def finished_summary(folder: Path, spec: RunSpec, split_size: int) -> dict | Non
     return metrics
 
 
+def spec_config(preset: str, spec: RunSpec) -> Config:
+    """The whole config a run of ``spec`` evaluates with: ``preset``'s, with the spec's fields."""
+    return eval_config(
+        preset,
+        {
+            "agent.imagination": spec.imagination,
+            "agent.search.iterations": spec.iterations,
+            "agent.search.horizon": spec.horizon,
+            "agent.true_distance_fraction": spec.true_distance_fraction,
+            "agent.checkpoints.distance": spec.distance,
+            "agent.search.stop_radius_m": spec.stop_radius_m,
+            "agent.search.rollout": spec.rollout,
+            "agent.patience": spec.patience,
+        },
+    )
+
+
 def run_paper_experiments(
     *,
     data: Path,
@@ -286,12 +304,20 @@ def run_paper_experiments(
     }
     order = run_order(plan)
 
+    def finished(spec: RunSpec) -> dict | None:
+        # A finished folder made with another setting or other weights is refused, not reused.
+        summary = finished_summary(runs / spec.key, spec, sizes[spec.split])
+        if summary is not None:
+            check_finished_run(
+                runs / spec.key,
+                split=spec.split,
+                agent=spec.agent,
+                config=spec_config(preset, spec),
+            )
+        return summary
+
     def rewrite() -> str:
-        done = {
-            spec.key: summary
-            for spec in order
-            if (summary := finished_summary(runs / spec.key, spec, sizes[spec.split])) is not None
-        }
+        done = {spec.key: summary for spec in order if (summary := finished(spec)) is not None}
         episodes = {key: load_results(runs / key) for key in done}
         results = judged(comparisons, episodes)
         markdown = paper_markdown(
@@ -314,7 +340,7 @@ def run_paper_experiments(
         return markdown
     for number, spec in enumerate(order, 1):
         folder = runs / spec.key
-        if finished_summary(folder, spec, sizes[spec.split]) is not None:
+        if finished(spec) is not None:
             continue
         console.print(f"[bold]run {number}/{len(order)}[/]: {spec.key}")
         run_eval_summary(
@@ -322,19 +348,7 @@ def run_paper_experiments(
             split=spec.split,
             agent=spec.agent,
             out=folder,
-            config=eval_config(
-                preset,
-                {
-                    "agent.imagination": spec.imagination,
-                    "agent.search.iterations": spec.iterations,
-                    "agent.search.horizon": spec.horizon,
-                    "agent.true_distance_fraction": spec.true_distance_fraction,
-                    "agent.checkpoints.distance": spec.distance,
-                    "agent.search.stop_radius_m": spec.stop_radius_m,
-                    "agent.search.rollout": spec.rollout,
-                    "agent.patience": spec.patience,
-                },
-            ),
+            config=spec_config(preset, spec),
             workers=workers,
             max_episodes=spec.episodes,
             spread=True,

@@ -31,9 +31,15 @@ from ..agent_config import SEMANTICS
 from ..config import Config
 from ..data.digest import recorded_digest
 from ..evaluation.paired import counted
-from ..evaluation.results_file import CONFIG_JSON, load_results
+from ..evaluation.results_file import load_results
 from ..evaluation.tables import Column, results_table_markdown
-from .evaluate import eval_config, run_eval_summary, split_episodes, spread_episodes
+from .evaluate import (
+    check_finished_run,
+    eval_config,
+    run_eval_summary,
+    split_episodes,
+    spread_episodes,
+)
 from .paired_section import ClaimedPair, paired_section
 from .paper_experiments import PAPER_EXPERIMENTS, RunSpec, finished_summary
 
@@ -119,31 +125,6 @@ def run_config(preset: str, run: SemanticsRun, assignments: Sequence[str] = ()) 
     if any(a.partition("=")[0].strip() == "agent.semantics" for a in assignments):
         raise ValueError("experiments semantics sets agent.semantics itself; drop that --set")
     return eval_config(preset, {"agent.semantics": run.semantics}, list(assignments))
-
-
-def first_difference(recorded: Any, wanted: Any, path: str) -> str | None:
-    """The first field (dotted ``path``) where two JSON values differ, with both values;
-    ``None`` when they are equal."""
-    if isinstance(recorded, dict) and isinstance(wanted, dict):
-        for key in sorted(set(recorded) | set(wanted)):
-            found = first_difference(recorded.get(key), wanted.get(key), f"{path}.{key}")
-            if found is not None:
-                return found
-        return None
-    return None if recorded == wanted else f"{path} is {recorded!r} there, {wanted!r} here"
-
-
-def check_same_setting(folder: Path, config: Config) -> None:
-    """Refuse a finished run whose recorded agent setting is not ``config.agent`` (it would be
-    reused silently otherwise), naming the first field that differs."""
-    recorded = json.loads((folder / CONFIG_JSON).read_text(encoding="utf-8"))
-    wanted = json.loads(config.to_json())["agent"]
-    difference = first_difference(recorded.get("config", {}).get("agent"), wanted, "agent")
-    if difference is not None:
-        raise ValueError(
-            f"{folder} was run with another agent setting ({difference}); give another "
-            "--runs folder or delete that one"
-        )
 
 
 def finished_runs(
@@ -261,8 +242,10 @@ def run_semantics_experiment(
 
     def rewrite() -> str:
         done = finished_runs(plan, runs, len(split_all))
-        for key in done:
-            check_same_setting(runs / key, configs[key])
+        for run in plan:
+            if run.key in done:
+                check_finished_run(runs / run.key, split=split, agent=run.agent,
+                                   config=configs[run.key])  # fmt: skip
         folders = {run.label: runs / run.key for run in plan if run.key in done}
         findings, records = paired_section(pairs, folders)
         markdown = semantics_markdown(plan, done, findings, setting, facts)

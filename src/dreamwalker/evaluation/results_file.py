@@ -116,39 +116,54 @@ def _agent_defaults() -> dict[str, Any]:
     return json.loads(_to_json(asdict(AgentConfig())))
 
 
-def same_settings(previous: Any, current: Any, defaults: Any) -> bool:
-    """Whether recorded settings ``previous`` are ``current``, where a key that ``current`` has
-    and ``previous`` lacks (a field added to the code after the run was written) counts as
-    the same only when its current value is its default in ``defaults`` (new fields default to
-    the behaviour from before they existed). Keys only in ``previous`` are differences."""
+def settings_difference(previous: Any, current: Any, defaults: Any, path: str) -> str | None:
+    """The first field (dotted ``path``) where recorded settings ``previous`` are not
+    ``current``, with both values; ``None`` when they are the same. A key that ``current`` has
+    and ``previous`` lacks (a field added to the code after the run was written) counts as the
+    same only when its current value is its default in ``defaults`` (new fields default to the
+    behaviour from before they existed). Keys only in ``previous`` are differences."""
     if isinstance(previous, dict) and isinstance(current, dict):
-        if set(previous) - set(current):
-            return False
         defaults = defaults if isinstance(defaults, dict) else {}
+        for key in sorted(set(previous) - set(current)):
+            return f"{path}.{key} is {previous[key]!r} there and gone here"
         for key, value in current.items():
             if key in previous:
-                if not same_settings(previous[key], value, defaults.get(key)):
-                    return False
+                found = settings_difference(
+                    previous[key], value, defaults.get(key), f"{path}.{key}"
+                )
+                if found is not None:
+                    return found
             elif key not in defaults or value != defaults[key]:
-                return False
-        return True
-    return previous == current
+                return f"{path}.{key} is missing there, {value!r} here"
+        return None
+    return None if previous == current else f"{path} is {previous!r} there, {current!r} here"
 
 
-def _check_same_run(output_dir: Path, config: EvalConfig) -> None:
-    """Refuse to resume a folder written for another split, agent or agent arguments (see
-    ``same_settings`` for fields added since)."""
-    path = output_dir / CONFIG_JSON
+def same_settings(previous: Any, current: Any, defaults: Any) -> bool:
+    """Whether recorded settings ``previous`` are ``current`` (``settings_difference``)."""
+    return settings_difference(previous, current, defaults, "settings") is None
+
+
+def check_same_run(
+    output_dir: Path, *, split: str, agent: str, agent_kwargs: Mapping[str, Any]
+) -> None:
+    """Refuse a folder written for another split, agent or agent arguments (checkpoint digests
+    included; see ``settings_difference`` for fields added since), naming the first field that
+    differs. A folder without ``config.json`` passes."""
+    path = Path(output_dir) / CONFIG_JSON
     if not path.exists():
         return
     previous = json.loads(path.read_text(encoding="utf-8"))
     defaults = {"agent": _agent_defaults()}
-    for key in ("split", "agent", "agent_kwargs"):
-        current = json.loads(_to_json(getattr(config, key)))
-        if key in previous and not same_settings(previous[key], current, defaults):
+    current = {"split": split, "agent": agent, "agent_kwargs": dict(agent_kwargs)}
+    for key, value in current.items():
+        if key not in previous:
+            continue
+        found = settings_difference(previous[key], json.loads(_to_json(value)), defaults, key)
+        if found is not None:
             raise EvaluationError(
-                f"{output_dir} holds results for {key}={previous[key]!r}, not "
-                f"{getattr(config, key)!r}: use another output folder or resume=False"
+                f"{output_dir} holds results for another run ({found}): use another output "
+                "folder or delete that one"
             )
 
 

@@ -46,12 +46,12 @@ from .errors import EvaluationError
 from .results_file import (
     CONFIG_JSON,
     EPISODES_FILE,
-    _check_same_run,
     _JsonlWriter,
     _make_output_dir,
     _prepare_results_file,
     _write_json,
     _write_summary,
+    check_same_run,
     load_results,
 )
 from .workers import MakeAgent, MakeEnv, Task, _run_parallel, _run_serial
@@ -232,7 +232,7 @@ def run_evaluation(
     folder = Path(output_dir)
     _make_output_dir(folder)
     if resume:
-        _check_same_run(folder, config)
+        check_same_run(folder, split=split, agent=agent, agent_kwargs=config.agent_kwargs)
     _write_json(folder / CONFIG_JSON, asdict(config))
     records = _prepare_results_file(folder / EPISODES_FILE, resume)
     wanted_ids = {str(e.episode_id) for e in wanted}
