@@ -68,7 +68,15 @@ def episodes(
     out: Path = typer.Argument(..., help="Folder to write the benchmark into."),
     preset: str = typer.Option("cpu", help=PRESET_HELP),
     seed: int = typer.Option(0, help="Benchmark seed."),
-    workers: int = typer.Option(2, help="Worker processes (one house each at a time)."),
+    workers: int = typer.Option(
+        2, help="Worker processes, one house each at a time (with --backend ray: Ray workers)."
+    ),
+    backend: str = typer.Option(
+        "local", help="Where houses are generated: local (processes here) or ray (Ray workers)."
+    ),
+    address: str | None = typer.Option(
+        None, help="Ray cluster address, e.g. HEAD:6379 (default: a local Ray instance)."
+    ),
     record_canonical: bool = typer.Option(
         False,
         "--record-canonical",
@@ -80,7 +88,9 @@ def episodes(
     check its digest against the committed canonical one."""
     from .commands.episodes import run_episodes
 
-    run_episodes(out=out, preset=preset, seed=seed, workers=workers)
+    run_episodes(
+        out=out, preset=preset, seed=seed, workers=workers, backend=backend, address=address
+    )
     if record_canonical:
         from .data.digest import record_canonical as record
 
@@ -255,7 +265,17 @@ def train_distance(
     waypoints: Path | None = typer.Option(
         None, help="Waypoint predictor checkpoint (default: the shipped one of the preset)."
     ),
-    workers: int = typer.Option(2, help="Worker processes for growing graphs."),
+    workers: int = typer.Option(
+        2, help="Worker processes for growing graphs (with --backend ray: Ray workers)."
+    ),
+    backend: str = typer.Option(
+        "local",
+        help="Where graphs are grown and episodes walked: local (processes here) or ray (Ray "
+        "workers).",
+    ),
+    address: str | None = typer.Option(
+        None, help="Ray cluster address, e.g. HEAD:6379 (default: a local Ray instance)."
+    ),
     learning_rate: float | None = typer.Option(
         None, help="Override the preset's AdamW learning rate (e.g. the paper's 2.5e-5)."
     ),
@@ -302,6 +322,8 @@ def train_distance(
         weights=weights,
         waypoints=waypoints,
         workers=workers,
+        backend=backend,
+        address=address,
         command=command,
         learning_rate=learning_rate,
         epochs=epochs,

@@ -12,11 +12,24 @@ from ..config import with_benchmark_seed
 from ..data.digest import BenchmarkDigest, canonical_digest
 from ..data.generate import house_jobs, write_benchmark
 from ..paths import ensure_output_dir
+from ..ray_backend import check_backend
 from .progress import progress_bar
 
 
-def run_episodes(*, out: Path, preset: str, seed: int, workers: int) -> dict:
-    """Generate the preset's benchmark with ``seed`` into ``out``; returns the manifest."""
+def run_episodes(
+    *,
+    out: Path,
+    preset: str,
+    seed: int,
+    workers: int,
+    backend: str = "local",
+    address: str | None = None,
+) -> dict:
+    """Generate the preset's benchmark with ``seed`` into ``out``; returns the manifest.
+    ``backend``/``address``: where the houses are generated (``local`` worker processes or
+    ``ray`` workers, on the cluster at ``address`` or a local Ray instance); the files do not
+    depend on them."""
+    check_backend(backend, address)  # an unknown backend or a missing ray fails before any work
     console = Console()
     config = with_benchmark_seed(get_preset(preset), seed)
     folder = ensure_output_dir(out)
@@ -24,7 +37,13 @@ def run_episodes(*, out: Path, preset: str, seed: int, workers: int) -> dict:
     started = time.perf_counter()
     with progress_bar("houses", houses) as advance:
         manifest = write_benchmark(
-            folder, config.benchmark, config.world, workers=workers, on_house=advance
+            folder,
+            config.benchmark,
+            config.world,
+            workers=workers,
+            on_house=advance,
+            backend=backend,
+            address=address,
         )
     seconds = time.perf_counter() - started
     counts = ", ".join(f"{split} {n}" for split, n in manifest["episodes"].items())

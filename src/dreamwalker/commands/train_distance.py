@@ -26,6 +26,7 @@ from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
 from ..planning.distance_checkpoint import load_distance_function
+from ..ray_backend import check_backend
 from ..training.distance import (
     evaluate_distance_function,
     label_mean,
@@ -43,9 +44,17 @@ def _file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def ensure_benchmark(data: Path | None, run_dir: Path, preset: str, workers: int) -> Path:
+def ensure_benchmark(
+    data: Path | None,
+    run_dir: Path,
+    preset: str,
+    workers: int,
+    *,
+    backend: str = "local",
+    address: str | None = None,
+) -> Path:
     """The benchmark folder to train on: ``data``, or the preset's benchmark generated into
-    ``run_dir/benchmark`` (once)."""
+    ``run_dir/benchmark`` (once; on ``backend``, see ``write_benchmark``)."""
     if data is not None:
         return Path(data)
     folder = run_dir / "benchmark"
@@ -61,6 +70,8 @@ def ensure_benchmark(data: Path | None, run_dir: Path, preset: str, workers: int
             config.world,
             workers=workers,
             on_house=advance,
+            backend=backend,
+            address=address,
         )
     return folder
 
@@ -117,6 +128,8 @@ def run_train_distance(
     imagined_fraction: float | None = None,
     synthesizer: Path | None = None,
     assignments: tuple[str, ...] | list[str] = (),
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict:
     """Train the preset's ``F_d`` (optionally with another learning rate or epoch count);
     returns the final val_unseen metrics.
@@ -127,12 +140,16 @@ def run_train_distance(
     both ways (real, and imagined at the same fraction) and ``F_d`` is scored on both, before
     and after (``phase_two`` in ``metrics.json`` and on the card). ``assignments``
     (``"field=value"``) override the preset's config first, e.g.
-    ``distance.model.output=regression`` or ``distance.dagger.rounds=0``."""
+    ``distance.model.output=regression`` or ``distance.dagger.rounds=0``. ``backend`` and
+    ``address`` say where the benchmark's houses are generated, the graphs grown and the DAgger
+    episodes walked (``local`` worker processes or ``ray`` workers, see ``parallel.run_jobs``);
+    what is written does not depend on them."""
+    check_backend(backend, address)  # an unknown backend or a missing ray fails before any work
     console = Console()
     run_dir = ensure_output_dir(run_dir or Path("runs") / f"train_distance_{preset}")
     weights = weights or run_dir / f"distance_{preset}.safetensors"
     started = time.perf_counter()
-    folder = ensure_benchmark(data, run_dir, preset, workers)
+    folder = ensure_benchmark(data, run_dir, preset, workers, backend=backend, address=address)
     config = apply_overrides(benchmark_config(folder, preset), assignments)
     training = config.distance
     if learning_rate is not None or epochs is not None:
@@ -206,6 +223,8 @@ def run_train_distance(
                 cache_dir=run_dir / "graphs" / name,
                 workers=workers,
                 on_house=advance,
+                backend=backend,
+                address=address,
             )
     train_samples, eval_samples = samples["train"], samples["val_unseen"]
     train_mean = label_mean(train_samples)
@@ -240,7 +259,7 @@ def run_train_distance(
             model, rounds = _dagger_rounds(
                 model, training, config, vocab, splits, train_samples, eval_samples,
                 run_dir=run_dir, waypoints=waypoint_weights, preset=preset, workers=workers,
-                command=command, console=console,
+                command=command, console=console, backend=backend, address=address,
             )  # fmt: skip
         evaluation = evaluate_distance_function(model, eval_samples, train_mean)
         phase_two = {}
@@ -304,6 +323,8 @@ def _dagger_rounds(
     workers: int,
     command: str,
     console: Console,
+    backend: str = "local",
+    address: str | None = None,
 ):
     """The DAgger rounds (``training.distance_rollouts``): walk the training episodes with the
     greedy agent on the latest ``F_d`` mixed with the expert, add the labelled graphs, and go
@@ -331,6 +352,7 @@ def _dagger_rounds(
                 episodes, config.world, config.env, config.agent, cfg, max(round_index, 1),
                 distance=weights, waypoints=waypoints, preset=preset,
                 cache_dir=run_dir / "rollouts" / name, workers=workers, on_house=adv,
+                backend=backend, address=address,
             )  # fmt: skip
 
     def summary(round_index: int, m, own: DistanceSamples, added: int) -> dict:

@@ -282,12 +282,16 @@ def generate_records(
     workers: int = 1,
     on_house: Callable[[int, int], None] | None = None,
     cache: HouseCache | None = None,
+    *,
+    backend: str = "local",
+    address: str | None = None,
 ) -> list[PathRecord]:
     """All path records of the benchmark, in a deterministic order (house seed, then draw).
 
     ``on_house(done, total)`` is called after each house (for progress bars). With a ``cache``,
     houses already saved there are loaded instead of generated, and new ones are saved as
-    they finish.
+    they finish. ``backend`` and ``address`` say where the houses are generated
+    (``parallel.run_jobs``); the records do not depend on them.
     """
     jobs = [(seed, counts, config, world) for seed, counts in house_jobs(config)]
     by_seed: dict[int, list[PathRecord]] = {}
@@ -307,7 +311,14 @@ def generate_records(
 
     if on_house and by_seed:
         on_house(len(by_seed), len(jobs))
-    run_jobs(_run_job, missing, workers, lambda job, records: finished(job[0], records))
+    run_jobs(
+        _run_job,
+        missing,
+        workers,
+        lambda job, records: finished(job[0], records),
+        backend=backend,
+        address=address,
+    )
     return [record for seed, *_ in jobs for record in by_seed[seed]]
 
 
@@ -356,15 +367,22 @@ def write_benchmark(
     world: WorldConfig,
     workers: int = 1,
     on_house: Callable[[int, int], None] | None = None,
+    *,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict:
     """Generate and write the whole benchmark; returns the manifest (also ``benchmark.json``).
 
     Houses are saved as they finish (``generation_cache``), so a killed run started again with
-    the same settings generates only the houses it had not finished.
+    the same settings generates only the houses it had not finished, with either backend.
+    ``backend``/``address``: where the houses are generated (``local`` or ``ray``, see
+    ``parallel.run_jobs``); the files written do not depend on them.
     """
     out = Path(out_dir)
     cache = HouseCache(out, settings_key(config, world, version=GENERATOR_VERSION), PathRecord)
-    records = generate_records(config, world, workers, on_house, cache)
+    records = generate_records(
+        config, world, workers, on_house, cache, backend=backend, address=address
+    )
     splits, vocab = records_to_splits(records)
     for split, pairs in splits.items():
         episodes = tuple(e for e, _ in pairs)

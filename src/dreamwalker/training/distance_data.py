@@ -528,6 +528,8 @@ def build_distance_samples(
     cache_dir: Path | None = None,
     workers: int = 1,
     on_house: Callable[[int, int], None] | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> DistanceSamples:
     """The recorded graphs of all ``episodes``, grouped by scene in first-seen order.
 
@@ -536,7 +538,9 @@ def build_distance_samples(
     the shipped one of ``preset``), and predicted semantics (``config.semantics``) the segmenter
     ``segmenter`` (default: the shipped one of ``preset``). With
     ``cache_dir``, each finished scene is saved there and reused on the next call (one folder per
-    config and episode set). ``on_house(done, total)`` reports progress."""
+    config and episode set). ``on_house(done, total)`` reports progress. ``backend`` and
+    ``address`` say where the houses are grown (``parallel.run_jobs``: ``local`` or ``ray``);
+    the graphs do not depend on them."""
     by_scene: dict[str, list[Episode]] = {}
     for episode in episodes:
         by_scene.setdefault(episode.scene_id, []).append(episode)
@@ -554,7 +558,9 @@ def build_distance_samples(
         )  # fmt: skip
         for scene_id, eps in by_scene.items()
     }
-    return cached_house_samples(jobs, _job, cache_dir, workers, on_house)
+    return cached_house_samples(
+        jobs, _job, cache_dir, workers, on_house, backend=backend, address=address
+    )
 
 
 def cached_house_samples(
@@ -563,11 +569,15 @@ def cached_house_samples(
     cache_dir: Path | None,
     workers: int,
     on_house: Callable[[int, int], None] | None,
+    *,
+    backend: str = "local",
+    address: str | None = None,
 ) -> DistanceSamples:
     """Run ``job`` (``args -> (scene_id, samples)``, in worker processes with one torch
     thread) for every scene of ``jobs`` (``{scene_id: args}``) not already cached as
     ``cache_dir/SCENE.npz``; save each as it finishes; return all, in ``jobs`` order.
-    ``on_house(done, total)`` reports progress."""
+    ``on_house(done, total)`` reports progress. ``backend``/``address``: where the workers
+    run (``parallel.run_jobs``; with ``ray`` each Ray worker also gets one torch thread)."""
     done: dict[str, DistanceSamples] = {}
     if cache_dir is not None:
         cache_dir.mkdir(parents=True, exist_ok=True)
@@ -587,7 +597,15 @@ def cached_house_samples(
     if on_house:
         on_house(len(done), total)
     todo = [args for scene_id, args in jobs.items() if scene_id not in done]
-    run_jobs(job, todo, workers, lambda _, result: finished(*result), _worker_init)
+    run_jobs(
+        job,
+        todo,
+        workers,
+        lambda _, result: finished(*result),
+        _worker_init,
+        backend=backend,
+        address=address,
+    )
     return DistanceSamples.concatenate([done[s] for s in jobs])
 
 

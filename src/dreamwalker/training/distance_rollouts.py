@@ -228,10 +228,13 @@ def build_rollout_samples(
     cache_dir: Path | None = None,
     workers: int = 1,
     on_house: Callable[[int, int], None] | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> DistanceSamples:
     """Round ``round_index``'s graphs: the chosen training episodes walked by the greedy agent
     with ``F_d`` ``distance``, mixed with the expert (see the module docstring), grouped by
-    scene in first-seen order and cached per house in ``cache_dir``."""
+    scene in first-seen order and cached per house in ``cache_dir``; ``backend``/``address``:
+    where the houses are walked (``parallel.run_jobs``)."""
     chosen = _episodes_to_walk(episodes, config)
     by_scene: dict[str, list[Episode]] = {}
     for episode in chosen:
@@ -257,7 +260,9 @@ def build_rollout_samples(
         )  # fmt: skip
         for scene_id, eps in by_scene.items()
     }
-    return cached_house_samples(jobs, _job, cache_dir, workers, on_house)
+    return cached_house_samples(
+        jobs, _job, cache_dir, workers, on_house, backend=backend, address=address
+    )
 
 
 __all__ = [
