@@ -520,3 +520,45 @@ def test_turn_equirect_equals_reprojecting_at_the_turned_heading():
     )
     masks = turn_equirect(base.mask, torch.tensor([0.3, 0.3]))
     assert masks.dtype == torch.bool and masks.sum() == base.mask.sum()
+
+
+def test_the_zbuffer_matches_a_brute_force_one_with_ties_and_splats():
+    # The scatter-minimum z-buffer against the definition, element by element: per pixel the
+    # least key (range, 2 % more per pixel of splat offset), ties to the earlier element
+    # (own pixel before splatted copies, then the lower point index).
+    gen = torch.Generator().manual_seed(4)
+    h, w = 8, equirect_width(8)
+    eye = torch.tensor([[0.3, 1.0, -0.2]])
+    points = eye[:, None, :] + torch.round((torch.rand(1, 60, 3, generator=gen) - 0.5) * 8) / 2
+    points = torch.cat([points, points[:, :10]], dim=1)  # exact duplicates
+    valid = torch.rand(1, 70, generator=gen) > 0.1
+    values = torch.arange(70, dtype=torch.float32).reshape(1, 70, 1)
+    heading = torch.tensor([0.7])
+    for splat in (0, 1):
+        out = reproject(points, valid, values, eye, heading, h, splat_px=splat)
+        # Pixels and ranges as reproject computes them (float32); the choice is brute force.
+        d = points[0] - eye[0]
+        rng = torch.linalg.vector_norm(d, dim=-1)
+        lat = torch.asin((d[:, 1] / rng.clamp_min(1e-9)).clamp(-1.0, 1.0))
+        lon = torch.remainder(heading[0] - torch.atan2(-d[:, 0], -d[:, 2]), 2.0 * math.pi)
+        cols = torch.floor(lon / (2.0 * math.pi) * w).long().clamp(0, w - 1)
+        rows = torch.floor((math.pi / 2.0 - lat) / math.pi * h).long().clamp(0, h - 1)
+        offsets = sorted(
+            ((dr, dc) for dr in range(-splat, splat + 1) for dc in range(-splat, splat + 1)),
+            key=lambda o: max(abs(o[0]), abs(o[1])),
+        )
+        best: dict[tuple[int, int], tuple[float, int, int]] = {}
+        for order, (dr, dc) in enumerate(offsets):
+            spread = torch.tensor(float(max(abs(dr), abs(dc))))
+            for i in range(70):
+                if not valid[0, i] or rng[i] <= 0.05:
+                    continue
+                row, col = int(rows[i]) + dr, (int(cols[i]) + dc) % w
+                if not 0 <= row < h:
+                    continue
+                key = float(rng[i] * (1.0 + 0.02 * spread))
+                if (row, col) not in best or (key, order, i) < best[(row, col)]:
+                    best[(row, col)] = (key, order, i)
+        assert int(out.mask.sum()) == len(best)
+        for (row, col), (_, _, i) in best.items():
+            assert out.values[0, row, col, 0].item() == float(i)

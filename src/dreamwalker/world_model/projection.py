@@ -220,6 +220,20 @@ class Reprojection:
     mask: torch.Tensor
 
 
+def _nearest_per_pixel(pixel: torch.Tensor, key: torch.Tensor, pixels: int) -> torch.Tensor:
+    """Index of the element with the least z-buffer ``key [M]`` in each pixel that ``pixel [M]``
+    (ids below ``pixels``) names, ties to the lower index: two scatter minima, no sort."""
+    if len(pixel) == 0:
+        return pixel
+    least = torch.full((pixels,), math.inf, dtype=key.dtype, device=key.device)
+    least = least.scatter_reduce(0, pixel, key, reduce="amin")
+    index = torch.arange(len(pixel), device=pixel.device)
+    nearest = torch.where(key == least[pixel], index, len(pixel))
+    first = torch.full((pixels,), len(pixel), dtype=index.dtype, device=index.device)
+    first = first.scatter_reduce(0, pixel, nearest, reduce="amin")
+    return first[first < len(pixel)]
+
+
 def reproject(
     points: torch.Tensor,
     valid: torch.Tensor,
@@ -272,14 +286,7 @@ def reproject(
     else:
         key = flat_range
     pixel = batch * (h * w) + row * w + col
-    # Nearest point per pixel: order by z-buffer key (stable: ties keep point order), then pixel.
-    order = torch.argsort(key, stable=True)
-    order = order[torch.argsort(pixel[order], stable=True)]
-    sorted_pixel = pixel[order]
-    first = torch.ones_like(sorted_pixel, dtype=torch.bool)
-    if len(sorted_pixel) > 1:
-        first[1:] = sorted_pixel[1:] != sorted_pixel[:-1]
-    winners = order[first]
+    winners = _nearest_per_pixel(pixel, key, b * h * w)
     target = pixel[winners]
     chosen = source[winners]
     out_range = torch.zeros(b * h * w, dtype=torch.float32, device=device)
