@@ -221,14 +221,15 @@ class Reprojection:
 
 
 def _nearest_per_pixel(pixel: torch.Tensor, key: torch.Tensor, pixels: int) -> torch.Tensor:
-    """Index of the element with the least z-buffer ``key [M]`` in each pixel that ``pixel [M]``
-    (ids below ``pixels``) names, ties to the lower index: two scatter minima, no sort."""
+    """Index of the element with the least finite z-buffer ``key [M]`` in each pixel that
+    ``pixel [M]`` (ids below ``pixels``) names, ties to the lower index: two scatter minima,
+    no sort; pixels whose keys are all infinite get none."""
     if len(pixel) == 0:
         return pixel
     least = torch.full((pixels,), math.inf, dtype=key.dtype, device=key.device)
     least = least.scatter_reduce(0, pixel, key, reduce="amin")
     index = torch.arange(len(pixel), device=pixel.device)
-    nearest = torch.where(key == least[pixel], index, len(pixel))
+    nearest = torch.where((key == least[pixel]) & (key < math.inf), index, len(pixel))
     first = torch.full((pixels,), len(pixel), dtype=index.dtype, device=index.device)
     first = first.scatter_reduce(0, pixel, nearest, reduce="amin")
     return first[first < len(pixel)]
@@ -262,12 +263,14 @@ def reproject(
     lat = torch.asin((d[..., 1] / rng.clamp_min(1e-9)).clamp(-1.0, 1.0))
     point_heading = torch.atan2(-d[..., 0], -d[..., 2])
     lon = torch.remainder(heading_rad[:, None].to(torch.float32) - point_heading, 2.0 * math.pi)
-    col = torch.floor(lon / (2.0 * math.pi) * w).long().clamp(0, w - 1)[keep]
-    row = torch.floor((math.pi / 2.0 - lat) / math.pi * h).long().clamp(0, h - 1)[keep]
+    col = torch.floor(lon / (2.0 * math.pi) * w).long().clamp(0, w - 1)
+    row = torch.floor((math.pi / 2.0 - lat) / math.pi * h).long().clamp(0, h - 1)
     device = points.device
-    batch = torch.arange(b, device=device)[:, None].expand(b, n)[keep]
-    flat_range = rng[keep]
-    source = torch.arange(len(flat_range), device=device)
+    # Every point of every batch element stays in place (no boolean indexing, which dominates
+    # the cost here); a dropped point, or a splatted copy outside the panorama, gets an
+    # infinite key and never wins. Element order: splat offset, then batch, then point.
+    first_pixel = (torch.arange(b, device=device) * (h * w))[:, None]
+    key = torch.where(keep, rng, math.inf).reshape(-1)
     if splat_px > 0:
         offsets = torch.tensor(
             [(dr, dc) for dr in range(-splat_px, splat_px + 1)
@@ -276,24 +279,23 @@ def reproject(
         )  # fmt: skip
         offsets = offsets[torch.argsort(offsets.abs().amax(dim=1), stable=True)]  # own pixel first
         spread = offsets.abs().amax(dim=1).to(torch.float32)
-        row = (row[None, :] + offsets[:, 0:1]).reshape(-1)
-        col = torch.remainder(col[None, :] + offsets[:, 1:2], w).reshape(-1)
-        key = (flat_range[None, :] * (1.0 + 0.02 * spread[:, None])).reshape(-1)
-        source = source.repeat(len(offsets))
-        batch = batch.repeat(len(offsets))
-        inside = (row >= 0) & (row < h)
-        row, col, key, source, batch = (t[inside] for t in (row, col, key, source, batch))
+        rows = row.reshape(1, -1) + offsets[:, 0:1]
+        cols = torch.remainder(col.reshape(1, -1) + offsets[:, 1:2], w)
+        inside = (rows >= 0) & (rows < h)
+        key = torch.where(inside, key[None, :] * (1.0 + 0.02 * spread[:, None]), math.inf)
+        pixel = first_pixel.reshape(1, b, 1) + (rows.clamp(0, h - 1) * w + cols).reshape(-1, b, n)
+        pixel, key = pixel.reshape(-1), key.reshape(-1)
     else:
-        key = flat_range
-    pixel = batch * (h * w) + row * w + col
+        pixel = (first_pixel + row * w + col).reshape(-1)
     winners = _nearest_per_pixel(pixel, key, b * h * w)
     target = pixel[winners]
-    chosen = source[winners]
+    chosen = winners % (b * n)
+    flat_range = rng.reshape(-1)
     out_range = torch.zeros(b * h * w, dtype=torch.float32, device=device)
     out_values = torch.zeros(b * h * w, values.shape[-1], dtype=values.dtype, device=device)
     mask = torch.zeros(b * h * w, dtype=torch.bool, device=device)
     out_range[target] = flat_range[chosen]
-    out_values[target] = values[keep][chosen]
+    out_values[target] = values.reshape(b * n, -1)[chosen]
     mask[target] = True
     return Reprojection(
         range_m=out_range.view(b, h, w),
