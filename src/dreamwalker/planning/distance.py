@@ -73,6 +73,7 @@ import torch
 from torch import Tensor, nn
 from torch_geometric.nn import GATv2Conv
 
+from ..nn_modes import eval_mode
 from ..world_model.graph import GraphArrays
 
 EDGE_FEATURE_DIM = 3
@@ -411,12 +412,8 @@ def predict_distances(
     parameter = next(model.parameters())
     sentence = torch.as_tensor(sentence, dtype=parameter.dtype, device=parameter.device)
     batch = collate_graphs(arrays_list, text_index).to(parameter.device)
-    was_training = model.training
-    model.eval()
-    try:
+    with eval_mode(model):
         out = model(batch, sentence)
-    finally:
-        model.train(was_training)
     values = out.float().cpu().numpy()
     return np.split(values, batch.graph_offsets[1:-1].cpu().numpy())
 

@@ -35,6 +35,7 @@ import torch
 from torch import Tensor, nn
 
 from ..data.schema import Vocabulary
+from ..nn_modes import eval_mode
 from ..perception.node_features import NodeFeatureConfig
 from ..perception.text import InstructionEncoder, InstructionEncoderConfig, encode_instructions
 from ..world_model.graph import GraphArrays
@@ -158,12 +159,8 @@ class DistanceFunction(nn.Module):
     @torch.no_grad()
     def sentence(self, text: str) -> Tensor:
         """The sentence vector ``[1, 2H]`` of one instruction (eval mode)."""
-        was_training = self.training
-        self.eval()
-        try:
+        with eval_mode(self):
             return self.encode(self.tokens([text]))
-        finally:
-            self.train(was_training)
 
     @torch.no_grad()
     def predict(self, graphs: Sequence[GraphArrays], sentence: Tensor) -> list[np.ndarray]:
@@ -179,13 +176,9 @@ class DistanceFunction(nn.Module):
         graphs in one batched call (eval mode)."""
         if not graphs:
             return []
-        was_training = self.training
-        self.eval()
-        try:
+        with eval_mode(self):
             batch = collate_graphs(graphs)
             d, p = self.distances_and_stop(batch, sentence)
-        finally:
-            self.train(was_training)
         cuts = batch.graph_offsets[1:-1].numpy()
         ds = np.split(d.numpy(), cuts)
         ps = np.split(p.numpy(), cuts) if p is not None else [None] * len(ds)

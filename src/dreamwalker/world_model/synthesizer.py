@@ -333,7 +333,11 @@ class SceneSynthesizer(nn.Module):
         return EquirectBatch(
             rgb=torch.where(valid[..., None], output.rgb.permute(0, 2, 3, 1), zero),
             range_m=torch.where(valid, output.range_fraction * self.config.max_range_m, zero),
-            semantic=torch.where(valid, output.semantic_logits.argmax(dim=1), 0),
+            # Channels last first: argmax over a contiguous last axis is about twice as fast
+            # here, with the same result (ties to the lower class either way).
+            semantic=torch.where(
+                valid, output.semantic_logits.permute(0, 2, 3, 1).contiguous().argmax(dim=-1), 0
+            ),
             valid=valid,
             position=target_position.to(torch.float32),
             heading=target_heading.to(torch.float32),
