@@ -39,14 +39,12 @@ from pathlib import Path
 
 import numpy as np
 
-from dreamwalker.agent_config import AgentConfig
 from dreamwalker.config import preset
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.data.io import read_episodes
 from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.parallel import torch_threads
-from dreamwalker.planning.mcts import SearchConfig
 from dreamwalker.world.env import VLNCEEnv
 
 DECISIONS = 8
@@ -65,8 +63,9 @@ def _plan(
     env, episodes, search: dict, reuse: bool, decisions: int, engine: str = "auto"
 ) -> tuple[float, float]:
     """Mean search seconds and fresh imaginations per decision over ``episodes``."""
-    settings = AgentConfig(
-        search=replace(SearchConfig(), **search), semantics="ground-truth", engine=engine
+    cpu = preset("cpu").agent  # the cpu preset's agent (its step cost included)
+    settings = replace(
+        cpu, search=replace(cpu.search, **search), semantics="ground-truth", engine=engine
     )
     agent = build_agent("dreamwalker", env, settings, preset="cpu")
     agent.reuse = reuse
