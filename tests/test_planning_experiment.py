@@ -45,6 +45,23 @@ def test_the_presets_step_cost_is_the_last_lever_and_the_rows_before_run_without
     assert "dw_step_cost" not in {row.key for row in planning_rows(2)}
 
 
+def test_a_preset_horizon_other_than_the_papers_comes_after_the_step_cost():
+    rows = planning_rows(2, 0.1, 2)
+    by_key = {row.key: row for row in rows}
+    keys = [row.key for row in rows]
+    assert keys.index("dw_horizon_2") == keys.index("dw_step_cost") + 1
+    assert by_key["dw_horizon_2"].versus == "dw_step_cost"
+    assert "agent.search.horizon=2" in by_key["dw_horizon_2"].settings
+    assert "agent.search.step_cost_per_m=0.1" in by_key["dw_horizon_2"].settings
+    for key in ("dw_paper", "dw_final", "dw_round_2", "dw_step_cost"):
+        assert "agent.search.horizon=4" in by_key[key].settings  # the paper's
+    assert by_key["dw_horizon_0"].versus == "dw_horizon_2"
+    assert by_key["greedy_round_2"].versus == "dw_horizon_2"
+    assert [s for s in by_key["dw_horizon_0"].settings if "horizon" in s] == [
+        "agent.search.horizon=0"
+    ]
+
+
 def test_missing_checkpoints_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="round_0"):
         checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1)

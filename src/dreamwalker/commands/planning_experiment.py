@@ -11,7 +11,10 @@ turn; every row is paired with the row before it (SR and SPL, 95 % house-bootstr
 4. + the calibrated stop (the distribution ``F_d`` with ``P(d < 3 m)``, reference graphs only);
 5. + each DAgger round's ``F_d``;
 6. + the preset's step cost (``search.step_cost_per_m``; rows 1–5 run without it, as the paper
-   does), when the preset has one: this row is the preset's agent.
+   does), when the preset has one;
+7. + the preset's horizon, when it is not the paper's 4 (rows 1–6 run at 4).
+
+The last of these rows is the preset's agent.
 
 Beside them: greedy selection with each ``F_d`` (under the same stop rules as the row it sits
 next to), and Dreamwalker at horizon 0 with the last ``F_d`` (planning-free selection under
@@ -42,6 +45,7 @@ from ..evaluation.distance_probe import probe_metrics
 from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
 from ..evaluation.tables import Column, results_table_markdown
+from ..planning.mcts import SearchConfig
 from .evaluate import (
     check_finished_run,
     eval_config,
@@ -86,16 +90,20 @@ class PlanningRow:
     versus: str | None = None
 
 
+PAPER_HORIZON = SearchConfig().horizon
 NO_COST = "agent.search.step_cost_per_m=0"
-PAPER = ("agent.search.literal=true", "agent.loop.final_stop=false", NO_COST)
-FIXED = ("agent.search.literal=false", "agent.loop.final_stop=false", NO_COST)
-FINAL = ("agent.search.literal=false", "agent.loop.final_stop=true", NO_COST)
+AT_4 = f"agent.search.horizon={PAPER_HORIZON}"
+PAPER = ("agent.search.literal=true", "agent.loop.final_stop=false", NO_COST, AT_4)
+FIXED = ("agent.search.literal=false", "agent.loop.final_stop=false", NO_COST, AT_4)
+FINAL = ("agent.search.literal=false", "agent.loop.final_stop=true", NO_COST, AT_4)
 
 
-def planning_rows(rounds: int, step_cost_per_m: float = 0.0) -> list[PlanningRow]:
+def planning_rows(
+    rounds: int, step_cost_per_m: float = 0.0, horizon: int = PAPER_HORIZON
+) -> list[PlanningRow]:
     """The ablation's runs for a ``train distance`` run of ``rounds`` DAgger rounds; a
-    ``step_cost_per_m`` above 0 (the preset's) adds it as the last lever, and the horizon-0 row
-    then uses it too."""
+    ``step_cost_per_m`` above 0 and a ``horizon`` other than the paper's (the preset's) are
+    added as the last levers, and the horizon-0 row then uses the step cost too."""
     last = f"round_{rounds}"
     rows = [
         PlanningRow(
@@ -130,7 +138,7 @@ def planning_rows(rounds: int, step_cost_per_m: float = 0.0) -> list[PlanningRow
         )
     final = FINAL
     if step_cost_per_m > 0:
-        final = (*FINAL[:2], f"agent.search.step_cost_per_m={step_cost_per_m:g}")
+        final = (*FINAL[:2], f"agent.search.step_cost_per_m={step_cost_per_m:g}", AT_4)
         rows.append(
             PlanningRow(
                 "dw_step_cost",
@@ -138,6 +146,17 @@ def planning_rows(rounds: int, step_cost_per_m: float = 0.0) -> list[PlanningRow
                 "dreamwalker",
                 last,
                 final,
+                rows[-1].key,
+            )  # fmt: skip
+        )
+    if horizon != PAPER_HORIZON:
+        rows.append(
+            PlanningRow(
+                f"dw_horizon_{horizon}",
+                f"Dreamwalker + horizon {horizon}",
+                "dreamwalker",
+                last,
+                (*final[:3], f"agent.search.horizon={horizon}"),
                 rows[-1].key,
             )  # fmt: skip
         )
@@ -172,7 +191,7 @@ def planning_rows(rounds: int, step_cost_per_m: float = 0.0) -> list[PlanningRow
             f"Dreamwalker at horizon 0, F_d of round {rounds}",
             "dreamwalker",
             last,
-            (*final, "agent.search.horizon=0"),
+            (*final[:3], "agent.search.horizon=0"),
             dw_last,
         ),  # fmt: skip
     ]
@@ -294,8 +313,8 @@ def run_planning_experiment(
     split_all = split_episodes(data, split)
     count = selection.ablation_episodes(len(split_all))
     chosen = spread_episodes(split_all, count)
-    step_cost = preset_config(preset).agent.search.step_cost_per_m
-    rows = planning_rows(rounds, step_cost)
+    search = preset_config(preset).agent.search
+    rows = planning_rows(rounds, search.step_cost_per_m, search.horizon)
     unknown = set(only) - {row.key for row in rows}
     if unknown:
         raise ValueError(
