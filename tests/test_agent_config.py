@@ -38,7 +38,8 @@ def test_overrides_set_nested_fields_with_their_types():
     assert apply_overrides(config, ["agent.patience=none"]).agent.patience is None
     untouched = preset("cpu").agent
     assert untouched.search.iterations == 50 and untouched.patience is None, "preset untouched"
-    assert untouched == replace(AgentConfig(), search=replace(SearchConfig(), step_cost_per_m=0.1))
+    tuned = replace(SearchConfig(), step_cost_per_m=0.1, horizon=2)  # docs/protocol.md
+    assert untouched == replace(AgentConfig(), search=tuned)
 
 
 @pytest.mark.parametrize(

@@ -21,6 +21,7 @@ from dreamwalker.commands.paper_experiments import (
     run_paper_experiments,
 )
 from dreamwalker.commands.paper_findings import findings
+from dreamwalker.config import preset
 from dreamwalker.evaluation.errors import EvaluationError
 from dreamwalker.evaluation.paired import PairingError
 from dreamwalker.planning.true_distance_mix import TrueDistanceMix
@@ -36,7 +37,9 @@ def test_the_plan_shares_runs_between_tables_and_horizon_zero_is_greedy():
     keys = [s.key for s in order]
     assert len(keys) == len(set(keys))  # each run once
     default = plan["table2"][0]
-    assert (default.iterations, default.horizon, default.imagination) == (50, 4, "learned")
+    # The cpu preset's agent: the paper's 50 iterations, the horizon chosen on val_unseen.
+    assert (default.iterations, default.horizon, default.imagination) == (50, 2, "learned")
+    assert default.horizon == preset("cpu").agent.search.horizon
     # The default Dreamwalker row is the same run in Tables 2, 3, 4 and Fig. 3, and (while the
     # ablation subset is the whole split) in Table 1.
     for table in ("table3", "table4", "fig3"):

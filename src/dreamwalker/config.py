@@ -133,9 +133,10 @@ def _cpu() -> Config:
         optim=OptimConfig(epochs=2, batch_size=8, learning_rate=1e-3, weight_decay=1e-4)
     )
     distance = DistanceTrainingConfig(dagger=DaggerConfig(rounds=2))
-    # Dreamwalker's step cost, chosen on the val_unseen ablation subset (docs/protocol.md):
-    # 0.1 per metre against 0 and 0.5.
-    agent = AgentConfig(search=SearchConfig(step_cost_per_m=0.1))
+    # Dreamwalker's step cost and horizon, chosen on the val_unseen ablation subset
+    # (docs/protocol.md): 0.1 per metre against 0 and 0.5; horizon 2 against the paper's 4
+    # (and 0) with that step cost.
+    agent = AgentConfig(search=SearchConfig(step_cost_per_m=0.1, horizon=2))
     return Config(
         "cpu",
         WorldConfig(render=RenderConfig(view_size_px=64)),

@@ -49,6 +49,7 @@ from rich.console import Console
 
 from ..actions import MAX_EPISODE_ACTIONS
 from ..config import Config
+from ..config import preset as preset_config
 from ..evaluation.results_file import SUMMARY_JSON
 from ..evaluation.runner import load_results
 from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
@@ -109,7 +110,11 @@ class PaperExperimentsConfig:
 
 PAPER_EXPERIMENTS: dict[str, PaperExperimentsConfig] = {
     "paper": PaperExperimentsConfig(),
-    "cpu": PaperExperimentsConfig(ablation_share=0.6, ablation_min_episodes=300),
+    "cpu": PaperExperimentsConfig(
+        ablation_share=0.6,
+        ablation_min_episodes=300,
+        default_horizon=preset_config("cpu").agent.search.horizon,  # the preset's agent
+    ),
     "test": PaperExperimentsConfig(
         table1_episodes=1,
         ablation_share=0.0,
