@@ -2,8 +2,8 @@
 few minutes.
 
 Builds a tiny benchmark (full-size ``cpu`` houses, but only a handful: the ``test`` preset's
-counts), runs Dreamwalker (MCTS in imagination, the shipped ``cpu`` checkpoints, the paper's
-50 iterations and horizon 4) beside the greedy-selection agent, the oracle and the
+counts), runs Dreamwalker (MCTS in imagination, the shipped ``cpu`` checkpoints, the ``cpu``
+preset's search: the paper's 50 iterations, horizon 2 and a step cost) beside the greedy-selection agent, the oracle and the
 perfect-distance, forward and random agents on the first val_unseen episodes, prints the
 table, writes a top-down map of one episode with every agent's path and the panorama at its
 start, and the interpretability report (``dreamwalker report``) of Dreamwalker on that episode.
