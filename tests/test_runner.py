@@ -320,3 +320,22 @@ def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_b
     wrong = r"another run \(agent_kwargs\.checkpoint_digests\.distance is"
     with pytest.raises(EvaluationError, match=wrong):
         run()
+
+
+def test_only_the_fields_an_agent_reads_make_its_folder_another_run(tiny_benchmark, tmp_path):
+    from dreamwalker.agent_config import fields_read_by
+    from dreamwalker.commands.evaluate import check_finished_run, eval_config, run_eval_summary
+    from dreamwalker.evaluation.errors import EvaluationError
+
+    config = eval_config("test", {})
+    run_eval_summary(data=tiny_benchmark, split="val_unseen", agent="greedy",
+                     out=tmp_path / "greedy", config=config, workers=1, max_episodes=1)  # fmt: skip
+    assert "search" not in fields_read_by("greedy") and "greedy" in fields_read_by("greedy")
+    # Dreamwalker's search is not greedy's: the folder is the same run after it changes ...
+    searched = eval_config("test", {"agent.search.horizon": 7, "agent.patience": 3})
+    check_finished_run(tmp_path / "greedy", split="val_unseen", agent="greedy", config=searched)
+    # ... but not after a change to greedy's own stop rule. Dreamwalker reads every field.
+    patient = eval_config("test", {"agent.greedy.patience": 5})
+    with pytest.raises(EvaluationError, match=r"agent_kwargs\.agent\.greedy\.patience is 2"):
+        check_finished_run(tmp_path / "greedy", split="val_unseen", agent="greedy", config=patient)
+    assert fields_read_by("dreamwalker") >= {"search", "greedy", "loop", "imagination"}

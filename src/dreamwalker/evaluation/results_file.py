@@ -14,6 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..agent_config import fields_read_by
 from ..errors import OutputFolderError
 from .errors import EvaluationError
 from .tables import results_table_markdown
@@ -149,22 +150,38 @@ def check_same_run(
 ) -> None:
     """Refuse a folder written for another split, agent or agent arguments (checkpoint digests
     included; see ``settings_difference`` for fields added since), naming the first field that
-    differs. A folder without ``config.json`` passes."""
+    differs. Of the agent's setting only the fields the agent reads count
+    (``agent_config.fields_read_by``). A folder without ``config.json`` passes."""
     path = Path(output_dir) / CONFIG_JSON
     if not path.exists():
         return
     previous = json.loads(path.read_text(encoding="utf-8"))
-    defaults = {"agent": _agent_defaults()}
+    read = fields_read_by(agent)
+    defaults = {"agent": _read_only(_agent_defaults(), read)}
     current = {"split": split, "agent": agent, "agent_kwargs": dict(agent_kwargs)}
     for key, value in current.items():
         if key not in previous:
             continue
-        found = settings_difference(previous[key], json.loads(_to_json(value)), defaults, key)
+        before, now = previous[key], json.loads(_to_json(value))
+        if key == "agent_kwargs":
+            before, now = _with_read_fields(before, read), _with_read_fields(now, read)
+        found = settings_difference(before, now, defaults, key)
         if found is not None:
             raise EvaluationError(
                 f"{output_dir} holds results for another run ({found}): use another output "
                 "folder or delete that one"
             )
+
+
+def _read_only(setting: Any, read: frozenset[str]) -> Any:
+    return {k: v for k, v in setting.items() if k in read} if isinstance(setting, dict) else setting
+
+
+def _with_read_fields(agent_kwargs: Any, read: frozenset[str]) -> Any:
+    """``agent_kwargs`` with its ``agent`` setting cut to the fields in ``read``."""
+    if not isinstance(agent_kwargs, dict) or "agent" not in agent_kwargs:
+        return agent_kwargs
+    return {**agent_kwargs, "agent": _read_only(agent_kwargs["agent"], read)}
 
 
 def _make_output_dir(output_dir: Path) -> None:
