@@ -309,10 +309,13 @@ def run_paper_experiments(
     }
     order = run_order(plan)
 
+    checked: set[str] = set()  # folders already found to be their spec's run, in this call
+
     def finished(spec: RunSpec) -> dict | None:
         # A finished folder made with another setting or other weights is refused, not reused.
         summary = finished_summary(runs / spec.key, spec, sizes[spec.split])
-        if summary is not None:
+        if summary is not None and spec.key not in checked:
+            checked.add(spec.key)
             check_finished_run(
                 runs / spec.key,
                 split=spec.split,
