@@ -91,11 +91,24 @@ class PlanningRow:
 
 
 PAPER_HORIZON = SearchConfig().horizon
-NO_COST = "agent.search.step_cost_per_m=0"
-AT_4 = f"agent.search.horizon={PAPER_HORIZON}"
-PAPER = ("agent.search.literal=true", "agent.loop.final_stop=false", NO_COST, AT_4)
-FIXED = ("agent.search.literal=false", "agent.loop.final_stop=false", NO_COST, AT_4)
-FINAL = ("agent.search.literal=false", "agent.loop.final_stop=true", NO_COST, AT_4)
+
+
+def _settings(
+    literal: bool, final_stop: bool, step_cost_per_m: float = 0.0, horizon: int = PAPER_HORIZON
+) -> tuple[str, ...]:
+    """A Dreamwalker row's ``--set`` assignments: the search (literal or fixed), the final
+    stop, the step cost and the horizon."""
+    return (
+        f"agent.search.literal={str(literal).lower()}",
+        f"agent.loop.final_stop={str(final_stop).lower()}",
+        f"agent.search.step_cost_per_m={step_cost_per_m:g}",
+        f"agent.search.horizon={horizon}",
+    )
+
+
+PAPER = _settings(literal=True, final_stop=False)
+FIXED = _settings(literal=False, final_stop=False)
+FINAL = _settings(literal=False, final_stop=True)
 
 
 def planning_rows(
@@ -136,16 +149,14 @@ def planning_rows(
                 before,
             )  # fmt: skip
         )
-    final = FINAL
     if step_cost_per_m > 0:
-        final = (*FINAL[:2], f"agent.search.step_cost_per_m={step_cost_per_m:g}", AT_4)
         rows.append(
             PlanningRow(
                 "dw_step_cost",
                 f"Dreamwalker + step cost {step_cost_per_m:g}/m",
                 "dreamwalker",
                 last,
-                final,
+                _settings(False, True, step_cost_per_m),
                 rows[-1].key,
             )  # fmt: skip
         )
@@ -156,7 +167,7 @@ def planning_rows(
                 f"Dreamwalker + horizon {horizon}",
                 "dreamwalker",
                 last,
-                (*final[:3], f"agent.search.horizon={horizon}"),
+                _settings(False, True, step_cost_per_m, horizon),
                 rows[-1].key,
             )  # fmt: skip
         )
@@ -191,7 +202,7 @@ def planning_rows(
             f"Dreamwalker at horizon 0, F_d of round {rounds}",
             "dreamwalker",
             last,
-            (*final[:3], "agent.search.horizon=0"),
+            _settings(False, True, step_cost_per_m, horizon=0),
             dw_last,
         ),  # fmt: skip
     ]
