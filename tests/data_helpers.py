@@ -27,3 +27,21 @@ def agent_settings(*assignments: str):
     from dreamwalker.config import apply_overrides
 
     return apply_overrides(AgentConfig(), assignments)
+
+
+def generate_two_houses_then_stop(folder: Path, config) -> None:
+    """Start ``write_benchmark`` for ``config`` (a ``Config``) in ``folder`` and stop it once two
+    houses are done, as a killed run would: their saved houses stay in ``folder/.generation``."""
+    import pytest
+
+    from dreamwalker.data.generate import write_benchmark
+
+    class Interrupted(Exception):
+        pass
+
+    def stop_after_two(done: int, total: int) -> None:
+        if done == 2:
+            raise Interrupted
+
+    with pytest.raises(Interrupted):
+        write_benchmark(folder, config.benchmark, config.world, on_house=stop_after_two)

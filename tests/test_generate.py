@@ -9,6 +9,7 @@ from functools import partial
 import numpy as np
 import pytest
 
+from data_helpers import generate_two_houses_then_stop
 from dreamwalker.actions import Action
 from dreamwalker.data.digest import digest_benchmark, split_files
 from dreamwalker.data.generate import house_seeds, write_benchmark
@@ -141,15 +142,7 @@ def test_oracle_succeeds_on_cpu_preset_val_unseen(tmp_path):
 def test_an_interrupted_generation_resumes_with_identical_files(
     tiny_benchmark, test_config, tmp_path
 ):
-    class Interrupted(Exception):
-        pass
-
-    def stop_after_two(done: int, total: int) -> None:
-        if done == 2:
-            raise Interrupted
-
-    with pytest.raises(Interrupted):
-        write_benchmark(tmp_path, test_config.benchmark, test_config.world, on_house=stop_after_two)
+    generate_two_houses_then_stop(tmp_path, test_config)
     saved = sorted((tmp_path / ".generation").glob("*.json"))
     assert len(saved) == 2, "each finished house is saved as soon as it is done"
     progress = []

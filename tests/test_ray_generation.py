@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from data_helpers import generate_two_houses_then_stop
 from dreamwalker.cli import app
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.digest import digest_benchmark, split_files
@@ -107,15 +108,7 @@ def test_episodes_on_ray_are_the_files_of_the_local_pool(
 def test_a_local_generation_resumes_on_ray_with_the_same_files(
     ray_instance, ray_jobs, tiny_benchmark, test_config, tmp_path
 ):
-    class Interrupted(Exception):
-        pass
-
-    def stop_after_two(done: int, total: int) -> None:
-        if done == 2:
-            raise Interrupted
-
-    with pytest.raises(Interrupted):
-        write_benchmark(tmp_path, test_config.benchmark, test_config.world, on_house=stop_after_two)
+    generate_two_houses_then_stop(tmp_path, test_config)
     assert len(list((tmp_path / ".generation").glob("*.json"))) == 2
     progress: list[int] = []
     write_benchmark(
