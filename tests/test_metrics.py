@@ -188,3 +188,20 @@ def test_aggregate_means_count_and_nan_handling():
 def test_episode_metrics_round_trip_through_a_dict():
     m = EpisodeMetrics(ne=1.5, tl=4.0, sr=1.0, osr=1.0, spl=0.8, ndtw=0.9, sdtw=0.9, steps=20)
     assert EpisodeMetrics.from_dict(m.to_dict()) == m
+
+
+def test_aggregate_gives_the_same_means_in_any_order_of_episodes():
+    # Workers finish in any order; a summary must not change in its last digit because of it.
+    rng = np.random.default_rng(3)
+    episodes = [
+        EpisodeMetrics(
+            ne=float(rng.uniform(0, 20)), tl=float(rng.uniform(0, 30)), sr=float(rng.integers(2)),
+            osr=1.0, spl=float(rng.uniform()), ndtw=float(rng.uniform()),
+            sdtw=float(rng.uniform()), steps=int(rng.integers(1, 100)),
+        )  # fmt: skip
+        for _ in range(200)
+    ]
+    first = aggregate(episodes)
+    for seed in range(20):
+        order = np.random.default_rng(seed).permutation(len(episodes))
+        assert aggregate([episodes[i] for i in order]) == first

@@ -250,11 +250,12 @@ def aggregate(episodes: Sequence[EpisodeMetrics]) -> dict[str, float]:
 
     sr, osr, spl, ndtw, sdtw stay fractions in [0, 1] (tables turn them into percent). NaN
     values (nDTW without a reference path) are left out of their mean; a metric with no value
-    at all, or an empty list, gives NaN.
+    at all, or an empty list, gives NaN. The sums are exactly rounded (``math.fsum``), so the
+    means do not depend on the episodes' order (workers finish in any order).
     """
     result: dict[str, float] = {"count": len(episodes)}
     for name in METRIC_NAMES:
-        values = np.array([getattr(e, name) for e in episodes], dtype=np.float64)
-        values = values[~np.isnan(values)]
-        result[name] = float(values.mean()) if len(values) else math.nan
+        values = [float(getattr(e, name)) for e in episodes]
+        values = [v for v in values if not math.isnan(v)]
+        result[name] = math.fsum(values) / len(values) if values else math.nan
     return result
