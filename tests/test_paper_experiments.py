@@ -74,14 +74,19 @@ def test_episode_selection_follows_the_protocol():
 
 def synthetic_records(plan, successes) -> dict[str, list[dict]]:
     """Episode records for every run of ``plan``: 60 episodes per split in 12 houses, with
-    ``successes(spec, i)`` (0/1) as SR."""
+    ``successes(spec, i)`` (0/1) as SR and 0.8 of it as SPL."""
     records = {}
     for spec in {s.key: s for specs in plan.values() for s in specs}.values():
         records[spec.key] = [
             {
                 "episode_id": f"{spec.split}-{i}",
                 "scene_id": f"house/{spec.split}-{i % 12}",
-                "metrics": {"sr": float(successes(spec, i)), "osr": 0.0, "spl": 0.0, "ne": 1.0},
+                "metrics": {
+                    "sr": float(successes(spec, i)),
+                    "osr": 0.0,
+                    "spl": 0.8 * successes(spec, i),
+                    "ne": 1.0,
+                },
             }
             for i in range(60)
         ]
@@ -101,13 +106,20 @@ def test_findings_judge_claims_by_paired_house_intervals():
         return 1 if spec.key in table1_dw else i % 2
 
     lines = judge(plan, planning_wins)
-    test_line = next(line for line in lines.splitlines() if "test (held out)" in line)
+    test_line, test_spl_line = (
+        line for line in lines.splitlines() if "test (held out)" in line
+    )  # fmt: skip
     # The difference is +1 in the 6 even houses, 0 in the odd ones: a draw's mean is the share
     # of even houses drawn, whose 2.5th / 97.5th percentiles are 3 / 12 and 9 / 12.
     assert test_line == (
         "  - test (held out): Dreamwalker \u2212 greedy selection (claimed higher): +50.0 SR "
         "[+25.0, +75.0] over 60 episodes in 12 houses: holds."
     )
+    assert test_spl_line == (  # SPL is 0.8 of SR in these records: 0.8 of each number
+        "  - test (held out): Dreamwalker \u2212 greedy selection (claimed higher): +40.0 SPL "
+        "[+20.0, +60.0] over 60 episodes in 12 houses: holds."
+    )
+    assert "claimed SR and SPL Dreamwalker > greedy selection on each split" in lines
     assert "val_seen (development): Dreamwalker" in lines
     # The sentence order puts the held-out split first.
     assert lines.index("test (held out)") < lines.index("val_seen (development)")
@@ -160,6 +172,7 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     assert "not run yet" not in markdown
     assert "±" not in markdown and "standard error" not in markdown
     assert "SR − greedy selection [95 % CI]" in markdown and "| reference |" in markdown
+    assert "SPL − greedy selection [95 % CI]" in markdown
     assert (images / "paper_search.png").stat().st_size > 0
     assert (images / "paper_fig3.png").stat().st_size > 0
     stored = json.loads(out.with_suffix(".json").read_text())

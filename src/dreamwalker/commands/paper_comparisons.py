@@ -1,9 +1,11 @@
 """The comparisons ``experiments paper`` claims, each a row against the run it is compared with.
 
-Every claimed comparison is ``row − reference`` of SR on the same episodes, with a claimed
-sign, judged by ``evaluation.paired`` (house bootstrap, docs/protocol.md):
+Every claimed comparison is ``row − reference`` of a metric (SR unless said) on the same
+episodes, with a claimed sign, judged by ``evaluation.paired`` (house bootstrap,
+docs/protocol.md):
 
-- Table 1: Dreamwalker against greedy selection, on each split (claimed higher).
+- Table 1: Dreamwalker against greedy selection, on each split, in SR and in SPL (both
+  claimed higher: planning should reach more goals without walking further for them).
 - Table 2: each variant against Dreamwalker with learned imagination; the claimed sign is the
   sign of the paper's difference (perfect higher, copy memory and greedy lower); the
   second-phase ``F_d`` is claimed higher (the paper adopts it).
@@ -37,19 +39,21 @@ PAPER_VAL_UNSEEN_SR = {
 
 @dataclass(frozen=True)
 class Comparison:
-    """``row − reference`` of SR, claimed ``greater`` or ``less``; names as the page shows
-    them."""
+    """``row − reference`` of ``metric`` (``sr`` or ``spl``), claimed ``greater`` or
+    ``less``; names as the page shows them."""
 
     row: Any
     reference: Any
     claim: str
     row_name: str
     reference_name: str
+    metric: str = "sr"
 
     @property
-    def ident(self) -> tuple[str, str, str]:
-        """``(row key, reference key, claim)``: the same comparison in two tables is one."""
-        return (self.row.key, self.reference.key, self.claim)
+    def ident(self) -> tuple[str, str, str, str]:
+        """``(row key, reference key, claim, metric)``: the same comparison in two tables is
+        one."""
+        return (self.row.key, self.reference.key, self.claim, self.metric)
 
     def judge(self, episodes: Mapping[str, Sequence[Mapping]]) -> PairedDifference | None:
         """The paired difference on the runs' episode records, or ``None`` while either run
@@ -59,6 +63,7 @@ class Comparison:
         return compare_records(
             episodes[self.row.key],
             episodes[self.reference.key],
+            metric=self.metric,
             claim=self.claim,
             names=(self.row.key, self.reference.key),
         )
@@ -87,7 +92,7 @@ def higher_or_lower(claim: str) -> str:
 
 
 def table1_comparisons(plan: Mapping[str, Sequence]) -> list[Comparison]:
-    """Dreamwalker against greedy selection on each split."""
+    """Dreamwalker against greedy selection on each split, SR then SPL."""
     found = []
     for spec in plan.get("table1", []):
         if spec.agent != "dreamwalker":
@@ -96,7 +101,10 @@ def table1_comparisons(plan: Mapping[str, Sequence]) -> list[Comparison]:
             (s for s in plan["table1"] if s.agent == "greedy" and s.split == spec.split), None
         )
         if greedy is not None:
-            found.append(Comparison(spec, greedy, "greater", "Dreamwalker", "greedy selection"))
+            found += [
+                Comparison(spec, greedy, "greater", "Dreamwalker", "greedy selection", metric)
+                for metric in ("sr", "spl")
+            ]
     return found
 
 

@@ -62,16 +62,19 @@ def judged_finding(
 
 
 def table1_finding(comparisons: Sequence[Comparison], results: Results) -> str | None:
-    """Dreamwalker against greedy selection, split by split (held-out test first)."""
+    """Dreamwalker against greedy selection, split by split (held-out test first), each
+    split's SR part then its SPL part."""
     done = [c for c in comparisons if c.ident in results]
     if not done:
         return None
-    done.sort(key=lambda c: (c.row.split != HELD_OUT_SPLIT, c.row.split))
+    done.sort(key=lambda c: (c.row.split != HELD_OUT_SPLIT, c.row.split, c.metric != "sr"))
     paper = PAPER_VAL_UNSEEN_SR["table2"]
+    metrics = " and ".join(dict.fromkeys(c.metric.upper() for c in done))
     lines = [
-        f"- **Table 1, planning against greedy selection**: claimed SR "
+        f"- **Table 1, planning against greedy selection**: claimed {metrics} "
         f"{claim_sentence(done[:1])} "
-        f"on each split (the paper, val_unseen: {paper['learned']} against {paper['greedy']})."
+        f"on each split (the paper, val_unseen SR: {paper['learned']} against "
+        f"{paper['greedy']})."
     ]
     for c in done:
         lines.append(f"  - {split_role(c.row.split)}: {part_sentence(c, results[c.ident])}.")

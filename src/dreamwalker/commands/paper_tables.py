@@ -48,6 +48,8 @@ VARIANT_NAMES = {
 }
 ABLATION_TABLES = ("table2", "table3", "table4", "fig3", "stop", "rollout")
 HEADER = ["agent", "NE↓", "TL", "SR↑", "OR↑", "SPL↑"]
+TABLE1_METRICS = ("sr", "spl")
+"""Table 1's paired columns: Dreamwalker − greedy selection in SR and in SPL."""
 
 Results = Mapping[tuple[str, str, str], PairedDifference]
 
@@ -65,9 +67,12 @@ def _cells(metrics: Mapping[str, Any] | None) -> list[str]:
     ]
 
 
-def paired_cell(spec, comparisons: Sequence[Comparison], results: Results) -> str:
-    """``+3.1 [−2.0, +8.4]`` (SR points) for a compared row, ``reference`` for the row the
-    others are compared with, blank where nothing is claimed or a run is not done."""
+def paired_cell(
+    spec, comparisons: Sequence[Comparison], results: Results, metric: str = "sr"
+) -> str:
+    """``+3.1 [−2.0, +8.4]`` (points of ``metric``) for a compared row, ``reference`` for the
+    row the others are compared with, blank where nothing is claimed or a run is not done."""
+    comparisons = [c for c in comparisons if c.metric == metric]
     for comparison in comparisons:
         if comparison.row.key == spec.key:
             result = results.get(comparison.ident)
@@ -79,9 +84,9 @@ def paired_cell(spec, comparisons: Sequence[Comparison], results: Results) -> st
     return ""
 
 
-def paired_header(comparisons: Sequence[Comparison], fallback: str) -> str:
+def paired_header(comparisons: Sequence[Comparison], fallback: str, metric: str = "sr") -> str:
     reference = comparisons[0].reference_name if comparisons else fallback
-    return f"SR − {reference} [95 % CI]"
+    return f"{metric.upper()} − {reference} [95 % CI]"
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -130,8 +135,9 @@ def introduction(plan, finished: int, total: int, data: Path, preset: str) -> st
         "The protocol is [docs/protocol.md](../protocol.md): "
         "val_seen and val_unseen are development splits, test is held out, and only test "
         "verdicts are claims.\n\n"
-        "Comparisons are paired: `SR − reference` is the mean per-episode SR difference on "
-        "the same episodes, in points, with its 95 % interval from a bootstrap over houses "
+        "Comparisons are paired: `SR − reference` (Table 1 also gives `SPL − reference`) is "
+        "the mean per-episode difference on the same episodes, in points, with its 95 % "
+        "interval from a bootstrap over houses "
         f"({BOOTSTRAP_DRAWS:,} draws of the split's houses with replacement, every episode of "
         f"a drawn house kept, seed {BOOTSTRAP_SEED}). A claim holds only when its interval "
         "excludes zero in the claimed direction, fails when it excludes zero the other way, "
@@ -148,17 +154,21 @@ def table1_sections(plan, done, comparisons: Sequence[Comparison], results: Resu
     parts = []
     for split in dict.fromkeys(s.split for s in plan["table1"]):
         specs = [s for s in plan["table1"] if s.split == split]
+        on_split = [c for c in comparisons if c.row.split == split]
         rows = [
             [
                 AGENT_NAMES[s.agent],
                 *_cells(done.get(s.key)),
-                paired_cell(s, [c for c in comparisons if c.row.split == split], results),
+                *(paired_cell(s, on_split, results, metric) for metric in TABLE1_METRICS),
             ]
             for s in specs
         ]
         paper = f"*{PAPER_TABLE1_SR.get(split, '')}*"
-        rows.append(["*paper: Dreamwalker (R2R-CE)*", "", "", paper, "", "", ""])
-        header = [*HEADER, paired_header(comparisons, "greedy selection")]
+        rows.append(["*paper: Dreamwalker (R2R-CE)*", "", "", paper, "", "", "", ""])
+        header = [
+            *HEADER,
+            *(paired_header(comparisons, "greedy selection", m) for m in TABLE1_METRICS),
+        ]
         parts.append(f"## Table 1: {split}\n\n" + _table(header, rows))
     return parts
 
