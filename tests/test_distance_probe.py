@@ -3,7 +3,9 @@ scorer's labels, and the summary measures."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -69,5 +71,43 @@ def test_sibling_ranking_counts_the_least_f_d_being_truly_nearest():
     # Siblings of known distance: 1 (F_d 2, true 3.5) and 2 (3, 3.0): F_d picks 1, wrongly.
     assert summary["sibling_decisions"] == 1 and summary["sibling_right"] == 0.0
     assert summary["sibling_chance"] == pytest.approx(0.5)
+    assert summary["sibling_regret_m"] == pytest.approx(0.5)  # 3.5 m chosen, 3.0 m nearest
+    assert summary["sibling_near"] == 1.0  # within the 0.5 m slack
+    row["true"][1] = 3.6
+    assert probe_metrics([{"distance_probe": [row]}])["sibling_near"] == 0.0
     row["fd"][2] = 1.0
-    assert probe_metrics([{"distance_probe": [row]}])["sibling_right"] == 1.0
+    right = probe_metrics([{"distance_probe": [row]}])
+    assert right["sibling_right"] == 1.0 and right["sibling_regret_m"] == 0.0
+
+
+def test_probe_command_summarises_a_run_and_refuses_one_without_probe_rows(
+    tiny_benchmark, tmp_path
+):
+    from typer.testing import CliRunner
+
+    from dreamwalker.cli import app
+
+    def run(agent: str) -> Path:
+        out = tmp_path / agent
+        args = ["eval", "--data", str(tiny_benchmark), "--agent", agent, "--preset", "test",
+                "--out", str(out), "--max-episodes", "2", "--workers", "1"]  # fmt: skip
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 0, result.output
+        return out
+
+    greedy = run("greedy")
+    result = CliRunner().invoke(app, ["probe", str(greedy)])
+    assert result.exit_code == 0, result.output
+    stored = json.loads((greedy / "distance_probe.json").read_text())
+    records = [json.loads(line) for line in (greedy / "episodes.jsonl").read_text().splitlines()]
+    assert stored["episodes"] == 2
+    assert stored["decisions"] == sum(len(r["distance_probe"]) for r in records) > 0
+    assert f"{stored['decisions']} decisions of 2 episodes" in result.output
+    assert f"AUROC {stored['within_auroc']:.3f}" in result.output or math.isnan(
+        stored["within_auroc"]
+    )
+    forward = run("forward")
+    result = CliRunner().invoke(app, ["probe", str(forward)])
+    assert result.exit_code == 2
+    assert "no record has a 'distance_probe' field" in result.output
+    assert not (forward / "distance_probe.json").exists()

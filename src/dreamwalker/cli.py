@@ -1,4 +1,4 @@
-"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, compare, bench, docs.
+"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, compare, probe, bench, docs.
 
 Every command takes ``--preset`` (paper, cpu, test). Errors a user can fix are printed as one
 line (``error: ...``) with exit code 2, never as a traceback.
@@ -701,6 +701,23 @@ def compare(
     _, line = run_compare(run_a=run_a, run_b=run_b, metric=metric, claim=claim, out=out)
     console.print(line, highlight=False, soft_wrap=True)
     console.print(f"wrote {out}")
+
+
+@app.command()
+@friendly_errors
+def probe(
+    run: Path = typer.Argument(..., help="Results folder of a greedy or dreamwalker run."),
+    out: Path | None = typer.Option(
+        None, help="JSON file to write (default RUN/distance_probe.json)."
+    ),
+):
+    """F_d where the run's agent planned: its error by true distance, 'within 3 m' as a
+    detector (AUROC, balanced accuracy) and sibling ranking, from the run's own records."""
+    from .commands.probe import run_probe
+
+    _, lines = run_probe(run, out)
+    for line in lines:
+        console.print(line, highlight=False, soft_wrap=True)
 
 
 @app.command()

@@ -14,7 +14,9 @@ episode (``label_traces``) and stores them in the episode's record as ``distance
   nodes, where the agent can stop;
 - **sibling ranking**: at each decision with at least two siblings (selectable candidates next
   to the agent) of known distance, whether the one with the least ``F_d`` is truly the nearest;
-  beside it, the chance rate (the mean of ``1 / siblings``).
+  beside it, the chance rate (the mean of ``1 / siblings``), the regret (how much further, in
+  metres, the chosen sibling is than the nearest) and the share of choices within
+  ``SIBLING_SLACK_M`` of the nearest (siblings a few centimetres apart are near ties).
 
 Every decision counts once: a node seen at ten decisions is ten samples, as the agent read it
 ten times.
@@ -30,6 +32,8 @@ import numpy as np
 
 from ..errors import OffNavigableError
 
+SIBLING_SLACK_M = 0.5
+"""A sibling choice this close (m) to the nearest sibling counts as near (``sibling_near``)."""
 BIN_EDGES_M = tuple(range(11))
 """True-distance bins: [0, 1), ..., [9, 10), then [10, inf)."""
 
@@ -98,7 +102,7 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
     """The summary of ``distance_probe`` over a run's episode records (module docstring)."""
     kinds = {"visited": [], "candidate": [], "imagined": []}
     stop_scores, stop_truth, has_stop = [], [], True
-    sibling_right, sibling_chance = [], []
+    sibling_right, sibling_chance, sibling_regret = [], [], []
     decisions = 0
     for record in records:
         for row in record.get("distance_probe") or []:
@@ -119,6 +123,7 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
                 nearest = min(true[s] for s in siblings)
                 sibling_right.append(bool(true[chosen] <= nearest + 1e-6))
                 sibling_chance.append(1.0 / len(siblings))
+                sibling_regret.append(float(true[chosen] - nearest))
     out: dict[str, Any] = {"decisions": decisions, "stop_head": bool(has_stop and decisions)}
     if not decisions:
         return out
@@ -149,6 +154,11 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
     out["sibling_decisions"] = len(sibling_right)
     out["sibling_right"] = float(np.mean(sibling_right)) if sibling_right else math.nan
     out["sibling_chance"] = float(np.mean(sibling_chance)) if sibling_chance else math.nan
+    regret = np.array(sibling_regret)
+    out["sibling_regret_m"] = float(regret.mean()) if regret.size else math.nan
+    out["sibling_near"] = (
+        float((regret <= SIBLING_SLACK_M + 1e-6).mean()) if regret.size else math.nan
+    )
     return out
 
 
@@ -204,4 +214,4 @@ def _stop_calibration(score: np.ndarray, positive: np.ndarray) -> list[dict[str,
     return rows
 
 
-__all__ = ["auroc", "balanced_accuracy", "label_traces", "probe_metrics"]
+__all__ = ["SIBLING_SLACK_M", "auroc", "balanced_accuracy", "label_traces", "probe_metrics"]
