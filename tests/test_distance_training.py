@@ -24,12 +24,18 @@ from dreamwalker.perception.node_features import (
 )
 from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.planning.agents import GreedyAgent
+from dreamwalker.planning.distance import GraphBatch
 from dreamwalker.planning.distance_checkpoint import load_distance_function
 from dreamwalker.planning.distance_model import DistanceFunctionConfig, distribution_targets
 from dreamwalker.planning.waypoint_agent import WaypointAgentConfig
 from dreamwalker.training.distance import (
+    SiblingRankingConfig,
+    distance_batch,
+    distance_loss,
     evaluate_distance_function,
     label_mean,
+    new_distance_function,
+    sibling_pairs,
     train_distance_function,
     write_distance_checkpoint,
 )
@@ -371,3 +377,65 @@ def test_the_final_stop_ends_episodes_by_stop_before_the_action_limit(
     assert ended[False][0] is False
     stopped, decision = ended[True]
     assert stopped and decision.stop
+
+
+# --- the sibling ranking loss ------------------------------------------------------------------
+
+
+def test_sibling_pairs_are_candidates_of_one_visited_node_ordered_by_true_distance():
+    # Visited 0 sees candidates 1 (2 m), 2 (5 m) and 3 (unknown); visited 4 sees 5 (1 m) and 2.
+    edges = [(0, 1), (0, 2), (0, 3), (0, 4), (4, 5), (4, 2)]
+    both = edges + [(v, u) for u, v in edges]
+    graphs = GraphBatch(
+        node_features=torch.zeros(6, 1),
+        visited=torch.tensor([1.0, 0, 0, 0, 1, 0]),
+        edge_index=torch.tensor(both).t(),
+        edge_features=torch.zeros(len(both), 3),
+        node_graph=torch.zeros(6, dtype=torch.long),
+        graph_text=torch.zeros(1, dtype=torch.long),
+        graph_offsets=torch.tensor([0, 6]),
+        num_graphs=1,
+    )
+    labels = torch.tensor([6.0, 2.0, 5.0, math.nan, 4.0, 1.0])
+    known = torch.isfinite(labels)
+    near, far = sibling_pairs(graphs, labels, known, margin_m=0.25)
+    assert sorted(zip(near.tolist(), far.tolist(), strict=True)) == [(1, 2), (5, 2)]
+    near, far = sibling_pairs(graphs, labels, known, margin_m=3.5)  # 5 - 1 = 4 m still counts
+    assert list(zip(near.tolist(), far.tolist(), strict=True)) == [(5, 2)]
+    with pytest.raises(ValueError, match="temperature_m > 0"):
+        SiblingRankingConfig(temperature_m=0.0)
+
+
+def test_the_sibling_ranking_loss_teaches_which_sibling_is_nearer(
+    grown, distance_benchmark, test_config
+):
+    """A few steps on the ranking term alone put more sibling pairs of a batch in the right
+    order (predicted nearer where truly nearer); with weight 0 the loss is the per-node one."""
+    vocab = read_episodes(distance_benchmark / "train" / "train.json.gz").vocab
+    train = grown["train"]
+    model = new_distance_function(test_config.distance, vocab, train)
+    rows = np.arange(min(len(train), 16))
+    choices = train.path_instructions()
+    texts = [int(choices[int(train.graph_path[g])][0]) for g in rows]
+    batch = distance_batch(model, train, rows, texts)
+    known = torch.isfinite(batch.labels)
+    near, far = sibling_pairs(batch.graphs, batch.labels, known, 0.25)
+    assert len(near) >= 10
+
+    def ordered_share() -> float:
+        with torch.no_grad():
+            raw = model.raw(batch.graphs, model.encode(batch.token_ids))
+            predicted = model.distances_and_stop_of_raw(raw)[0]
+        return float((predicted[near] < predicted[far]).float().mean())
+
+    plain = distance_loss(model, batch)
+    assert distance_loss(model, batch, SiblingRankingConfig(weight=0.0)) == plain
+    before = ordered_share()
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    ranking = SiblingRankingConfig(weight=1.0)
+    for _ in range(30):
+        optimiser.zero_grad()
+        (distance_loss(model, batch, ranking) - distance_loss(model, batch)).backward()
+        optimiser.step()
+    after = ordered_share()
+    assert after > max(before, 0.8), (before, after)

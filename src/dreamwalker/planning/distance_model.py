@@ -145,7 +145,10 @@ class DistanceFunction(nn.Module):
     ) -> tuple[Tensor, Tensor | None]:
         """Predicted distances ``[N]`` (m) and stop probabilities ``P(d < stop_radius_m)``
         ``[N]`` (None for the regression output)."""
-        out = self.raw(batch, sentence)
+        return self.distances_and_stop_of_raw(self.raw(batch, sentence))
+
+    def distances_and_stop_of_raw(self, out: Tensor) -> tuple[Tensor, Tensor | None]:
+        """``distances_and_stop`` of the network's raw output ``out`` (``raw``)."""
         if not self.has_stop:
             return out * self.config.distance_scale_m, None
         p = torch.softmax(out, dim=-1)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,26 @@ PAPER_LEARNING_RATE = 2.5e-5
 
 
 @dataclass(frozen=True)
+class SiblingRankingConfig:
+    """Beyond the paper: a pairwise loss on siblings (the candidates next to one visited node,
+    among which the agent chooses). For every two siblings whose true distances differ by more
+    than ``margin_m``, ``softplus((F_d(near) - F_d(far)) / temperature_m)`` on the predicted
+    distances (m), averaged over the batch's pairs and added ``weight`` times to the per-node
+    loss. ``weight`` 0 (the default, the paper) turns it off."""
+
+    weight: float = 0.0
+    margin_m: float = 0.25
+    temperature_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.weight < 0 or self.margin_m < 0 or self.temperature_m <= 0:
+            raise ValueError(
+                "sibling ranking needs weight >= 0, margin_m >= 0 and temperature_m > 0, got "
+                f"{self.weight}, {self.margin_m}, {self.temperature_m}"
+            )
+
+
+@dataclass(frozen=True)
 class DistanceTrainingConfig:
     """Everything ``dreamwalker train distance`` needs besides the world and the benchmark."""
 
@@ -63,6 +84,8 @@ class DistanceTrainingConfig:
     )
     paper_learning_rate: float = PAPER_LEARNING_RATE
     """The supplement's AdamW learning rate, for the record (see the module docstring)."""
+    ranking: SiblingRankingConfig = field(default_factory=SiblingRankingConfig)
+    """The sibling ranking loss (off by default)."""
     max_train_paths: int | None = None
     max_eval_paths: int | None = None
 
@@ -79,9 +102,11 @@ class DistanceBatch:
     """``[N]`` per-node loss weights (``DistanceSamples.weights``; None: all 1)."""
 
 
-def _batch(
+def distance_batch(
     model: DistanceFunction, samples: DistanceSamples, rows: np.ndarray, texts: list[int]
 ) -> DistanceBatch:
+    """The graphs ``rows`` of ``samples``, graph ``rows[k]`` paired with instruction
+    ``texts[k]`` (an index into ``samples.instructions``)."""
     graphs = [samples.graph(int(g)) for g in rows]
     unique = sorted(set(texts))
     where = {t: k for k, t in enumerate(unique)}
@@ -109,13 +134,16 @@ def training_batches(
         for g in rows:
             options = choices[int(samples.graph_path[g])]
             texts.append(int(options[min(int(draws[g] * len(options)), len(options) - 1)]))
-        yield _batch(model, samples, rows, texts)
+        yield distance_batch(model, samples, rows, texts)
 
 
-def distance_loss(model: DistanceFunction, batch: DistanceBatch) -> torch.Tensor:
+def distance_loss(
+    model: DistanceFunction, batch: DistanceBatch, ranking: SiblingRankingConfig | None = None
+) -> torch.Tensor:
     """Over the batch's labelled nodes, weighted by ``batch.weights``: the mean squared error
     (m^2) of the regression output, or the cross-entropy of the distribution output against
-    ``distribution_targets``."""
+    ``distribution_targets``; plus ``ranking.weight`` times the sibling ranking loss
+    (``SiblingRankingConfig``) when that is on."""
     raw = model.raw(batch.graphs, model.encode(batch.token_ids))
     known = torch.isfinite(batch.labels)
     if batch.weights is not None:
@@ -127,7 +155,34 @@ def distance_loss(model: DistanceFunction, batch: DistanceBatch) -> torch.Tensor
         per_node = -(targets * torch.log_softmax(raw[known], dim=-1)).sum(-1)
     else:
         per_node = (raw[known] * model.config.distance_scale_m - labels) ** 2
-    return (per_node * weights).sum() / weights.sum().clamp_min(1e-6)
+    loss = (per_node * weights).sum() / weights.sum().clamp_min(1e-6)
+    if ranking is None or ranking.weight == 0:
+        return loss
+    near, far = sibling_pairs(batch.graphs, batch.labels, known, ranking.margin_m)
+    if not len(near):
+        return loss
+    predicted = model.distances_and_stop_of_raw(raw)[0]
+    gap = (predicted[near] - predicted[far]) / ranking.temperature_m
+    return loss + ranking.weight * torch.nn.functional.softplus(gap).mean()
+
+
+def sibling_pairs(
+    graphs: Any, labels: torch.Tensor, known: torch.Tensor, margin_m: float
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Node ids ``(near [P], far [P])`` of every ordered pair of siblings, candidates joined
+    to the same visited node by an edge, with known labels (``known`` ``[N]`` bool) and
+    ``labels[far] > labels[near] + margin_m``. A candidate next to two visited nodes is a
+    sibling in both groups."""
+    source, target = graphs.edge_index[0], graphs.edge_index[1]
+    visited = graphs.visited > 0.5
+    keep = visited[source] & ~visited[target] & known[target]
+    parent, child = source[keep], target[keep]
+    distance = labels[child]
+    ordered = (parent[:, None] == parent[None, :]) & (
+        distance[:, None] + margin_m < distance[None, :]
+    )
+    i, j = torch.nonzero(ordered, as_tuple=True)
+    return child[i], child[j]
 
 
 @dataclass(frozen=True)
@@ -186,7 +241,7 @@ def predict_samples_with_stop(
         owner = samples.graph_path[rows]
         if swap:
             owner = (owner + 1) % max(paths, 1)
-        batch = _batch(model, samples, rows, [firsts[int(p)] for p in owner])
+        batch = distance_batch(model, samples, rows, [firsts[int(p)] for p in owner])
         d, p = model.distances_and_stop(batch.graphs, model.encode(batch.token_ids))
         out.append(d.numpy())
         if p is not None:
@@ -301,7 +356,7 @@ def train_distance_function(
         lambda generator: training_batches(
             model, train_samples, config.optim.batch_size, generator
         ),
-        distance_loss,
+        partial(distance_loss, ranking=config.ranking),
         run_dir=run_dir,
         evaluate=evaluate,
         on_step=on_step,
@@ -339,7 +394,10 @@ __all__ = [
     "DistanceBatch",
     "DistanceEvaluation",
     "DistanceTrainingConfig",
+    "SiblingRankingConfig",
+    "distance_batch",
     "distance_loss",
+    "sibling_pairs",
     "evaluate_distance_function",
     "label_mean",
     "new_distance_function",
