@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 
 from dreamwalker.commands.planning_experiment import (
+    DistanceLever,
     checkpoint_paths,
     planning_rows,
     run_planning_experiment,
@@ -60,6 +62,33 @@ def test_a_preset_horizon_other_than_the_papers_comes_after_the_step_cost():
     assert [s for s in by_key["dw_horizon_0"].settings if "horizon" in s] == [
         "agent.search.horizon=0"
     ]
+
+
+def test_f_d_levers_follow_the_presets_agent_each_with_greedy_beside_it(tmp_path):
+    levers = [
+        DistanceLever.parse("progress inputs=/x/progress.safetensors"),
+        DistanceLever.parse("sibling ranking loss = /x/ranking.safetensors"),
+    ]
+    assert levers[1] == DistanceLever(
+        "sibling_ranking_loss", "sibling ranking loss", Path("/x/ranking.safetensors")
+    )
+    rows = planning_rows(2, 0.1, 2, levers)
+    by_key = {row.key: row for row in rows}
+    keys = [row.key for row in rows]
+    assert keys[-4:] == ["dw_progress_inputs", "greedy_progress_inputs",
+                         "dw_sibling_ranking_loss", "greedy_sibling_ranking_loss"]  # fmt: skip
+    assert by_key["dw_progress_inputs"].versus == "dw_horizon_2"  # the preset's agent
+    assert by_key["dw_sibling_ranking_loss"].versus == "dw_progress_inputs"
+    assert by_key["greedy_sibling_ranking_loss"].versus == "dw_sibling_ranking_loss"
+    assert by_key["dw_progress_inputs"].settings == by_key["dw_horizon_2"].settings
+    assert by_key["dw_horizon_0"].versus == "dw_horizon_2"  # unchanged by the levers
+    paths = checkpoint_paths(tmp_path, tmp_path / "r.safetensors", 2, [], levers)
+    assert paths["sibling_ranking_loss"] == Path("/x/ranking.safetensors")
+    for bad in ("no checkpoint", "=/x/a.safetensors", "label="):
+        with pytest.raises(ValueError, match="LABEL=CHECKPOINT"):
+            DistanceLever.parse(bad)
+    with pytest.raises(ValueError, match="is taken"):
+        checkpoint_paths(tmp_path, tmp_path, 2, [], [DistanceLever.parse("round 1=/x")])
 
 
 def test_missing_checkpoints_are_named(tmp_path):

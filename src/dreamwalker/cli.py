@@ -647,11 +647,16 @@ def experiments_planning(
     only: list[str] | None = typer.Option(
         None, help="Run only these rows (keys such as dw_paper); repeatable."
     ),
+    lever: list[str] | None = typer.Option(
+        None,
+        help="An F_d lever after the preset's agent, LABEL=CHECKPOINT (a Dreamwalker and a "
+        "greedy row with that F_d); repeatable, in order.",
+    ),
 ):
     """The ablation of planning's levers on the ablation subset of val_unseen: the paper's
     agent, then the search fix, the final stop, the calibrated stop and each DAgger round, each
     paired with the row before; greedy and horizon 0 beside (resumable)."""
-    from .commands.planning_experiment import run_planning_experiment
+    from .commands.planning_experiment import DistanceLever, run_planning_experiment
 
     run_planning_experiment(
         data=benchmark_folder(data, preset, workers),
@@ -663,6 +668,7 @@ def experiments_planning(
         rounds=rounds,
         workers=workers,
         only=only or (),
+        levers=[DistanceLever.parse(text) for text in lever or ()],
     )
 
 

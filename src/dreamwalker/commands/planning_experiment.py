@@ -14,7 +14,10 @@ turn; every row is paired with the row before it (SR and SPL, 95 % house-bootstr
    does), when the preset has one;
 7. + the preset's horizon, when it is not the paper's 4 (rows 1–6 run at 4).
 
-The last of these rows is the preset's agent.
+The last of these rows is the preset's agent. Beyond it, each ``F_d`` lever given with
+``--lever LABEL=CHECKPOINT`` (say, progress inputs, then a sibling ranking loss) is one more
+Dreamwalker row with the preset agent's settings and that ``F_d``, paired with the row before,
+with greedy selection on the same ``F_d`` beside it.
 
 Beside them: greedy selection with each ``F_d`` (under the same stop rules as the row it sits
 next to), and Dreamwalker at horizon 0 with the last ``F_d`` (planning-free selection under
@@ -78,6 +81,25 @@ PROBE_COLUMNS: tuple[Column, ...] = (
 
 
 @dataclass(frozen=True)
+class DistanceLever:
+    """An ``F_d`` beyond the DAgger rounds: ``label`` names it on the page (``+ label``),
+    ``key`` its rows (``dw_KEY``, ``greedy_KEY``), ``checkpoint`` its weights."""
+
+    key: str
+    label: str
+    checkpoint: Path
+
+    @classmethod
+    def parse(cls, text: str) -> DistanceLever:
+        """``LABEL=CHECKPOINT``; the key is the label's words joined by underscores."""
+        label, sep, path = text.partition("=")
+        words = "".join(c if c.isalnum() else " " for c in label.lower()).split()
+        if not sep or not words or not path.strip():
+            raise ValueError(f"--lever must be LABEL=CHECKPOINT, got {text!r}")
+        return cls("_".join(words), label.strip(), Path(path.strip()))
+
+
+@dataclass(frozen=True)
 class PlanningRow:
     """One run: ``agent`` with ``F_d`` ``distance`` (a key of the checkpoints given) and the
     ``settings`` (``--set`` assignments); paired with the run ``versus`` (a key)."""
@@ -112,11 +134,16 @@ FINAL = _settings(literal=False, final_stop=True)
 
 
 def planning_rows(
-    rounds: int, step_cost_per_m: float = 0.0, horizon: int = PAPER_HORIZON
+    rounds: int,
+    step_cost_per_m: float = 0.0,
+    horizon: int = PAPER_HORIZON,
+    levers: Sequence[DistanceLever] = (),
 ) -> list[PlanningRow]:
     """The ablation's runs for a ``train distance`` run of ``rounds`` DAgger rounds; a
     ``step_cost_per_m`` above 0 and a ``horizon`` other than the paper's (the preset's) are
-    added as the last levers, and the horizon-0 row then uses the step cost too."""
+    added as the last levers, and the horizon-0 row then uses the step cost too. Each of the
+    ``levers`` (``F_d`` checkpoints) adds a Dreamwalker row with the preset agent's settings,
+    paired with the row before, and a greedy row on it (after the rows above)."""
     last = f"round_{rounds}"
     rows = [
         PlanningRow(
@@ -206,17 +233,46 @@ def planning_rows(
             dw_last,
         ),  # fmt: skip
     ]
+    before = dw_last
+    for lever in levers:
+        rows += [
+            PlanningRow(
+                f"dw_{lever.key}",
+                f"Dreamwalker + {lever.label}",
+                "dreamwalker",
+                lever.key,
+                _settings(False, True, step_cost_per_m, horizon),
+                before,
+            ),  # fmt: skip
+            PlanningRow(
+                f"greedy_{lever.key}",
+                f"greedy, F_d with {lever.label}",
+                "greedy",
+                lever.key,
+                ("agent.loop.final_stop=true",),
+                f"dw_{lever.key}",
+            ),  # fmt: skip
+        ]
+        before = f"dw_{lever.key}"
     return rows
 
 
 def checkpoint_paths(
-    distance_run: Path, regression: Path, rounds: int, needed: Sequence[str] | None = None
+    distance_run: Path,
+    regression: Path,
+    rounds: int,
+    needed: Sequence[str] | None = None,
+    levers: Sequence[DistanceLever] = (),
 ) -> dict[str, Path]:
     """The ``F_d`` of each row's ``distance`` key; ``FileNotFoundError`` naming a missing one
     of the ``needed`` keys (default: all)."""
     paths = {"regression": Path(regression)}
     for k in range(rounds + 1):
         paths[f"round_{k}"] = Path(distance_run) / f"round_{k}.safetensors"
+    for lever in levers:
+        if lever.key in paths:
+            raise ValueError(f"--lever {lever.label!r}: its key {lever.key!r} is taken")
+        paths[lever.key] = lever.checkpoint
     for name in paths if needed is None else needed:
         if not paths[name].is_file():
             raise FileNotFoundError(f"{paths[name]}: the F_d checkpoint for {name!r} is missing")
@@ -233,7 +289,7 @@ def _pairs(rows: Sequence[PlanningRow]) -> list[ClaimedPair]:
         if row.versus is None:
             continue
         lever = row.agent == "dreamwalker" and row.key != "dw_horizon_0"
-        claim = "greater" if lever else "less"
+        claim = "greater" if lever else "less"  # greedy and horizon 0 against planning
         for metric in ("sr", "spl"):
             pairs.append(ClaimedPair(row.label, labels[row.versus], claim, metric))
     first = rows[0]
@@ -315,6 +371,7 @@ def run_planning_experiment(
     rounds: int,
     workers: int,
     only: Sequence[str] = (),
+    levers: Sequence[DistanceLever] = (),
 ) -> str:
     """Run what is not done yet (of ``only``, row keys, when given), rewriting the page and its
     JSON after each run; return the markdown."""
@@ -325,7 +382,7 @@ def run_planning_experiment(
     count = selection.ablation_episodes(len(split_all))
     chosen = spread_episodes(split_all, count)
     search = preset_config(preset).agent.search
-    rows = planning_rows(rounds, search.step_cost_per_m, search.horizon)
+    rows = planning_rows(rounds, search.step_cost_per_m, search.horizon, levers)
     unknown = set(only) - {row.key for row in rows}
     if unknown:
         raise ValueError(
@@ -333,7 +390,7 @@ def run_planning_experiment(
             f"{', '.join(row.key for row in rows)}"
         )
     todo = [row for row in rows if not only or row.key in only]
-    paths = checkpoint_paths(distance_run, regression, rounds, {r.distance for r in todo})
+    paths = checkpoint_paths(distance_run, regression, rounds, {r.distance for r in todo}, levers)
     configs = {
         row.key: eval_config(
             preset, {"agent.checkpoints.distance": paths[row.distance]}, list(row.settings)
@@ -343,6 +400,7 @@ def run_planning_experiment(
     command = (
         f"dreamwalker experiments planning --preset {preset} --data {data} "
         f"--distance-run {distance_run} --regression {regression}"
+        + "".join(f" --lever '{lever.label}={lever.checkpoint}'" for lever in levers)
     )
     facts = {
         "command": command,
@@ -414,4 +472,10 @@ def _clean(value):
     return value
 
 
-__all__ = ["PlanningRow", "checkpoint_paths", "planning_rows", "run_planning_experiment"]
+__all__ = [
+    "DistanceLever",
+    "PlanningRow",
+    "checkpoint_paths",
+    "planning_rows",
+    "run_planning_experiment",
+]
