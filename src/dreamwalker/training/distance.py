@@ -3,7 +3,9 @@
 Data: ``distance_data`` graphs grown along the ground-truth paths of the benchmark's train
 split; evaluation on its val_unseen split. Loss: squared error between predicted and true
 geodesic distance, averaged over the labelled nodes of a batch of ``batch_size`` graphs (the
-supplement's L2 loss); AdamW with gradient clipping and a cosine schedule (``training.loop``).
+supplement's L2 loss; the distribution output's cross-entropy instead), plus, beyond the paper
+and off by default, a pairwise sibling ranking loss (``SiblingRankingConfig``); AdamW with
+gradient clipping and a cosine schedule (``training.loop``).
 
 Every graph of a training batch is paired with one instruction of its path, drawn afresh each
 epoch (R2R's three instructions per path act as augmentation). Evaluation pairs every graph
@@ -30,7 +32,7 @@ import numpy as np
 import torch
 
 from ..data.schema import Vocabulary
-from ..planning.distance import collate_graphs
+from ..planning.distance import GraphBatch, collate_graphs
 from ..planning.distance_model import (
     DistanceFunction,
     DistanceFunctionConfig,
@@ -167,7 +169,7 @@ def distance_loss(
 
 
 def sibling_pairs(
-    graphs: Any, labels: torch.Tensor, known: torch.Tensor, margin_m: float
+    graphs: GraphBatch, labels: torch.Tensor, known: torch.Tensor, margin_m: float
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Node ids ``(near [P], far [P])`` of every ordered pair of siblings, candidates joined
     to the same visited node by an edge, with known labels (``known`` ``[N]`` bool) and
