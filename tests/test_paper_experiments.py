@@ -167,6 +167,7 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     plan = plan_runs(PAPER_EXPERIMENTS["test"], len(split_episodes(tiny_benchmark, "val_unseen")))
     total = len(run_order(plan))
     assert f"{total} of {total} runs are done" in markdown
+    assert "leaves out" not in markdown  # every table is on the page
     for title in ("Table 1: val_unseen", "Table 2", "Table 3", "Table 4", "Fig. 3", "Fig. 5"):
         assert title in markdown
     assert "not run yet" not in markdown
@@ -215,6 +216,9 @@ def test_write_only_runs_nothing_and_says_what_is_missing(tiny_benchmark, tmp_pa
     )  # fmt: skip
     assert not list(runs.glob("*/episodes.jsonl"))
     assert "0 of" in markdown and "not run yet" in markdown
+    # The page says which tables it leaves out, and how to write it again as it is.
+    assert "`dreamwalker experiments paper --preset test --only table1`" in markdown
+    assert "it leaves out table2, table3, table4, fig3" in markdown
 
 
 def test_unknown_table_is_one_line(tiny_benchmark, tmp_path):

@@ -127,11 +127,27 @@ def _selection(plan: Mapping[str, Sequence]) -> str:
     return "; ".join(said) + "." if said else ""
 
 
+def _left_out(plan: Mapping[str, Sequence]) -> tuple[str, str]:
+    """The ``--only`` flags that give this page, and a sentence naming the tables it leaves
+    out (both empty when the page has every table)."""
+    shown = [table for table, specs in plan.items() if specs]
+    missing = [table for table, specs in plan.items() if not specs]
+    if not missing:
+        return "", ""
+    flags = "".join(f" --only {table}" for table in shown)
+    return flags, (
+        f"This page was written with only some tables; it leaves out {', '.join(missing)} "
+        "(run the command without `--only` for them). "
+    )
+
+
 def introduction(plan, finished: int, total: int, data: Path, preset: str) -> str:
+    flags, left_out = _left_out(plan)
     return (
-        f"Regenerate with `dreamwalker experiments paper --preset {preset}` (benchmark "
+        f"Regenerate with `dreamwalker experiments paper --preset {preset}{flags}` (benchmark "
         f"`{data.name}`, the shipped `{preset}` checkpoints). {finished} of {total} runs are "
-        f"done{'' if finished == total else ' (the command resumes the rest)'}. {_selection(plan)} "
+        f"done{'' if finished == total else ' (the command resumes the rest)'}. {left_out}"
+        f"{_selection(plan)} "
         "The protocol is [docs/protocol.md](../protocol.md): "
         "val_seen and val_unseen are development splits, test is held out, and only test "
         "verdicts are claims.\n\n"
