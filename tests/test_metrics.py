@@ -195,9 +195,14 @@ def test_aggregate_gives_the_same_means_in_any_order_of_episodes():
     rng = np.random.default_rng(3)
     episodes = [
         EpisodeMetrics(
-            ne=float(rng.uniform(0, 20)), tl=float(rng.uniform(0, 30)), sr=float(rng.integers(2)),
-            osr=1.0, spl=float(rng.uniform()), ndtw=float(rng.uniform()),
-            sdtw=float(rng.uniform()), steps=int(rng.integers(1, 100)),
+            ne=float(rng.uniform(0, 20)),
+            tl=float(rng.uniform(0, 30)),
+            sr=float(rng.integers(2)),
+            osr=1.0,
+            spl=float(rng.uniform()),
+            ndtw=float(rng.uniform()),
+            sdtw=float(rng.uniform()),
+            steps=int(rng.integers(1, 100)),
         )  # fmt: skip
         for _ in range(200)
     ]

@@ -275,3 +275,31 @@ def test_true_distance_mix_replaces_a_fixed_share_of_places():
     assert not np.array_equal(other, mixed)  # the seed picks the places
     with pytest.raises(ValueError, match="fraction"):
         TrueDistanceMix(1.5, true)
+
+
+def test_table2_runs_the_phase_of_f_d_the_agent_does_not_use_and_claims_the_second_better():
+    """The cpu agent plans with F_d after both training phases (a shipped name, not a path);
+    Table 2 adds the first phase alone, claimed lower. An agent on the first phase gets the
+    second, claimed higher."""
+    from dreamwalker.checkpoint_io import SHIPPED_DIR, checkpoint_path
+    from dreamwalker.commands.paper_experiments import other_phase_distance
+
+    assert preset("cpu").agent.checkpoints.distance == "distance_cpu_imagined"
+    assert (
+        checkpoint_path("distance_cpu_imagined")
+        == SHIPPED_DIR / "distance_cpu_imagined.safetensors"
+    )
+    assert checkpoint_path("runs/x/round_2.safetensors").parts[:2] == ("runs", "x")
+    assert other_phase_distance("cpu") == "distance_cpu"
+    assert other_phase_distance("test") is None  # the test preset ships one phase only
+
+    for other, claim, row in (
+        ("distance_cpu", "less", "first-phase F_d"),
+        ("distance_cpu_imagined", "greater", "second-phase F_d"),
+    ):
+        plan = plan_runs(PAPER_EXPERIMENTS["cpu"], 288, other)
+        extra = [s for s in plan["table2"] if s.distance is not None]
+        assert [s.distance for s in extra] == [other]
+        (phase,) = [c for c in plan_comparisons(plan, 50, 2)["table2"] if c.row.distance]
+        assert (phase.claim, phase.row_name, phase.reference.distance) == (claim, row, None)
+        assert f"_{other}_val_unseen_" in extra[0].key  # its own folder

@@ -25,7 +25,9 @@ IMAGINATIONS = ("learned", "copy_memory", "perfect")
 
 @dataclass(frozen=True)
 class CheckpointsConfig:
-    """The checkpoints an agent loads (``None``: the preset's shipped one)."""
+    """The checkpoints an agent loads: ``None`` is the preset's shipped one
+    (``KIND_PRESET``), a bare name such as ``distance_cpu_imagined`` another shipped one, and
+    anything else a path (``checkpoint_io.checkpoint_path``)."""
 
     waypoints: str | None = None
     distance: str | None = None

@@ -26,6 +26,20 @@ from torch import nn
 
 from .errors import CheckpointError
 
+SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
+"""The package's folder of shipped checkpoints."""
+
+
+def checkpoint_path(weights: str | Path) -> Path:
+    """The file a checkpoint setting names: a bare name (no folder, no suffix, such as
+    ``distance_cpu_imagined``) is the shipped checkpoint of that name in ``SHIPPED_DIR``;
+    anything else is a path. Configs name shipped checkpoints this way, so a results folder's
+    config holds no machine's absolute path."""
+    text = str(weights)
+    if isinstance(weights, str) and "/" not in text and "\\" not in text and "." not in text:
+        return SHIPPED_DIR / f"{text}.safetensors"
+    return Path(weights)
+
 
 def file_digest(path: Path) -> str:
     """SHA-256 of a file's bytes (hex)."""
@@ -66,7 +80,7 @@ def resolve_checkpoint(
 ) -> Path:
     """``weights``, or the ``shipped`` checkpoint when it is None; a ``CheckpointError`` naming
     the file when it does not exist (for the shipped one, with the command that makes it)."""
-    path = Path(weights) if weights is not None else shipped
+    path = checkpoint_path(weights) if weights is not None else shipped
     if not path.is_file():
         hint = "" if weights is not None else f" (train one with `{train_command}`)"
         raise CheckpointError(f"{path}: {what} checkpoint not found{hint}")

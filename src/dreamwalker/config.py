@@ -14,7 +14,7 @@ import typing
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 
-from .agent_config import AgentConfig
+from .agent_config import AgentConfig, CheckpointsConfig
 from .checkpoint_io import from_dict
 from .data.generate import BenchmarkConfig
 from .perception.encoders import EncoderConfig
@@ -135,8 +135,12 @@ def _cpu() -> Config:
     distance = DistanceTrainingConfig(dagger=DaggerConfig(rounds=2))
     # Dreamwalker's step cost and horizon, chosen on the val_unseen ablation subset
     # (docs/protocol.md): 0.1 per metre against 0 and 0.5; horizon 2 against the paper's 4
-    # (and 0) with that step cost.
-    agent = AgentConfig(search=SearchConfig(step_cost_per_m=0.1, horizon=2))
+    # (and 0) with that step cost. F_d after both of the paper's training phases (§3.2), as
+    # the paper's agent; chosen on the same subset against the first phase alone.
+    agent = AgentConfig(
+        checkpoints=CheckpointsConfig(distance="distance_cpu_imagined"),
+        search=SearchConfig(step_cost_per_m=0.1, horizon=2),
+    )
     return Config(
         "cpu",
         WorldConfig(render=RenderConfig(view_size_px=64)),

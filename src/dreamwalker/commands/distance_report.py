@@ -160,7 +160,11 @@ def run_distance_report(
                 split=split,
                 agent=agent,
                 out=folder,
-                config=eval_config(preset, {"agent.checkpoints.distance": distance}),
+                # The F_d this page scores (the bare name of a shipped one), not the agent's.
+                config=eval_config(
+                    preset,
+                    {"agent.checkpoints.distance": str(distance) if distance else weights.stem},
+                ),
                 workers=workers,
                 swap_instructions=swap,
             )

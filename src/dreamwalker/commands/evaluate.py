@@ -206,7 +206,7 @@ def checkpoint_digests(agent: str, settings: AgentConfig, preset: str) -> dict[s
     """The SHA-256 (16 hex digits) of every checkpoint file the agent's results depend on, by
     kind (empty for agents without learned parts). Recorded with a run, so that a folder made
     with other weights (a shipped checkpoint retrained since, say) is never resumed."""
-    from ..checkpoint_io import file_digest
+    from ..checkpoint_io import checkpoint_path, file_digest
     from ..perception.segmenter_checkpoint import shipped_segmenter_weights
     from ..perception.waypoint_checkpoint import shipped_waypoint_weights
     from ..planning.distance_checkpoint import shipped_distance_weights
@@ -223,7 +223,7 @@ def checkpoint_digests(agent: str, settings: AgentConfig, preset: str) -> dict[s
     if agent == "dreamwalker" and settings.imagination == "learned":
         needed["synthesizer"] = (checkpoints.synthesizer, shipped_synthesizer_weights(preset))
     return {
-        kind: file_digest(Path(given) if given else shipped)[:16]
+        kind: file_digest(checkpoint_path(given) if given else shipped)[:16]
         for kind, (given, shipped) in needed.items()
     }
 

@@ -7,8 +7,9 @@ docs/protocol.md):
 - Table 1: Dreamwalker against greedy selection, on each split, in SR and in SPL (both
   claimed higher: planning should reach more goals without walking further for them).
 - Table 2: each variant against Dreamwalker with learned imagination; the claimed sign is the
-  sign of the paper's difference (perfect higher, copy memory and greedy lower); the
-  second-phase ``F_d`` is claimed higher (the paper adopts it).
+  sign of the paper's difference (perfect higher, copy memory and greedy lower); ``F_d``
+  after its second phase is claimed better than after the first alone (the paper adopts it):
+  higher when the reference uses the first, lower for the first when the reference uses both.
 - Tables 3 and 4: each sweep value against the default (50 iterations, horizon 4), with the
   sign of the paper's difference; for values the paper has no number for, the larger setting
   is claimed higher.
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from ..evaluation.paired import PairedDifference, compare_records
@@ -69,6 +71,16 @@ class Comparison:
         )
 
 
+SECOND_PHASE_ROW = "second-phase F_d"
+FIRST_PHASE_ROW = "first-phase F_d"
+
+
+def phase_row_name(distance: str) -> str:
+    """The Table 2 row name of Dreamwalker with the ``F_d`` checkpoint ``distance``: shipped
+    second-phase checkpoints end in ``_imagined`` (``distance_PRESET_imagined``)."""
+    return SECOND_PHASE_ROW if Path(distance).stem.endswith("_imagined") else FIRST_PHASE_ROW
+
+
 def variant(spec) -> str:
     """Table 2's variant of a run: its imagination, or ``greedy``."""
     return spec.imagination if spec.agent == "dreamwalker" else "greedy"
@@ -109,7 +121,7 @@ def table1_comparisons(plan: Mapping[str, Sequence]) -> list[Comparison]:
 
 
 def table2_comparisons(plan: Mapping[str, Sequence]) -> list[Comparison]:
-    """Each Table 2 row against learned imagination with the first-phase ``F_d``."""
+    """Each Table 2 row against learned imagination with the preset agent's ``F_d``."""
     specs = plan.get("table2", [])
     learned = next((s for s in specs if variant(s) == "learned" and s.distance is None), None)
     if learned is None:
@@ -120,7 +132,9 @@ def table2_comparisons(plan: Mapping[str, Sequence]) -> list[Comparison]:
         if spec.key == learned.key:
             continue
         if spec.distance is not None:
-            claim, name = "greater", "second-phase F_d"
+            # The paper adopts F_d after its second phase: claimed better than the first alone.
+            name = phase_row_name(spec.distance)
+            claim = "greater" if name == SECOND_PHASE_ROW else "less"
         else:
             name = variant(spec).replace("_", " ")
             claim = "greater" if paper[variant(spec)] > paper["learned"] else "less"

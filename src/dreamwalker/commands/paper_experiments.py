@@ -8,8 +8,9 @@ goes on from its last episode) and the page shows what is done so far.
 - Table 1: random, forward, greedy selection and Dreamwalker on val_seen, val_unseen and test
   (test scored with its held-back goals): NE, TL, SR, OR, SPL.
 - Table 2: Dreamwalker, Perfect Imagination (an oracle), Copy Memory and Greedy Selection;
-  where the preset ships an ``F_d`` from the paper's second training phase (on imagined
-  observations, ``distance_PRESET_imagined``), also Dreamwalker with that ``F_d``.
+  where the preset ships ``F_d`` after both of the paper's training phases
+  (``distance_PRESET_imagined``, the second on imagined observations) and after the first
+  alone (``distance_PRESET``), also Dreamwalker with the one its agent does not use.
 - Tables 3 and 4: search iterations and planning horizons, with the planning time per decision
   (``agent_info.search_seconds / decisions``, each worker on one thread). Horizon 0 is the
   greedy selection agent: the paper's horizon-0 row is its Greedy Selection row, number for
@@ -48,11 +49,11 @@ from pathlib import Path
 from rich.console import Console
 
 from ..actions import MAX_EPISODE_ACTIONS
+from ..checkpoint_io import checkpoint_path
 from ..config import Config
 from ..config import preset as preset_config
 from ..evaluation.results_file import SUMMARY_JSON
 from ..evaluation.runner import load_results
-from ..perception.waypoint_checkpoint import CHECKPOINT_DIR
 from ..planning.mcts import SearchConfig
 from .evaluate import check_finished_run, eval_config, run_eval_summary
 from .paper_comparisons import judged, plan_comparisons
@@ -174,12 +175,13 @@ class RunSpec:
 def plan_runs(
     config: PaperExperimentsConfig,
     ablation_split_size: int,
-    second_phase_distance: str | None = None,
+    other_phase_distance: str | None = None,
 ) -> dict[str, list[RunSpec]]:
     """Every table's runs (a run shared by several tables appears in each), for an ablation
-    split of ``ablation_split_size`` episodes. With ``second_phase_distance`` (an ``F_d``
-    checkpoint fine-tuned on imagined observations, the paper's second phase), Table 2 also
-    runs Dreamwalker with it."""
+    split of ``ablation_split_size`` episodes. With ``other_phase_distance`` (the ``F_d``
+    checkpoint of the training phase the preset's agent does not use: the first phase alone,
+    or the paper's second phase on imagined observations), Table 2 also runs Dreamwalker with
+    it."""
     ablation_episodes = config.ablation_episodes(ablation_split_size)
     dw = RunSpec(
         "dreamwalker",
@@ -195,8 +197,8 @@ def plan_runs(
             table1.append(RunSpec(agent, split, config.table1_episodes))
         table1.append(replace(dw, split=split, episodes=config.table1_episodes))
     table2 = [dw, replace(dw, imagination="perfect"), replace(dw, imagination="copy_memory")]
-    if second_phase_distance is not None:
-        table2.append(replace(dw, distance=second_phase_distance))
+    if other_phase_distance is not None:
+        table2.append(replace(dw, distance=other_phase_distance))
     return {
         "table2": [*table2, greedy],
         "table3": [replace(dw, iterations=n) for n in config.iterations],
@@ -270,6 +272,19 @@ def spec_config(preset: str, spec: RunSpec) -> Config:
     )
 
 
+def other_phase_distance(preset: str) -> str | None:
+    """The shipped ``F_d`` of the training phase the preset's agent does not plan with, as a
+    bare checkpoint name: the first phase alone (``distance_PRESET``) when the agent uses the
+    second (``distance_PRESET_imagined``), the second when it uses the first; ``None`` when the
+    preset ships only one, or its agent names another checkpoint."""
+    first, second = f"distance_{preset}", f"distance_{preset}_imagined"
+    agent = preset_config(preset).agent.checkpoints.distance
+    other = {None: second, first: second, second: first}.get(agent)
+    if other is None or not checkpoint_path(other).is_file():
+        return None
+    return other
+
+
 def run_paper_experiments(
     *,
     data: Path,
@@ -289,11 +304,8 @@ def run_paper_experiments(
 
     console = Console()
     experiments = experiments or PAPER_EXPERIMENTS[preset]
-    second_phase = CHECKPOINT_DIR / f"distance_{preset}_imagined.safetensors"
     ablation_size = len(split_episodes(data, experiments.ablation_split))
-    plan = plan_runs(
-        experiments, ablation_size, str(second_phase) if second_phase.is_file() else None
-    )
+    plan = plan_runs(experiments, ablation_size, other_phase_distance(preset))
     comparisons = plan_comparisons(
         plan, experiments.default_iterations, experiments.default_horizon
     )

@@ -14,7 +14,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from ..evaluation.paired import PairedDifference, combined_verdict
-from .paper_comparisons import PAPER_VAL_UNSEEN_SR, Comparison
+from .paper_comparisons import (
+    FIRST_PHASE_ROW,
+    PAPER_VAL_UNSEEN_SR,
+    SECOND_PHASE_ROW,
+    Comparison,
+)
+
+PHASE_ROWS = (FIRST_PHASE_ROW, SECOND_PHASE_ROW)
 
 HELD_OUT_SPLIT = "test"
 
@@ -94,14 +101,14 @@ def findings(comparisons: Mapping[str, Sequence[Comparison]], results: Results) 
         table1_finding(comparisons.get("table1", []), results),
         judged_finding(
             "Table 2, imagination variants",
-            [c for c in comparisons.get("table2", []) if c.row_name != "second-phase F_d"],
+            [c for c in comparisons.get("table2", []) if c.row_name not in PHASE_ROWS],
             results,
             paper=f"perfect {t2['perfect']}, learned {t2['learned']}, copy memory "
             f"{t2['copy_memory']}, greedy {t2['greedy']}",
         ),
         judged_finding(
-            "Table 2, F_d after its second phase",
-            [c for c in comparisons.get("table2", []) if c.row_name == "second-phase F_d"],
+            "Table 2, F_d's second training phase",
+            [c for c in comparisons.get("table2", []) if c.row_name in PHASE_ROWS],
             results,
             paper="adopted without a number of its own",
         ),

@@ -21,7 +21,14 @@ from ..evaluation.paired import (
     counted,
     signed,
 )
-from .paper_comparisons import PAPER_VAL_UNSEEN_SR, Comparison, sweep_value, variant
+from .paper_comparisons import (
+    PAPER_VAL_UNSEEN_SR,
+    SECOND_PHASE_ROW,
+    Comparison,
+    phase_row_name,
+    sweep_value,
+    variant,
+)
 from .paper_findings import findings, probe_finding
 from .paper_plots import save_paper_plots
 
@@ -197,14 +204,41 @@ def table2_section(plan, done, comparisons, results: Results) -> str:
         name = VARIANT_NAMES.get(variant(s), "Greedy Selection")
         paper = str(PAPER_VAL_UNSEEN_SR["table2"][variant(s)])
         if s.distance is not None:
-            name, paper = f"Dreamwalker, F_d after its second phase (`{Path(s.distance).stem}`)", ""
+            phase = (
+                "its second phase"
+                if phase_row_name(s.distance) == SECOND_PHASE_ROW
+                else ("its first phase only")
+            )
+            name, paper = f"Dreamwalker, F_d after {phase} (`{Path(s.distance).stem}`)", ""
         rows.append([name, *_cells(done.get(s.key)), paired_cell(s, comparisons, results), paper])
     header = [*HEADER, paired_header(comparisons, "learned"), "paper SR"]
     return (
         f"## Table 2: imagination variants ({plan['table2'][0].split})\n\n"
-        "Every Dreamwalker row but the second-phase one plans with the shipped first-phase "
-        "`F_d` (trained on real observations only), as every other table does; the paper's "
-        "Dreamwalker used `F_d` after both phases.\n\n" + _table(header, rows)
+        + table2_distance_sentence(plan["table2"])
+        + "\n\n"
+        + _table(header, rows)
+    )
+
+
+def table2_distance_sentence(specs) -> str:
+    """Which ``F_d`` Table 2's rows plan with: the preset agent's, but for the row that names
+    another checkpoint."""
+    other = next((s for s in specs if s.distance is not None), None)
+    if other is None:
+        return (
+            "Every Dreamwalker row plans with the preset agent's `F_d`, as every other table does."
+        )
+    if phase_row_name(other.distance) == SECOND_PHASE_ROW:
+        return (
+            "Every Dreamwalker row but the second-phase one plans with the shipped first-phase "
+            "`F_d` (trained on real observations only), as every other table does; the paper's "
+            "Dreamwalker used `F_d` after both phases."
+        )
+    return (
+        "Every Dreamwalker row but the first-phase one plans with the preset agent's `F_d` after "
+        "both of the paper's training phases (the second on half-imagined observations), as "
+        "every other table does, and as the paper's Dreamwalker did; the first-phase row plans "
+        "with the same `F_d` before its second phase (trained on real observations only)."
     )
 
 
