@@ -6,7 +6,10 @@ to ``on_result(job, result)`` as it finishes, so callers can cache and report pr
 go. With ``workers <= 1`` (or a single job) everything runs in this process, in order. Otherwise
 the jobs run in "spawn" processes (``fn`` and the jobs must be picklable) and results arrive in
 completion order. The pool fails loudly: a worker that dies raises ``BrokenProcessPool``
-instead of hanging, and an interrupt or error cancels the jobs still queued.
+instead of hanging, and an interrupt or error cancels the jobs still queued. A worker whose
+parent dies (a command killed with ``kill -9``, a closed terminal) exits within
+``PARENT_POLL_S`` even in the middle of a job, so no orphan goes on working; a pool's workers
+would otherwise wait on their job queue for ever.
 
 With ``backend="ray"`` the jobs run on ``workers`` Ray workers instead, on the cluster at
 ``address`` or a local Ray instance (``ray_backend.run_jobs_on_ray``); a worker that dies there
@@ -15,7 +18,11 @@ has its job re-run on another.
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -23,6 +30,34 @@ from typing import Any, TypeVar
 
 J = TypeVar("J")
 R = TypeVar("R")
+
+PARENT_POLL_S = 1.0
+"""How often (seconds) a pool worker checks that the process that started it is alive."""
+
+
+def _exit_when_orphaned(parent_pid: int, poll_s: float) -> None:
+    # A process whose parent dies is adopted by another (init or a subreaper): its parent id
+    # changes. os._exit skips cleanup that could block on the dead parent's pipes.
+    while True:
+        time.sleep(poll_s)
+        if os.getppid() != parent_pid:
+            os._exit(1)
+
+
+def watch_parent(parent_pid: int, poll_s: float = PARENT_POLL_S) -> None:
+    """In a worker process: end it (exit code 1) within ``poll_s`` of its parent
+    ``parent_pid`` dying, whatever it is doing (a daemon thread watches)."""
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    threading.Thread(
+        target=_exit_when_orphaned, args=(parent_pid, poll_s), daemon=True, name="watch-parent"
+    ).start()
+
+
+def _init_worker(parent_pid: int, initializer: Callable[[], None] | None) -> None:
+    watch_parent(parent_pid)
+    if initializer is not None:
+        initializer()
 
 
 def run_jobs(
@@ -48,7 +83,11 @@ def run_jobs(
             on_result(job, fn(job))
         return
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=initializer)
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=functools.partial(_init_worker, os.getpid(), initializer),
+    )
     try:
         futures = {pool.submit(fn, job): job for job in jobs}
         for future in as_completed(futures):
@@ -74,4 +113,4 @@ def torch_threads(count: int) -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-__all__ = ["run_jobs", "torch_threads"]
+__all__ = ["PARENT_POLL_S", "run_jobs", "torch_threads", "watch_parent"]
