@@ -7,11 +7,12 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
-from dreamwalker.agent_config import AgentConfig
+from dreamwalker.agent_config import AgentConfig, CheckpointsConfig
 from dreamwalker.cli import app
 from dreamwalker.commands.evaluate import load_run
 from dreamwalker.config import apply_overrides, preset
@@ -39,7 +40,8 @@ def test_overrides_set_nested_fields_with_their_types():
     untouched = preset("cpu").agent
     assert untouched.search.iterations == 50 and untouched.patience is None, "preset untouched"
     tuned = replace(SearchConfig(), step_cost_per_m=0.1, horizon=2)  # docs/protocol.md
-    assert untouched == replace(AgentConfig(), search=tuned)
+    both_phases = CheckpointsConfig(distance="distance_cpu_imagined")  # docs/protocol.md
+    assert untouched == replace(AgentConfig(), search=tuned, checkpoints=both_phases)
 
 
 @pytest.mark.parametrize(
@@ -118,3 +120,19 @@ def test_loading_checkpoints_for_inference_imports_no_training_code():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", f"inference imported {out.stdout.strip()}"
+
+
+def test_shipped_checkpoints_are_named_without_a_machine_path(tmp_path, monkeypatch):
+    """Cards and pages name a shipped checkpoint by its bare name, which reads back as the
+    same file; a file under the working folder by its relative path."""
+    from dreamwalker.checkpoint_io import SHIPPED_DIR, checkpoint_path, portable_name
+
+    shipped = SHIPPED_DIR / "waypoints_cpu.safetensors"
+    assert portable_name(shipped) == "waypoints_cpu"
+    assert checkpoint_path(portable_name(shipped)) == shipped
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs").mkdir()
+    assert portable_name(tmp_path / "runs" / "f.safetensors") == "runs/f.safetensors"
+    assert checkpoint_path("runs/f.safetensors") == Path("runs/f.safetensors")
+    for card in SHIPPED_DIR.glob("*.json"):
+        assert "/home/" not in card.read_text() and "/work/main/" not in card.read_text()

@@ -41,6 +41,20 @@ def checkpoint_path(weights: str | Path) -> Path:
     return Path(weights)
 
 
+def portable_name(path: str | Path) -> str:
+    """How a card or a generated page names a checkpoint file: a shipped one by its bare name
+    (``waypoints_cpu``, which ``checkpoint_path`` reads back), a file under the working folder
+    by its relative path, anything else by its absolute path. No machine's home or checkout
+    folder ends up in what is committed."""
+    resolved = Path(path).resolve()
+    if resolved.parent == SHIPPED_DIR and resolved.suffix == ".safetensors":
+        return resolved.stem
+    try:
+        return str(resolved.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(resolved)
+
+
 def file_digest(path: Path) -> str:
     """SHA-256 of a file's bytes (hex)."""
     digest = hashlib.sha256()

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..checkpoint_io import portable_name
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes
 from ..perception.waypoint_checkpoint import shipped_waypoint_weights
@@ -118,7 +119,11 @@ def run_distance_imagined_report(
             }
             for when, model in models.items()
         }
-    names = {"before": str(before), "after": str(after), "synthesizer": str(synthesizer)}
+    names = {
+        "before": portable_name(before),
+        "after": portable_name(after),
+        "synthesizer": portable_name(synthesizer),
+    }
     counts = {kind: len(s) for kind, s in samples.items()}
     markdown = imagined_markdown(scores, names, fraction, counts)
     atomic_write_bytes(out, markdown.encode())

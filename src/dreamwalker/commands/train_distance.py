@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..checkpoint_io import portable_name
 from ..config import apply_overrides
 from ..data.digest import recorded_digest
 from ..data.generate import house_jobs, write_benchmark
@@ -266,13 +267,13 @@ def run_train_distance(
         if before:
             after = {k: evaluate_distance_function(model, v, train_mean).to_dict()
                      for k, v in scored.items()}  # fmt: skip
-            phase_two = {"before": before, "after": after, "init": str(init)}
+            phase_two = {"before": before, "after": after, "init": portable_name(init)}
     metrics = evaluation.to_dict()
     data_card = {
         "benchmark": str(folder),
         "benchmark_seed": config.benchmark.seed,
         "benchmark_digest": recorded_digest(folder),
-        "waypoints": str(waypoint_weights),
+        "waypoints": portable_name(waypoint_weights),
         "waypoints_sha256": identity["waypoints_sha256"],
         "train_paths": len(train_samples.path_ids),
         "train_graphs": len(train_samples),
@@ -280,8 +281,8 @@ def run_train_distance(
         "val_unseen_graphs": len(eval_samples),
         "data_seed": training.data.data_seed,
         "train_label_mean_m": train_mean,
-        "init": None if init is None else str(init),
-        "synthesizer": None if synthesizer_weights is None else str(synthesizer_weights),
+        "init": None if init is None else portable_name(init),
+        "synthesizer": None if synthesizer_weights is None else portable_name(synthesizer_weights),
     }
     if phase_two:
         data_card["phase_two"] = phase_two
