@@ -12,6 +12,7 @@ import pytest
 import torch
 
 from dreamwalker.perception.heatmap import Waypoint
+from dreamwalker.perception.text import TextEncoding
 from dreamwalker.planning.distance import (
     DistanceNetConfig,
     DistanceNetwork,
@@ -328,3 +329,98 @@ def test_progress_inputs_and_readout_see_what_two_hops_cannot():
         batched = predict_distances(net, graphs, sentence)
         for g, b in zip(graphs, batched, strict=True):
             np.testing.assert_allclose(b, predict_distances(net, [g], sentence)[0], atol=1e-5)
+
+
+# ---- per-token grounding --------------------------------------------------------------------
+
+
+def _encoding(rng: np.random.Generator, lengths: list[int], width: int = 7) -> TextEncoding:
+    """Random token states ``[len(lengths), width, T]``, zero past each row's length."""
+    mask = np.arange(width)[None, :] < np.asarray(lengths)[:, None]
+    tokens = rng.standard_normal((len(lengths), width, T)) * mask[..., None]
+    sentence = rng.standard_normal((len(lengths), T))
+    return TextEncoding(
+        torch.tensor(tokens, dtype=torch.float32),
+        torch.tensor(mask),
+        torch.tensor(sentence, dtype=torch.float32),
+    )
+
+
+def _row(text: TextEncoding, i: int) -> TextEncoding:
+    return TextEncoding(*(part[i : i + 1] for part in text))
+
+
+def test_token_grounding_batches_masks_padding_and_needs_the_tokens():
+    rng = np.random.default_rng(2)
+    net = model(DistanceNetConfig(**{**vars(SMALL), "token_grounding": True}))
+    graphs = [random_arrays(rng, 6), random_arrays(rng, 9), random_arrays(rng, 4)]
+    text = _encoding(rng, [7, 3, 0])  # the last instruction is empty
+    rows = [1, 2, 0]
+    batched = predict_distances(net, graphs, text, rows)
+    for g, row, b in zip(graphs, rows, batched, strict=True):
+        alone = predict_distances(net, [g], _row(text, row))[0]
+        np.testing.assert_allclose(b, alone, atol=1e-5)
+        assert np.isfinite(b).all()
+    padded = TextEncoding(text.tokens.clone(), text.mask, text.sentence)
+    padded.tokens[1, 5] += 3.0  # past row 1's three tokens
+    np.testing.assert_allclose(
+        predict_distances(net, graphs, padded, rows)[0], batched[0], atol=1e-6
+    )
+    padded.tokens[1, 1] += 3.0  # a real token of row 1
+    assert not np.allclose(predict_distances(net, graphs, padded, rows)[0], batched[0], atol=1e-4)
+    with pytest.raises(ValueError, match="TextEncoding"):
+        predict_distances(net, graphs, text.sentence, rows)
+
+
+def test_token_grounding_learns_which_candidate_a_word_names():
+    """A visited node with four candidates, each looking at one of four objects (one-hot
+    features); the instruction names one object by one token among noise, and the sentence
+    vector is zero. Only per-token grounding can tell which candidate is near."""
+    objects, width = 4, 5
+    rng = np.random.default_rng(3)
+    words = rng.standard_normal((objects, T)).astype(np.float32)
+
+    def episode(rng):
+        target = int(rng.integers(objects))
+        order = rng.permutation(objects)
+        features = np.zeros((1 + objects, D), np.float32)
+        features[1 + np.arange(objects), order] = 1.0
+        positions = [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0], [-2.0, 0.0], [0.0, -2.0]]
+        arrays = make_arrays(positions, [True] + [False] * objects, features,
+                             [(0, k) for k in range(1, 1 + objects)])  # fmt: skip
+        tokens = rng.standard_normal((width, T)).astype(np.float32) * 0.5
+        tokens[int(rng.integers(width))] = words[target]
+        labels = np.where(order == target, 1.0, 5.0).astype(np.float32)
+        return arrays, tokens, np.concatenate([[3.0], labels]).astype(np.float32)
+
+    def ranked(config: DistanceNetConfig, steps: int = 150) -> float:
+        torch.manual_seed(0)
+        net = DistanceNetwork(D, T, config)
+        optim = torch.optim.Adam(net.parameters(), lr=3e-3)
+        data_rng = np.random.default_rng(4)
+        for _ in range(steps):
+            batch = [episode(data_rng) for _ in range(16)]
+            text = TextEncoding(
+                torch.tensor(np.stack([b[1] for b in batch])),
+                torch.ones(16, width, dtype=torch.bool),
+                torch.zeros(16, T),
+            )
+            graphs = collate_graphs([b[0] for b in batch], list(range(16)))
+            labels = torch.tensor(np.concatenate([b[2] for b in batch]))
+            given = text if config.token_grounding else text.sentence
+            loss = torch.nn.functional.mse_loss(net(graphs, given), labels)
+            optim.zero_grad()
+            loss.backward()
+            optim.step()
+        right, test_rng = 0, np.random.default_rng(5)
+        for _ in range(100):
+            arrays, tokens, labels = episode(test_rng)
+            text = TextEncoding(torch.tensor(tokens[None]), torch.ones(1, width, dtype=torch.bool),
+                                torch.zeros(1, T))  # fmt: skip
+            given = text if config.token_grounding else text.sentence
+            out = predict_distances(net, [arrays], given)[0]
+            right += int(np.argmin(out[1:]) == np.argmin(labels[1:]))
+        return right / 100
+
+    assert ranked(DistanceNetConfig(**{**vars(SMALL), "token_grounding": True})) >= 0.9
+    assert ranked(SMALL) <= 0.45  # chance is 0.25: the pooled vector holds nothing here

@@ -74,6 +74,7 @@ from torch import Tensor, nn
 from torch_geometric.nn import GATv2Conv
 
 from ..nn_modes import eval_mode
+from ..perception.text import TextEncoding
 from ..world_model.graph import GraphArrays
 
 EDGE_FEATURE_DIM = 3
@@ -97,6 +98,12 @@ class DistanceNetConfig:
         number of visited nodes of its graph (/ 10), beside its features.
     graph_readout: beyond the paper, give the distance head the mean node state of the whole
         graph too (two attention layers see two hops; the readout sees everything).
+    token_grounding: beyond the paper, ground the instruction per token against each node's
+        own view: every node's initial state also gets an attention read of its instruction's
+        token states, queried by the node's features (``TokenGrounding``), so "the sofa" can
+        meet the candidate that looks at a sofa; the pooled sentence alone gives every node
+        of a graph the same text. The network then needs the token states (a
+        ``perception.text.TextEncoding``), not only the sentence vector.
     """
 
     hidden_dim: int = 128
@@ -108,6 +115,7 @@ class DistanceNetConfig:
     text_in_head: bool = True
     progress_inputs: bool = False
     graph_readout: bool = False
+    token_grounding: bool = False
 
     def __post_init__(self) -> None:
         if self.hidden_dim < 1 or self.heads < 1 or self.mlp_hidden < 1:
@@ -282,6 +290,43 @@ class _EdgeGATLayer(nn.Module):
         return self.norm(h + self.act(out))
 
 
+class TokenGrounding(nn.Module):
+    """Per node, one attention read of its graph's instruction tokens: query ``Linear(node
+    input)``, keys and values ``Linear(token state)``, scaled dot product over the real tokens
+    (padding masked), added to the node's initial state through ``out``. With one instruction
+    for every graph (the planner) the scores are one ``[N, L]`` product; otherwise each node
+    reads its own row's keys."""
+
+    def __init__(self, node_dim: int, text_dim: int, hidden: int):
+        super().__init__()
+        self.query = nn.Linear(node_dim, hidden)
+        self.key = nn.Linear(text_dim, hidden, bias=False)
+        self.value = nn.Linear(text_dim, hidden, bias=False)
+        self.out = nn.Linear(hidden, hidden)
+        self.scale = float(hidden) ** -0.5
+
+    def forward(self, nodes: Tensor, tokens: Tensor, mask: Tensor, node_text: Tensor) -> Tensor:
+        """``nodes`` ``[N, node_dim]``, ``tokens`` ``[T, L, text_dim]``, ``mask`` bool ``[T, L]``
+        (True at real tokens), ``node_text`` ``[N]`` (each node's row) -> ``[N, hidden]``."""
+        q = self.query(nodes) * self.scale  # [N, H]
+        keys, values = self.key(tokens), self.value(tokens)  # [T, L, H]
+        if tokens.shape[0] == 1:
+            scores = q @ keys[0].t()  # [N, L]
+            hide = ~mask[0].unsqueeze(0)
+        else:
+            keys = keys.index_select(0, node_text)
+            values = values.index_select(0, node_text)
+            scores = torch.einsum("nh,nlh->nl", q, keys)
+            hide = ~mask.index_select(0, node_text)
+        # An empty instruction (no real token) reads nothing: its weights are all zero.
+        weights = torch.softmax(scores.masked_fill(hide, float("-inf")), dim=-1).nan_to_num(0.0)
+        if tokens.shape[0] == 1:
+            read = weights @ values[0]
+        else:
+            read = torch.einsum("nl,nlh->nh", weights, values)
+        return self.out(read)
+
+
 class DistanceNetwork(nn.Module):
     """``F_d`` (eq. 9): per-node predicted distance to the goal, in metres (raw, unclamped).
 
@@ -310,6 +355,11 @@ class DistanceNetwork(nn.Module):
         extra = PROGRESS_INPUTS if config.progress_inputs else 0
         self.node_in = nn.Linear(feature_dim + 1 + extra, hidden)
         self.node_text = nn.Linear(text_dim, hidden, bias=False)
+        self.grounding = (
+            TokenGrounding(feature_dim + 1 + extra, text_dim, hidden)
+            if config.token_grounding
+            else None
+        )
         self.layers = nn.ModuleList(
             _EdgeGATLayer(hidden, text_dim, config) for _ in range(config.num_layers)
         )
@@ -324,11 +374,18 @@ class DistanceNetwork(nn.Module):
         self.head_dropout = nn.Dropout(config.dropout)
         self.head_out = nn.Linear(config.mlp_hidden, self.outputs)
 
-    def forward(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
+    def forward(self, batch: GraphBatch, sentence: Tensor | TextEncoding) -> Tensor:
         """``batch`` of G graphs / N nodes and ``sentence`` ``[T, text_dim]`` float32 (the
         instructions' sentence vectors; graph g uses row ``batch.graph_text[g]``; a single
         ``[text_dim]`` vector is taken as T = 1) -> ``[N]`` predicted distances (m), unclamped;
-        with ``outputs > 1``, ``[N, outputs]`` raw scores (the distance function's bin logits)."""
+        with ``outputs > 1``, ``[N, outputs]`` raw scores (the distance function's bin logits).
+        With ``token_grounding``, ``sentence`` is the instructions' whole ``TextEncoding``
+        (token states ``[T, L, text_dim]``, mask ``[T, L]``, sentence vectors)."""
+        text = sentence if isinstance(sentence, TextEncoding) else None
+        if self.grounding is not None and text is None:
+            raise ValueError("token grounding needs the instructions' TextEncoding, not a vector")
+        if text is not None:
+            sentence = text.sentence
         if sentence.dim() == 1:
             sentence = sentence.unsqueeze(0)
         if sentence.dim() != 2 or sentence.shape[1] != self.text_dim:
@@ -350,6 +407,9 @@ class DistanceNetwork(nn.Module):
             parts.append(progress_inputs(batch).to(sentence.dtype))
         nodes = torch.cat(parts, 1)
         h = self.node_in(nodes) + self.node_text(graph_x).index_select(0, node_graph)
+        if self.grounding is not None:
+            node_text = batch.graph_text.index_select(0, node_graph)
+            h = h + self.grounding(nodes, text.tokens, text.mask, node_text)
         source, target = batch.edge_index[0], batch.edge_index[1]
         edge_ids = torch.arange(batch.num_edges, device=target.device)
         bipartite_index = torch.stack([edge_ids, target])
@@ -405,12 +465,14 @@ def predict_distances(
     """Predicted distances (m) for many graphs in one batched call: per graph a float32
     ``[N_i]`` array (views of one buffer, in input order; raw, unclamped).
 
-    ``sentence``: ``[T, text_dim]`` or ``[text_dim]`` (tensor or array); ``text_index`` as in
+    ``sentence``: ``[T, text_dim]`` or ``[text_dim]`` (tensor or array), or a ``TextEncoding``
+    (token grounding); ``text_index`` as in
     ``collate_graphs``. The model runs in eval mode (its previous mode is restored after)."""
     if len(arrays_list) == 0:
         return []
     parameter = next(model.parameters())
-    sentence = torch.as_tensor(sentence, dtype=parameter.dtype, device=parameter.device)
+    if not isinstance(sentence, TextEncoding):
+        sentence = torch.as_tensor(sentence, dtype=parameter.dtype, device=parameter.device)
     batch = collate_graphs(arrays_list, text_index).to(parameter.device)
     with eval_mode(model):
         out = model(batch, sentence)
@@ -422,6 +484,7 @@ __all__ = [
     "DistanceNetConfig",
     "DistanceNetwork",
     "GraphBatch",
+    "TokenGrounding",
     "collate_graphs",
     "predict_distances",
 ]

@@ -37,7 +37,12 @@ from torch import Tensor, nn
 from ..data.schema import Vocabulary
 from ..nn_modes import eval_mode
 from ..perception.node_features import NodeFeatureConfig
-from ..perception.text import InstructionEncoder, InstructionEncoderConfig, encode_instructions
+from ..perception.text import (
+    InstructionEncoder,
+    InstructionEncoderConfig,
+    TextEncoding,
+    encode_instructions,
+)
 from ..world_model.graph import GraphArrays
 from .distance import DistanceNetConfig, DistanceNetwork, GraphBatch, collate_graphs
 
@@ -126,9 +131,12 @@ class DistanceFunction(nn.Module):
         """Token ids ``[T, L]`` of instruction texts (UNK for unknown words)."""
         return encode_instructions(list(texts), self.vocab, self.config.text.max_tokens)
 
-    def encode(self, token_ids: Tensor) -> Tensor:
-        """Sentence vectors ``[T, 2H]`` of token ids ``[T, L]``."""
-        return self.text(token_ids).sentence
+    def encode(self, token_ids: Tensor) -> Tensor | TextEncoding:
+        """What the network reads of token ids ``[T, L]``: the sentence vectors ``[T, 2H]``, or
+        with ``network.token_grounding`` the whole ``TextEncoding`` (token states too). Callers
+        pass it on to ``raw`` / ``distances`` unchanged."""
+        encoding = self.text(token_ids)
+        return encoding if self.config.network.token_grounding else encoding.sentence
 
     def raw(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
         """The network's output on standardised features: ``[N]`` scaled distances
@@ -160,8 +168,9 @@ class DistanceFunction(nn.Module):
         return self.distances(batch, self.encode(token_ids))
 
     @torch.no_grad()
-    def sentence(self, text: str) -> Tensor:
-        """The sentence vector ``[1, 2H]`` of one instruction (eval mode)."""
+    def sentence(self, text: str) -> Tensor | TextEncoding:
+        """What the network reads of one instruction (``encode``; the sentence vector
+        ``[1, 2H]`` without token grounding), in eval mode."""
         with eval_mode(self):
             return self.encode(self.tokens([text]))
 
