@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..checkpoint_io import card_config, load_weights, read_card, resolve_checkpoint
+from ..checkpoint_io import SHIPPED_DIR, card_config, load_weights, read_card, resolve_checkpoint
 from .waypoints import WaypointPredictor, WaypointPredictorConfig
 
 KIND = "waypoint_predictor"
-CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
+CHECKPOINT_DIR = SHIPPED_DIR
 
 
 def shipped_waypoint_weights(preset: str = "cpu") -> Path:
