@@ -153,8 +153,9 @@ def test_demo_runs_from_nothing(tmp_path):
     assert result.exit_code == 0, result.output
     for agent in ("dreamwalker", "greedy", "oracle", "random"):
         assert f"| {agent} |" in (tmp_path / "results.md").read_text()
-    for name in ("results.md", "episode_map.png", "panorama.png", "report.html"):
+    for name in ("results.md", "episode_map.png", "panorama.png", "report.html", "search_tree.svg"):
         assert (tmp_path / name).is_file()
+    assert 'data-decision="1"' in (tmp_path / "search_tree.svg").read_text()
     assert "Decision 1" in (tmp_path / "report.html").read_text()
 
 

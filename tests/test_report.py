@@ -11,6 +11,7 @@ import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote
+from xml.etree import ElementTree
 
 import pytest
 
@@ -101,6 +102,14 @@ def test_page_has_a_tree_per_decision_and_its_images_beside_it(
     assert 'data-trajectory="match"' in text
     assert text.count('class="decision"') == count - final
     assert text.count("Final stop:") == final
+    # Each searched decision's tree is also a standalone SVG file beside the page.
+    files = page.parent / f"episode_{episode_id}_files"
+    trees = sorted(files.glob("tree_*.svg"), key=lambda path: int(path.stem.split("_")[1]))
+    assert [path.name for path in trees] == [f"tree_{t}.svg" for t in tags.trees]
+    for path, decision in zip(trees, tags.trees, strict=True):
+        root = ElementTree.parse(path).getroot()
+        assert root.tag == "{http://www.w3.org/2000/svg}svg"
+        assert root.get("data-decision") == decision
     # The page moves with its folder.
     moved = tmp_path / "moved"
     shutil.copytree(page.parent, moved)

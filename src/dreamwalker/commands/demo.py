@@ -6,11 +6,13 @@ counts), runs Dreamwalker (MCTS in imagination, the shipped ``cpu`` checkpoints,
 preset's search: the paper's 50 iterations, horizon 2 and a step cost) beside the greedy-selection agent, the oracle and the
 perfect-distance, forward and random agents on the first val_unseen episodes, prints the
 table, writes a top-down map of one episode with every agent's path and the panorama at its
-start, and the interpretability report (``dreamwalker report``) of Dreamwalker on that episode.
+start, and the interpretability report (``dreamwalker report``) of Dreamwalker on that episode,
+with its first search tree as ``search_tree.svg``.
 """
 
 from __future__ import annotations
 
+import shutil
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -68,12 +70,24 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
     report = write_episode_report(
         folder / "runs" / "dreamwalker", str(episodes[0].episode_id), folder / "report.html"
     )
+    _first_tree(report, folder / "search_tree.svg")
     console.print(table, highlight=False)
     console.print(
-        f"wrote {folder}/results.md, episode_map.png, panorama.png and {report.name} "
+        f"wrote {folder}/results.md, episode_map.png, panorama.png, search_tree.svg and "
+        f"{report.name} "
         f"in {time.perf_counter() - started:.0f} s"
     )
     return table
+
+
+def _first_tree(report: Path, target: Path) -> None:
+    """Copy the report's first search tree (``tree_K.svg`` of the least K) to ``target``."""
+    trees = sorted(
+        (report.parent / f"{report.stem}_files").glob("tree_*.svg"),
+        key=lambda path: int(path.stem.split("_")[1]),
+    )
+    if trees:
+        shutil.copyfile(trees[0], target)
 
 
 def _episode_pictures(folder: Path, episode, world) -> None:

@@ -63,7 +63,8 @@ def write_episode_report(
 
     The page goes to ``out`` (default ``run_dir/report/episode_<id>.html``) and its images to
     the folder beside it named after it (``episode_<id>_files/``), linked by relative paths, so
-    the two can be moved together. ``progress`` shows progress bars on the console.
+    the two can be moved together; that folder also holds each searched decision's tree as a
+    standalone ``tree_K.svg`` (K from 1). ``progress`` shows progress bars on the console.
 
     Raises ``FileNotFoundError`` when ``run_dir`` is not a results folder, ``ValueError`` when
     its agent is not Dreamwalker and ``KeyError`` when the split has no such episode.
@@ -345,6 +346,7 @@ def _decision_html(t: int, run: _EpisodeRun, images: PageImages) -> str:
     if not edges:
         branches = "<p>This search imagined nothing (horizon 0: greedy on F<sub>d</sub>).</p>"
     tree = tree_svg(root, decision.node, t + 1, TREE_NODES)
+    images.tree(tree, t + 1)
     return (
         f'<section class="decision" id="decision-{t + 1}"><h2>Decision {t + 1}</h2>'
         f'<p>{facts}</p><div class="row"><div class="tree">{tree}</div>'

@@ -268,7 +268,8 @@ def metrics_table_html(rows: dict[str, dict | None]) -> str:
 
 
 class PageImages:
-    """Saves the page's PNGs in its files folder and gives their relative ``src``."""
+    """Saves the page's PNGs (and each tree as an SVG file) in its files folder and gives their
+    relative ``src``."""
 
     def __init__(self, folder: Path):
         self.folder = folder
@@ -281,6 +282,12 @@ class PageImages:
     def panorama(self, dream: DreamState, name: str) -> str:
         save_equirect_png(dream.panorama.rgb, self.folder / name)
         return self.src(name)
+
+    def tree(self, svg: str, decision: int) -> Path:
+        """Save decision ``decision``'s tree (``tree_svg``) as a standalone ``tree_K.svg``."""
+        path = self.folder / f"tree_{decision}.svg"
+        path.write_text('<?xml version="1.0" encoding="utf-8"?>\n' + svg + "\n", "utf-8")
+        return path
 
     def real(self, node: int, dream: DreamState) -> str:
         if node not in self._real:
