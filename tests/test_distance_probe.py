@@ -73,11 +73,19 @@ def test_sibling_ranking_counts_the_least_f_d_being_truly_nearest():
     assert summary["sibling_chance"] == pytest.approx(0.5)
     assert summary["sibling_regret_m"] == pytest.approx(0.5)  # 3.5 m chosen, 3.0 m nearest
     assert summary["sibling_near"] == 1.0  # within the 0.5 m slack
+    # The two nearest siblings are 0.5 m apart: the miss falls in the [0.5, 1) m gap bin.
+    ((gap_bin,),) = [summary["sibling_by_gap"]]
+    assert (gap_bin["gap_from_m"], gap_bin["gap_to_m"]) == (0.5, 1.0)
+    assert gap_bin["decisions"] == 1 and gap_bin["right"] == 0.0 and gap_bin["share"] == 1.0
     row["true"][1] = 3.6
     assert probe_metrics([{"distance_probe": [row]}])["sibling_near"] == 0.0
     row["fd"][2] = 1.0
     right = probe_metrics([{"distance_probe": [row]}])
     assert right["sibling_right"] == 1.0 and right["sibling_regret_m"] == 0.0
+    assert [b["right"] for b in right["sibling_by_gap"]] == [1.0]
+    row["true"][1] = 6.0  # the gap grows to 3 m: the last, open bin
+    (last,) = probe_metrics([{"distance_probe": [row]}])["sibling_by_gap"]
+    assert last["gap_from_m"] == 2.0 and math.isinf(last["gap_to_m"])
 
 
 def test_probe_command_summarises_a_run_and_refuses_one_without_probe_rows(

@@ -76,6 +76,15 @@ def probe_lines(summary: dict[str, Any]) -> list[str]:
         f"{_percent(summary['sibling_near'])}; it is on average "
         f"{summary['sibling_regret_m']:.2f} m further than the nearest",
     ]
+    if summary.get("sibling_by_gap"):
+        lines.append(
+            "sibling ranking by the gap between the two nearest siblings: "
+            + ", ".join(
+                f"{_bin_name(row['gap_from_m'], row['gap_to_m'])}: {_percent(row['right'])} "
+                f"right ({_percent(row['share'])} of decisions)"
+                for row in summary["sibling_by_gap"]
+            )
+        )
     return lines
 
 

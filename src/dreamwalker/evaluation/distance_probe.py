@@ -16,7 +16,9 @@ episode (``label_traces``) and stores them in the episode's record as ``distance
   to the agent) of known distance, whether the one with the least ``F_d`` is truly the nearest;
   beside it, the chance rate (the mean of ``1 / siblings``), the regret (how much further, in
   metres, the chosen sibling is than the nearest) and the share of choices within
-  ``SIBLING_SLACK_M`` of the nearest (siblings a few centimetres apart are near ties).
+  ``SIBLING_SLACK_M`` of the nearest (siblings a few centimetres apart are near ties); and the
+  same ranking by the gap between the nearest and the second-nearest sibling
+  (``SIBLING_GAP_EDGES_M``), which says whether the misses are near ties or clear choices.
 
 Every decision counts once: a node seen at ten decisions is ten samples, as the agent read it
 ten times.
@@ -34,6 +36,8 @@ from ..errors import OffNavigableError
 
 SIBLING_SLACK_M = 0.5
 """A sibling choice this close (m) to the nearest sibling counts as near (``sibling_near``)."""
+SIBLING_GAP_EDGES_M = (0.0, 0.5, 1.0, 2.0)
+"""Gap bins (m) between the nearest and second-nearest sibling: [0, 0.5), ..., [2, inf)."""
 BIN_EDGES_M = tuple(range(11))
 """True-distance bins: [0, 1), ..., [9, 10), then [10, inf)."""
 
@@ -102,7 +106,7 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
     """The summary of ``distance_probe`` over a run's episode records (module docstring)."""
     kinds = {"visited": [], "candidate": [], "imagined": []}
     stop_scores, stop_truth, has_stop = [], [], True
-    sibling_right, sibling_chance, sibling_regret = [], [], []
+    sibling_right, sibling_chance, sibling_regret, sibling_gap = [], [], [], []
     decisions = 0
     for record in records:
         for row in record.get("distance_probe") or []:
@@ -124,6 +128,7 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
                 sibling_right.append(bool(true[chosen] <= nearest + 1e-6))
                 sibling_chance.append(1.0 / len(siblings))
                 sibling_regret.append(float(true[chosen] - nearest))
+                sibling_gap.append(float(np.diff(np.sort([true[s] for s in siblings])[:2])[0]))
     out: dict[str, Any] = {"decisions": decisions, "stop_head": bool(has_stop and decisions)}
     if not decisions:
         return out
@@ -159,7 +164,33 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
     out["sibling_near"] = (
         float((regret <= SIBLING_SLACK_M + 1e-6).mean()) if regret.size else math.nan
     )
+    out["sibling_by_gap"] = _sibling_gap_bins(
+        np.array(sibling_gap), np.array(sibling_right, dtype=bool), np.array(sibling_chance)
+    )
     return out
+
+
+def _sibling_gap_bins(
+    gap: np.ndarray, right: np.ndarray, chance: np.ndarray
+) -> list[dict[str, float]]:
+    """Sibling ranking per bin of the gap (m) between the two nearest siblings: decisions,
+    share of all sibling decisions, share ranked right, chance rate."""
+    rows = []
+    edges = list(SIBLING_GAP_EDGES_M) + [math.inf]
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        inside = (gap >= lo) & (gap < hi)
+        if inside.any():
+            rows.append(
+                {
+                    "gap_from_m": float(lo),
+                    "gap_to_m": float(hi),
+                    "decisions": int(inside.sum()),
+                    "share": float(inside.mean()),
+                    "right": float(right[inside].mean()),
+                    "chance": float(chance[inside].mean()),
+                }
+            )
+    return rows
 
 
 def _joined(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -214,4 +245,11 @@ def _stop_calibration(score: np.ndarray, positive: np.ndarray) -> list[dict[str,
     return rows
 
 
-__all__ = ["SIBLING_SLACK_M", "auroc", "balanced_accuracy", "label_traces", "probe_metrics"]
+__all__ = [
+    "SIBLING_GAP_EDGES_M",
+    "SIBLING_SLACK_M",
+    "auroc",
+    "balanced_accuracy",
+    "label_traces",
+    "probe_metrics",
+]
