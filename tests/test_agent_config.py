@@ -44,9 +44,23 @@ def test_overrides_set_nested_fields_with_their_types():
     assert untouched == replace(AgentConfig(), search=tuned, checkpoints=both_phases)
 
 
+def test_overrides_set_tuple_fields_item_by_item():
+    """A half-width synthesizer from the command line (``--set ...=8,16,32,48``)."""
+    config = apply_overrides(
+        preset("cpu"),
+        ["synthesizer.model.structure_channels=[8, 16, 32, 48]",
+         "synthesizer.model.image_channels=8,16,32,48"],
+    )  # fmt: skip
+    model = config.synthesizer.model
+    assert model.structure_channels == model.image_channels == (8, 16, 32, 48)
+    assert all(isinstance(width, int) for width in model.image_channels)
+    assert preset("cpu").synthesizer.model.image_channels == (16, 32, 64, 96), "preset untouched"
+
+
 @pytest.mark.parametrize(
     ("assignment", "fragment"),
     [
+        ("synthesizer.model.image_channels=8,wide", "'wide' is not a int"),
         ("agent.search.iteration=3", "SearchConfig has no field 'iteration'"),
         ("agent.search.iterations=many", "'many' is not a int"),
         ("agent.semantics=oracle", "semantics must be one of predicted, ground-truth"),

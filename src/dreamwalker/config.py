@@ -225,7 +225,16 @@ def with_benchmark_seed(config: Config, seed: int) -> Config:
 
 
 def _parse(text: str, kind, where: str):
-    """``text`` as a value of the field type ``kind`` (bool, int, float, str, optional ones)."""
+    """``text`` as a value of the field type ``kind`` (bool, int, float, str, optional ones, and
+    tuples of one of them, ``tuple[int, ...]``, written ``8,16,32`` or ``[8, 16, 32]``)."""
+    if typing.get_origin(kind) is tuple:
+        args = typing.get_args(kind)
+        if len(args) == 2 and args[1] is Ellipsis:
+            body = text.strip()
+            if body.startswith(("[", "(")) and body.endswith(("]", ")")):
+                body = body[1:-1]
+            items = [item.strip() for item in body.split(",") if item.strip()]
+            return tuple(_parse(item, args[0], where) for item in items)
     if typing.get_origin(kind) in (typing.Union, types.UnionType):
         options = [k for k in typing.get_args(kind) if k is not type(None)]
         if text.lower() in ("none", "null"):
