@@ -191,3 +191,21 @@ def test_the_loaded_synthesizer_imagines_deterministically(shipped_copy):
     for x, y in zip(a.tensors(), b.tensors(), strict=True):
         assert torch.equal(x, y)
     assert np.isfinite(a.range_m.numpy()).all()
+
+
+def test_a_width_variant_is_trained_by_set_and_loads_with_its_widths(tmp_path):
+    """``--set synthesizer.model.image_channels=...`` trains a narrower synthesizer; its card
+    records the widths and loading rebuilds it with them."""
+    run, weights = tmp_path / "run", tmp_path / "narrow.safetensors"
+    widths = "synthesizer.model.image_channels=4,8"
+    result = invoke(*train_command(run, weights, 1), "--set", widths)
+    assert result.exit_code == 0, result.output
+    card = read_card(weights)
+    assert card["config"]["image_channels"] == [4, 8]
+    assert card["command"].endswith(f"--set {widths}")
+    model = load_synthesizer(weights, "test")
+    assert [block.conv2.out_channels for block in model.image.down] == [4, 8]
+    assert (
+        model.structure.down[0].conv2.out_channels
+        == preset("test").synthesizer.model.structure_channels[0]
+    )

@@ -350,6 +350,12 @@ def train_synthesizer(
     threads: int | None = typer.Option(
         None, help="Torch threads for training (default: torch's own choice)."
     ),
+    set_fields: list[str] = typer.Option(
+        [],
+        "--set",
+        help="Override a config field, e.g. a half-width variant: "
+        "synthesizer.model.image_channels=8,16,32,48 (with its own --run-dir).",
+    ),
 ):
     """Train the scene synthesizer (panorama at one pose -> imagined panorama at a neighbour)."""
     from .commands.train_synthesizer import run_train_synthesizer
@@ -362,6 +368,7 @@ def train_synthesizer(
         command += f" --epochs {epochs}"
     if threads is not None:
         command += f" --threads {threads}"
+    command += "".join(f" --set {assignment}" for assignment in set_fields)
     with torch_threads(threads) if threads is not None else contextlib.nullcontext():
         run_train_synthesizer(
             preset=preset,
@@ -370,6 +377,7 @@ def train_synthesizer(
             workers=workers,
             command=command,
             epochs=epochs,
+            assignments=set_fields,
         )
 
 

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
+from ..config import apply_overrides
 from ..config import preset as get_preset
 from ..data.digest import preset_benchmark_digest
 from ..data.generate import GENERATOR_VERSION, house_seeds
@@ -58,10 +60,13 @@ def run_train_synthesizer(
     workers: int,
     command: str,
     epochs: int | None = None,
+    assignments: Sequence[str] = (),
 ) -> dict:
-    """Train the preset's scene synthesizer; returns the held-out one-step scores."""
+    """Train the preset's scene synthesizer (its config with every ``"field=value"`` of
+    ``assignments`` applied, e.g. ``synthesizer.model.image_channels=8,16,32,48``); returns
+    the held-out one-step scores."""
     console = Console()
-    config = get_preset(preset)
+    config = apply_overrides(get_preset(preset), assignments)
     training = config.synthesizer
     if epochs is not None:
         training = replace(training, optim=replace(training.optim, epochs=epochs))
