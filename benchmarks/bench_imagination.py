@@ -34,6 +34,11 @@ Reports, for B = 1 and 16 (source, target) pairs per batch:
   0-31), made outside the timing: 4 distinct states, repeated to fill the batch (the cost
   does not depend on which states they are); each waypoint is 1-3 m from its state.
 
+- ``half_width_synthesize_{B}_1_thread_ms``: ``synthesize`` on the same inputs, one thread,
+  for a half-width variant (``HALF_WIDTHS`` in both stages, about a quarter of the
+  parameters, ``half_width_parameters``): what a narrower synthesizer would save, before
+  anyone trains one (``dreamwalker train synthesizer --set synthesizer.model.image_channels=...``).
+
 ``torch_threads`` is torch's thread count, left as it is for every timing except the
 ``_1_thread`` ones; ``parameters`` counts the synthesizer's. Times are medians over repeats
 (2 with ``--quick``, 7 otherwise) after one warm-up call (for the synthesizer, the tracked
@@ -61,6 +66,8 @@ VIEW_SIZE_PX = 64
 NUM_CLASSES = 32
 MIB = float(2**20)
 STATES = 4
+HALF_WIDTHS = (8, 16, 32, 48)
+"""The half-width variant's U-Net widths (the ``cpu`` size halved)."""
 
 
 def _unit(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -122,6 +129,8 @@ def run(quick: bool = False) -> dict:
     torch.manual_seed(0)
     config = SynthesizerConfig()
     synthesizer = SceneSynthesizer(config).eval()
+    half = SynthesizerConfig(structure_channels=HALF_WIDTHS, image_channels=HALF_WIDTHS)
+    half_width = SceneSynthesizer(half).eval()
     predictor = WaypointPredictor(preset("cpu").waypoints.model).eval()
     imagination = LearnedImagination(synthesizer, predictor, VIEW_SIZE_PX)
     covered = ViewEquirectMap.build(VIEW_SIZE_PX, config.height_px).covered
@@ -133,6 +142,7 @@ def run(quick: bool = False) -> dict:
         "view_size_px": VIEW_SIZE_PX,
         "parameters": int(sum(p.numel() for p in parameters)),
         "parameter_mb": sum(p.numel() * p.element_size() for p in parameters) / MIB,
+        "half_width_parameters": int(sum(p.numel() for p in half_width.parameters())),
     }
     states = []
     for _ in range(STATES):
@@ -164,6 +174,12 @@ def run(quick: bool = False) -> dict:
         with torch_threads(1):
             synthesize()  # warm up
             results[f"synthesize_{count}_1_thread_ms"] = median_ms(synthesize, repeats)
+
+            def narrow(source=source, position_t=position_t, heading_t=heading_t):
+                return half_width.synthesize(source, position_t, heading_t)
+
+            narrow()  # warm up
+            results[f"half_width_synthesize_{count}_1_thread_ms"] = median_ms(narrow, repeats)
 
         chosen = [states[i % STATES] for i in range(count)]
         positions = np.stack([s.position for s in chosen])
