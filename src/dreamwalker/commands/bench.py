@@ -49,16 +49,25 @@ def _load(path: Path):
     return module
 
 
-def results_markdown(results: dict[str, dict], machine: str) -> str:
-    lines = [f"Machine: {machine}", "", "| benchmark | measure | value |", "|---|---|---|"]
+START, END = "<!-- bench:start -->", "<!-- bench:end -->"
+MACHINE = "machine"
+"""The measure naming the machine a benchmark ran on (``machine_description``)."""
+
+
+def results_markdown(results: dict[str, dict]) -> str:
+    """The rows as a markdown table. Each benchmark's ``machine`` row says where it ran; the
+    line above the table names the machine when all ran on one, else says they differ."""
+    machines = {str(values.get(MACHINE, "unknown")) for values in results.values()}
+    if len(machines) == 1:
+        head = f"Machine: {next(iter(machines))}"
+    else:
+        head = "Machines: the benchmarks below ran on different machines (each one's `machine` row)"
+    lines = [head, "", "| benchmark | measure | value |", "|---|---|---|"]
     for name, values in results.items():
         for key, value in values.items():
             shown = f"{value:.4g}" if isinstance(value, float) else str(value)
             lines.append(f"| {name} | {key} | {shown} |")
     return "\n".join(lines) + "\n"
-
-
-START, END = "<!-- bench:start -->", "<!-- bench:end -->"
 
 
 def write_results(path: Path, markdown: str) -> None:
@@ -77,17 +86,21 @@ def write_results(path: Path, markdown: str) -> None:
 
 def recorded_results(path: Path) -> dict[str, dict[str, str]]:
     """The rows already between the bench markers of ``path``: ``{benchmark: {measure: value
-    text}}`` (empty when there are none)."""
+    text}}`` (empty when there are none). A benchmark recorded without a ``machine`` row gets
+    the section's ``Machine:`` line as its machine."""
     text = path.read_text() if path.is_file() else ""
     if START not in text or END not in text:
         return {}
     section = text.split(START, 1)[1].split(END, 1)[0]
     rows: dict[str, dict[str, str]] = {}
+    machine = "unknown"
     for line in section.splitlines():
+        if line.startswith("Machine: "):
+            machine = line.removeprefix("Machine: ").strip()
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) == 3 and line.startswith("|") and cells[0] not in ("benchmark", "---"):
             rows.setdefault(cells[0], {})[cells[1]] = cells[2]
-    return rows
+    return {name: {MACHINE: machine, **values} for name, values in rows.items()}
 
 
 def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, dict]:
@@ -108,8 +121,11 @@ def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, d
             table.add_row(name, key, f"{value:.4g}" if isinstance(value, float) else str(value))
     console.print(table)
     if out is not None:
-        # With --only, the other benchmarks' rows already in the file are kept as they were.
-        merged = {**recorded_results(out), **results} if only else results
-        write_results(out, results_markdown(dict(sorted(merged.items())), machine_description()))
+        # With --only, the other benchmarks' rows already in the file are kept as they were,
+        # with the machine they were measured on.
+        machine = machine_description()
+        fresh = {name: {MACHINE: machine, **values} for name, values in results.items()}
+        merged = {**recorded_results(out), **fresh} if only else fresh
+        write_results(out, results_markdown(dict(sorted(merged.items()))))
         console.print(f"wrote {out}")
     return results
