@@ -60,9 +60,9 @@ def test_overrides_set_tuple_fields_item_by_item():
 @pytest.mark.parametrize(
     ("assignment", "fragment"),
     [
-        ("synthesizer.model.image_channels=8,wide", "'wide' is not a int"),
+        ("synthesizer.model.image_channels=8,wide", "'wide' is not an integer"),
         ("agent.search.iteration=3", "SearchConfig has no field 'iteration'"),
-        ("agent.search.iterations=many", "'many' is not a int"),
+        ("agent.search.iterations=many", "'many' is not an integer"),
         ("agent.semantics=oracle", "semantics must be one of predicted, ground-truth"),
         ("agent.search", "expected FIELD=VALUE"),
     ],

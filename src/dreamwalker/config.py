@@ -248,7 +248,8 @@ def _parse(text: str, kind, where: str):
         if kind in (int, float, str):
             return kind(text)
     except ValueError:
-        raise ValueError(f"{where}: {text!r} is not a {kind.__name__}") from None
+        name = {int: "an integer", float: "a number", str: "a string", bool: "true or false"}
+        raise ValueError(f"{where}: {text!r} is not {name.get(kind, kind.__name__)}") from None
     raise ValueError(f"{where}: a field of type {kind} cannot be set from the command line")
 
 
