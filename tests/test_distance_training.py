@@ -355,6 +355,23 @@ def test_the_distribution_output_learns_distance_and_stop(trained_distribution, 
     assert auroc > 0.8, auroc
 
 
+def test_the_stop_probability_is_for_the_radius_asked(trained_distribution, grown):
+    """``P(d < r)`` grows with the radius asked (the search's stop radius), is the config's
+    radius by default, and a radius that is not a bin edge is refused by name."""
+    model, _, _ = trained_distribution
+    train = grown["train"]
+    sentence = model.sentence(train.instructions[0])
+    graphs = [train.graph(g) for g in range(4)]
+    default = [p for _, p in model.predict_with_stop(graphs, sentence)]
+    at_3 = [p for _, p in model.predict_with_stop(graphs, sentence, 3.0)]
+    at_6 = [p for _, p in model.predict_with_stop(graphs, sentence, 6.0)]
+    for d, p3, p6 in zip(default, at_3, at_6, strict=True):
+        np.testing.assert_array_equal(d, p3)
+        assert (p6 >= p3 - 1e-6).all() and (p6 > p3 + 1e-4).any()
+    with pytest.raises(ValueError, match="stop radius 3.2 m is not a bin edge"):
+        model.predict_with_stop(graphs, sentence, 3.2)
+
+
 def test_the_final_stop_ends_episodes_by_stop_before_the_action_limit(
     trained, distance_benchmark, test_config
 ):

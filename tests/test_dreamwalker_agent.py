@@ -176,3 +176,21 @@ def test_a_stop_probability_outside_0_1_is_refused(test_config):
     env = VLNCEEnv(test_config.world, test_config.env)
     with pytest.raises(ValueError, match="stop_probability must be in"):
         build_agent("dreamwalker", env, agent_settings("stop_probability=1.5"), preset="test")
+
+
+def test_the_search_stop_radius_sets_the_stop_probabilities(tiny_benchmark, test_config):
+    """With a stop head, the search's ``stop_radius_m`` is the radius of ``P(d < r)`` in the
+    dream world and the final stop's scores (it used to be ignored for the model's own 3 m)."""
+    env = VLNCEEnv(test_config.world, test_config.env)
+    episode = split_episodes(tiny_benchmark, "val_unseen")[0]
+    scores = {}
+    for radius in (3.0, 6.0):
+        settings = agent_settings(f"search.stop_radius_m={radius}", "search.iterations=4")
+        agent = build_agent("dreamwalker", env, settings, preset="test")
+        assert agent.distance.has_stop
+        observations = env.reset(episode)
+        agent.reset(episode)
+        agent.act(observations)
+        assert agent._world.stop_radius_m == radius
+        scores[radius] = agent.stop_scores(agent.graph)
+    assert (scores[6.0] >= scores[3.0] - 1e-6).all() and (scores[6.0] > scores[3.0] + 1e-4).any()

@@ -180,7 +180,9 @@ class GreedyAgent(WaypointAgent):
         (graphs are immutable values: the final-stop check and ``decide`` share one pass)."""
         assert self._sentence is not None, "reset() first"
         if self._last is None or self._last[0] is not graph:
-            ((d, p),) = self.distance.predict_with_stop([graph.arrays()], self._sentence)
+            ((d, p),) = self.distance.predict_with_stop(
+                [graph.arrays()], self._sentence, self.stop_radius_m
+            )
             self._last = (graph, d, p)
         return self._last[1], self._last[2]
 

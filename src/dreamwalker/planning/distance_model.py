@@ -148,19 +148,34 @@ class DistanceFunction(nn.Module):
         """Predicted distances ``[N]`` (m; regression unclamped, distribution its mean)."""
         return self.distances_and_stop(batch, sentence)[0]
 
+    def stop_bins(self, stop_radius_m: float | None = None) -> int:
+        """How many bins lie below ``stop_radius_m`` (m; default the config's), which must be
+        a bin edge below the last bin; raises ``ValueError`` naming the radius otherwise."""
+        if stop_radius_m is None or stop_radius_m == self.config.stop_radius_m:
+            return self._stop_bins
+        edges = stop_radius_m / self.config.bin_width_m
+        if abs(edges - round(edges)) > 1e-6 or not 0 < round(edges) < self.config.bins:
+            raise ValueError(
+                f"stop radius {stop_radius_m} m is not a bin edge of this F_d's distribution "
+                f"({self.config.bins} bins of {self.config.bin_width_m} m)"
+            )
+        return int(round(edges))
+
     def distances_and_stop(
-        self, batch: GraphBatch, sentence: Tensor
+        self, batch: GraphBatch, sentence: Tensor, stop_radius_m: float | None = None
     ) -> tuple[Tensor, Tensor | None]:
         """Predicted distances ``[N]`` (m) and stop probabilities ``P(d < stop_radius_m)``
-        ``[N]`` (None for the regression output)."""
-        return self.distances_and_stop_of_raw(self.raw(batch, sentence))
+        ``[N]`` (default radius the config's; None for the regression output)."""
+        return self.distances_and_stop_of_raw(self.raw(batch, sentence), stop_radius_m)
 
-    def distances_and_stop_of_raw(self, out: Tensor) -> tuple[Tensor, Tensor | None]:
+    def distances_and_stop_of_raw(
+        self, out: Tensor, stop_radius_m: float | None = None
+    ) -> tuple[Tensor, Tensor | None]:
         """``distances_and_stop`` of the network's raw output ``out`` (``raw``)."""
         if not self.has_stop:
             return out * self.config.distance_scale_m, None
         p = torch.softmax(out, dim=-1)
-        return p @ self._centres, p[:, : self._stop_bins].sum(-1)
+        return p @ self._centres, p[:, : self.stop_bins(stop_radius_m)].sum(-1)
 
     def forward(self, batch: GraphBatch, token_ids: Tensor) -> Tensor:
         """Predicted distances ``[N]`` (m) for a batch whose ``graph_text`` indexes rows of
@@ -182,15 +197,19 @@ class DistanceFunction(nn.Module):
 
     @torch.no_grad()
     def predict_with_stop(
-        self, graphs: Sequence[GraphArrays], sentence: Tensor
+        self,
+        graphs: Sequence[GraphArrays],
+        sentence: Tensor,
+        stop_radius_m: float | None = None,
     ) -> list[tuple[np.ndarray, np.ndarray | None]]:
-        """Per graph, ``(distances [N_i], stop probabilities [N_i] or None)`` float32, all
-        graphs in one batched call (eval mode)."""
+        """Per graph, ``(distances [N_i], stop probabilities P(d < stop_radius_m) [N_i] or
+        None)`` float32, all graphs in one batched call (eval mode). The radius (m) defaults
+        to the config's; the agents pass their own stop radius."""
         if not graphs:
             return []
         with eval_mode(self):
             batch = collate_graphs(graphs)
-            d, p = self.distances_and_stop(batch, sentence)
+            d, p = self.distances_and_stop(batch, sentence, stop_radius_m)
         cuts = batch.graph_offsets[1:-1].numpy()
         ds = np.split(d.numpy(), cuts)
         ps = np.split(p.numpy(), cuts) if p is not None else [None] * len(ds)

@@ -63,6 +63,8 @@ class DreamWorld:
         cache_size: imagined panoramas kept across decisions.
         adjust: ``(graph, F_d [N]) -> [N]`` applied to every ``F_d`` result (the Fig. 3 probe,
             ``true_distance_mix.TrueDistanceMix``); None leaves ``F_d`` as it is.
+        stop_radius_m: the radius (m) of the stop probabilities ``P(d < r)`` (the search's
+            ``stop_radius_m``); None: the one ``F_d`` was trained with.
     """
 
     def __init__(
@@ -74,6 +76,7 @@ class DreamWorld:
         reuse: bool = True,
         cache_size: int = 256,
         adjust: Callable[[EnvironmentGraph, np.ndarray], np.ndarray] | None = None,
+        stop_radius_m: float | None = None,
     ):
         self.imagination = imagination
         self.distance = distance
@@ -82,6 +85,7 @@ class DreamWorld:
         self.reuse = reuse
         self.cache_size = cache_size
         self.adjust = adjust
+        self.stop_radius_m = stop_radius_m
         self._children: dict[tuple[int, int], WorldState] = {}
         self._distances: dict[int, np.ndarray] = {}
         self._stops: dict[int, np.ndarray | None] = {}
@@ -122,7 +126,9 @@ class DreamWorld:
 
     def distances(self, state: WorldState) -> np.ndarray:
         if not self.reuse:
-            ((d, _),) = self.distance.predict_with_stop([state.graph.arrays()], self.sentence)
+            ((d, _),) = self.distance.predict_with_stop(
+                [state.graph.arrays()], self.sentence, self.stop_radius_m
+            )
             return self._adjusted(state, d)
         key = id(state)
         if key not in self._distances:
@@ -135,7 +141,9 @@ class DreamWorld:
         if not self.distance.has_stop:
             return None
         if not self.reuse:
-            ((_, p),) = self.distance.predict_with_stop([state.graph.arrays()], self.sentence)
+            ((_, p),) = self.distance.predict_with_stop(
+                [state.graph.arrays()], self.sentence, self.stop_radius_m
+            )
             return p.astype(np.float64)
         if id(state) not in self._stops:
             self.distances_of([state])
@@ -146,7 +154,7 @@ class DreamWorld:
         todo = [s for s in states if id(s) not in self._distances]
         if todo:
             predicted = self.distance.predict_with_stop(
-                [s.graph.arrays() for s in todo], self.sentence
+                [s.graph.arrays() for s in todo], self.sentence, self.stop_radius_m
             )
             for s, (d, p) in zip(todo, predicted, strict=True):
                 self._keep(s)

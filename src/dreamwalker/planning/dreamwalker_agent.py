@@ -127,6 +127,7 @@ class DreamwalkerAgent(WaypointAgent):
             self.config.node_features,
             self.reuse,
             adjust=self._true_distance_mix(episode),
+            stop_radius_m=self.search_config.stop_radius_m,
         )
         self._dreams = {}
         self._memory = ()
@@ -252,7 +253,9 @@ class DreamwalkerAgent(WaypointAgent):
         world = self._world
         assert world is not None, "reset() first"
         with torch.no_grad():
-            ((d, p),) = self.distance.predict_with_stop([graph.arrays()], world.sentence)
+            ((d, p),) = self.distance.predict_with_stop(
+                [graph.arrays()], world.sentence, world.stop_radius_m
+            )
         return d, p
 
     @property
