@@ -95,6 +95,8 @@ class SearchConfig:
     rollout_temperature_m: float = 1.0
     """Temperature (metres) of the rollout softmax over ``-F_d``."""
     stop_radius_m: float = 3.0
+    """A stop is rewarded within this radius (m) of the goal: the radius test on ``F_d``, or
+    the radius of the stop probabilities ``P(d < r)`` (the agent passes it to the model)."""
     stop_reward: float = 5.0
     rollout: str = "fast"
     """``"fast"``: rollouts walk the leaf's graph by ``F_d`` without imagining; ``"imagined"``:
