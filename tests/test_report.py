@@ -16,7 +16,7 @@ from xml.etree import ElementTree
 import pytest
 
 from dreamwalker.commands.evaluate import eval_config, load_run, run_eval_summary
-from dreamwalker.commands.report import write_episode_report
+from dreamwalker.commands.report import report_trees, write_episode_report
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.evaluation.results_file import load_results
 
@@ -103,8 +103,8 @@ def test_page_has_a_tree_per_decision_and_its_images_beside_it(
     assert text.count('class="decision"') == count - final
     assert text.count("Final stop:") == final
     # Each searched decision's tree is also a standalone SVG file beside the page.
-    files = page.parent / f"episode_{episode_id}_files"
-    trees = sorted(files.glob("tree_*.svg"), key=lambda path: int(path.stem.split("_")[1]))
+    trees = report_trees(page)
+    assert all(path.parent == page.parent / f"episode_{episode_id}_files" for path in trees)
     assert [path.name for path in trees] == [f"tree_{t}.svg" for t in tags.trees]
     for path, decision in zip(trees, tags.trees, strict=True):
         root = ElementTree.parse(path).getroot()

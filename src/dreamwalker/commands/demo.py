@@ -32,7 +32,7 @@ from ..world.scene import load_scene
 from ..world.topdown import save_png, topdown_map
 from .evaluate import run_eval_summary
 from .progress import progress_bar
-from .report import write_episode_report
+from .report import report_trees, write_episode_report
 
 DEMO_AGENTS = ("dreamwalker", "greedy", "oracle", "perfect-distance", "forward", "random")
 
@@ -81,11 +81,8 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
 
 
 def _first_tree(report: Path, target: Path) -> None:
-    """Copy the report's first search tree (``tree_K.svg`` of the least K) to ``target``."""
-    trees = sorted(
-        (report.parent / f"{report.stem}_files").glob("tree_*.svg"),
-        key=lambda path: int(path.stem.split("_")[1]),
-    )
+    """Copy the report's first search tree to ``target``."""
+    trees = report_trees(report)
     if trees:
         shutil.copyfile(trees[0], target)
 

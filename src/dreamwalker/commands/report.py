@@ -91,6 +91,13 @@ def write_episode_report(
     return out
 
 
+def report_trees(page: Path) -> list[Path]:
+    """The standalone tree files (``tree_K.svg``) written beside the report ``page``, in
+    decision order."""
+    files = Path(page).parent / f"{Path(page).stem}_files"
+    return sorted(files.glob("tree_*.svg"), key=lambda path: int(path.stem.split("_")[1]))
+
+
 # --- rebuilding the episode ----------------------------------------------------------------
 
 
@@ -422,4 +429,4 @@ def _page(setup: RunSetup, run: _EpisodeRun, recorded: dict | None, files: Path,
     )
 
 
-__all__ = ["write_episode_report"]
+__all__ = ["report_trees", "write_episode_report"]
