@@ -88,6 +88,44 @@ def test_sibling_ranking_counts_the_least_f_d_being_truly_nearest():
     assert last["gap_from_m"] == 2.0 and math.isinf(last["gap_to_m"])
 
 
+def test_sibling_ranking_on_imagined_panoramas_reads_each_siblings_imagined_f_d():
+    row = {
+        "xz": [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [2.0, 2.0]],
+        "fd": [5.0, 2.0, 3.0, 4.0],
+        "true": [5.0, 3.5, 3.0, 4.0],
+        "visited": [1, 0, 0, 0],
+        "stop": None,
+        "siblings": [1, 2],
+        # The search imagined walking to both siblings (and to node 3): once imagined, node 2
+        # looks nearer (1.5 m) than node 1 (2.5 m), the other way round from the real graph.
+        "imagined_xz": [[0.0, 1.0], [2.0, 2.0], [1.0, 0.0]],
+        "imagined_fd": [1.5, 0.5, 2.5],
+        "imagined_true": [3.0, 4.0, 3.5],
+        "current": 0,
+    }
+    summary = probe_metrics([{"distance_probe": [row]}])
+    assert summary["imagined_sibling_decisions"] == 1
+    assert summary["imagined_sibling_right"] == 1.0  # node 2 is truly the nearest
+    assert summary["imagined_sibling_real_right"] == 0.0  # the real graph's F_d picks node 1
+    assert summary["imagined_sibling_chance"] == pytest.approx(0.5)
+    # The next decision stands 0.1 m from node 2: the agent walked to the nearest sibling.
+    following = {**row, "xz": [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [2.0, 2.0], [0.1, 1.0]]}
+    following.update(current=4, fd=[5.0, 2.0, 3.0, 4.0, 3.0], true=[5.0, 3.5, 3.0, 4.0, 3.0])
+    following["visited"] = [1, 0, 0, 0, 1]
+    walked = probe_metrics([{"distance_probe": [row, following]}])
+    assert walked["chosen_sibling_decisions"] == 1
+    assert walked["chosen_sibling_right"] == 1.0 and walked["chosen_sibling_real_right"] == 0.0
+    following["xz"][4] = [0.0, 3.0]  # 2 m from every sibling: it walked elsewhere
+    assert probe_metrics([{"distance_probe": [row, following]}])["chosen_sibling_decisions"] == 0
+    # A sibling the search never imagined leaves the decision out of the imagined ranking.
+    row["imagined_xz"], row["imagined_fd"] = row["imagined_xz"][:2], row["imagined_fd"][:2]
+    row["imagined_true"] = row["imagined_true"][:2]
+    summary = probe_metrics([{"distance_probe": [row]}])
+    assert summary["imagined_sibling_decisions"] == 0
+    assert math.isnan(summary["imagined_sibling_right"])
+    assert summary["sibling_decisions"] == 1
+
+
 def test_probe_command_summarises_a_run_and_refuses_one_without_probe_rows(
     tiny_benchmark, tmp_path
 ):

@@ -85,6 +85,21 @@ def probe_lines(summary: dict[str, Any]) -> list[str]:
                 for row in summary["sibling_by_gap"]
             )
         )
+    if summary.get("imagined_sibling_decisions"):
+        lines.append(
+            f"sibling ranking on imagined panoramas ({summary['imagined_sibling_decisions']} "
+            "decisions where the search imagined every sibling): the least F_d once imagined "
+            f"is truly the nearest {_percent(summary['imagined_sibling_right'])} of the time, "
+            f"the least F_d of the real graph {_percent(summary['imagined_sibling_real_right'])}"
+            f" (chance {_percent(summary['imagined_sibling_chance'])})"
+        )
+    if summary.get("chosen_sibling_decisions"):
+        lines.append(
+            f"the agent's own choice ({summary['chosen_sibling_decisions']} decisions after "
+            "which it walked to a sibling): that sibling is truly the nearest "
+            f"{_percent(summary['chosen_sibling_right'])} of the time, the least F_d of the "
+            f"real graph {_percent(summary['chosen_sibling_real_right'])}"
+        )
     return lines
 
 

@@ -18,7 +18,17 @@ episode (``label_traces``) and stores them in the episode's record as ``distance
   metres, the chosen sibling is than the nearest) and the share of choices within
   ``SIBLING_SLACK_M`` of the nearest (siblings a few centimetres apart are near ties); and the
   same ranking by the gap between the nearest and the second-nearest sibling
-  (``SIBLING_GAP_EDGES_M``), which says whether the misses are near ties or clear choices.
+  (``SIBLING_GAP_EDGES_M``), which says whether the misses are near ties or clear choices;
+- **sibling ranking on imagined panoramas** (Dreamwalker): at the decisions where the search
+  imagined walking to every such sibling, whether the sibling whose own ``F_d`` is least
+  *once its imagined panorama is in the graph* (the trace's imagined nodes, matched to the
+  siblings by position) is truly the nearest, beside the ranking by the real graph's ``F_d``
+  on the same decisions (``imagined_sibling_*``). The search's move rewards are read from
+  those imagined graphs, so this is the ranking the planner sees one step ahead;
+- **the planner's own choice** (``chosen_sibling_*``): at the decisions after which the agent
+  walked to one of the siblings (the next decision stands within ``ARRIVAL_SLACK_M`` of it), whether that sibling is truly
+  the nearest, beside the least ``F_d``'s ranking on the same decisions. It is conditioned on the
+  agent having chosen a sibling (not a stop or a farther candidate).
 
 Every decision counts once: a node seen at ten decisions is ten samples, as the agent read it
 ten times.
@@ -38,6 +48,8 @@ SIBLING_SLACK_M = 0.5
 """A sibling choice this close (m) to the nearest sibling counts as near (``sibling_near``)."""
 SIBLING_GAP_EDGES_M = (0.0, 0.5, 1.0, 2.0)
 """Gap bins (m) between the nearest and second-nearest sibling: [0, 0.5), ..., [2, inf)."""
+ARRIVAL_SLACK_M = 0.5
+"""The agent counts as having walked to a sibling when the next decision stands this close (m)."""
 BIN_EDGES_M = tuple(range(11))
 """True-distance bins: [0, 1), ..., [9, 10), then [10, inf)."""
 
@@ -107,9 +119,12 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
     kinds = {"visited": [], "candidate": [], "imagined": []}
     stop_scores, stop_truth, has_stop = [], [], True
     sibling_right, sibling_chance, sibling_regret, sibling_gap = [], [], [], []
+    imagined_right, imagined_real_right, imagined_chance = [], [], []
+    chosen_right, chosen_real_right = [], []
     decisions = 0
     for record in records:
-        for row in record.get("distance_probe") or []:
+        rows = record.get("distance_probe") or []
+        for index, row in enumerate(rows):
             decisions += 1
             fd, true = _floats(row["fd"]), _floats(row["true"])
             visited = np.array(row["visited"], dtype=bool)
@@ -129,6 +144,18 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
                 sibling_chance.append(1.0 / len(siblings))
                 sibling_regret.append(float(true[chosen] - nearest))
                 sibling_gap.append(float(np.diff(np.sort([true[s] for s in siblings])[:2])[0]))
+                ahead = _imagined_sibling_distances(row, siblings)
+                if ahead is not None:
+                    pick = min(siblings, key=lambda s: (ahead[s], s))
+                    imagined_right.append(bool(true[pick] <= nearest + 1e-6))
+                    imagined_real_right.append(sibling_right[-1])
+                    imagined_chance.append(1.0 / len(siblings))
+                walked = (
+                    _walked_to(row, rows[index + 1], siblings) if index + 1 < len(rows) else None
+                )
+                if walked is not None:
+                    chosen_right.append(bool(true[walked] <= nearest + 1e-6))
+                    chosen_real_right.append(sibling_right[-1])
     out: dict[str, Any] = {"decisions": decisions, "stop_head": bool(has_stop and decisions)}
     if not decisions:
         return out
@@ -167,6 +194,58 @@ def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -
     out["sibling_by_gap"] = _sibling_gap_bins(
         np.array(sibling_gap), np.array(sibling_right, dtype=bool), np.array(sibling_chance)
     )
+    out["imagined_sibling_decisions"] = len(imagined_right)
+    out["imagined_sibling_right"] = _mean_or_nan(imagined_right)
+    out["imagined_sibling_real_right"] = _mean_or_nan(imagined_real_right)
+    out["imagined_sibling_chance"] = _mean_or_nan(imagined_chance)
+    out["chosen_sibling_decisions"] = len(chosen_right)
+    out["chosen_sibling_right"] = _mean_or_nan(chosen_right)
+    out["chosen_sibling_real_right"] = _mean_or_nan(chosen_real_right)
+    return out
+
+
+def _walked_to(
+    row: Mapping[str, Any], following: Mapping[str, Any], siblings: Sequence[int]
+) -> int | None:
+    """The sibling the agent walked to between two decisions: the one within
+    ``ARRIVAL_SLACK_M`` of where the next decision stands (the controller arrives near a
+    waypoint, not on it), or None."""
+    stood = np.asarray(following["xz"][following["current"]], dtype=np.float64)
+    gaps = [
+        float(np.linalg.norm(np.asarray(row["xz"][s], dtype=np.float64) - stood)) for s in siblings
+    ]
+    best = int(np.argmin(gaps))
+    return siblings[best] if gaps[best] <= ARRIVAL_SLACK_M else None
+
+
+def _xz_key(xz: Sequence[float]) -> tuple[float, float]:
+    """A node's world position as a key (rounded to the mm the traces store)."""
+    return (round(float(xz[0]), 3), round(float(xz[1]), 3))
+
+
+def _mean_or_nan(values: Sequence[float | bool]) -> float:
+    return float(np.mean(values)) if len(values) else math.nan
+
+
+def _imagined_sibling_distances(
+    row: Mapping[str, Any], siblings: Sequence[int]
+) -> dict[int, float] | None:
+    """Each sibling's ``F_d`` in the graph where the search imagined walking to it (its
+    imagined node, matched by position to the mm), or None unless every sibling has one."""
+    fd = _floats(row.get("imagined_fd"))
+    by_xz = {
+        _xz_key(xz): float(d)
+        for xz, d in zip(row.get("imagined_xz") or [], fd, strict=True)
+        if np.isfinite(d)
+    }
+    if not by_xz:
+        return None
+    out = {}
+    for s in siblings:
+        key = _xz_key(row["xz"][s])
+        if key not in by_xz:
+            return None
+        out[s] = by_xz[key]
     return out
 
 
