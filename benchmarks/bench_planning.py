@@ -26,7 +26,9 @@ in it; not the real observation or the walk), with the count of panoramas freshl
 - ``*_imagined_per_step``: fresh imaginations per decision.
 
 Numbers are means over all decisions of the episodes. Run as
-``python benchmarks/bench_planning.py [--quick]`` (``--quick``: one episode, 4 decisions).
+``python benchmarks/bench_planning.py [--quick] [--synthesizer PATH]`` (``--quick``: one
+episode, 4 decisions; ``--synthesizer``: another scene synthesizer checkpoint, e.g. a
+half-width variant, in every row; ``dreamwalker bench`` uses the shipped one).
 """
 
 from __future__ import annotations
@@ -60,12 +62,23 @@ def _episodes(folder: Path, count: int):
 
 
 def _plan(
-    env, episodes, search: dict, reuse: bool, decisions: int, engine: str = "auto"
+    env,
+    episodes,
+    search: dict,
+    reuse: bool,
+    decisions: int,
+    engine: str = "auto",
+    synthesizer: str | None = None,
 ) -> tuple[float, float]:
-    """Mean search seconds and fresh imaginations per decision over ``episodes``."""
+    """Mean search seconds and fresh imaginations per decision over ``episodes``
+    (``synthesizer``: a checkpoint path, None for the shipped one)."""
     cpu = preset("cpu").agent  # the cpu preset's agent (its step cost included)
     settings = replace(
-        cpu, search=replace(cpu.search, **search), semantics="ground-truth", engine=engine
+        cpu,
+        search=replace(cpu.search, **search),
+        semantics="ground-truth",
+        engine=engine,
+        checkpoints=replace(cpu.checkpoints, synthesizer=synthesizer),
     )
     agent = build_agent("dreamwalker", env, settings, preset="cpu")
     agent.reuse = reuse
@@ -78,9 +91,11 @@ def _plan(
     return float(np.mean(seconds)), float(np.mean(imagined))
 
 
-def run(quick: bool = False) -> dict:
+def run(quick: bool = False, synthesizer: str | None = None) -> dict:
     count, decisions = (1, 4) if quick else (2, DECISIONS)
     out: dict[str, float | str] = {"search": "50 iterations, horizon 4", "decisions": decisions}
+    if synthesizer:
+        out["synthesizer"] = synthesizer
     with tempfile.TemporaryDirectory() as tmp, torch_threads(1):
         episodes = _episodes(Path(tmp), count)
         config = preset("cpu")
@@ -88,7 +103,7 @@ def run(quick: bool = False) -> dict:
         out["episodes"] = len(episodes)
 
         def record(name: str, search: dict, reuse: bool = True, engine: str = "auto") -> float:
-            seconds, imagined = _plan(env, episodes, search, reuse, decisions, engine)
+            seconds, imagined = _plan(env, episodes, search, reuse, decisions, engine, synthesizer)
             out[f"{name}_s_per_step"] = round(seconds, 4)
             out[f"{name}_imagined_per_step"] = round(imagined, 2)
             return seconds
@@ -111,5 +126,9 @@ def run(quick: bool = False) -> dict:
     return out
 
 
+def _option(name: str) -> str | None:
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else None
+
+
 if __name__ == "__main__":
-    print(json.dumps(run(quick="--quick" in sys.argv), indent=2))
+    print(json.dumps(run("--quick" in sys.argv, _option("--synthesizer")), indent=2))
