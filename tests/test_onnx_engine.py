@@ -137,3 +137,18 @@ def test_agents_decide_the_same_with_either_engine(name, tiny_benchmark, test_co
         runs[which] = [run_episode(env, agent, e, None)["actions"] for e in episodes]
     assert runs["torch"] == runs["onnxruntime"]
     assert all(len(actions) > 1 for actions in runs["torch"])
+
+
+def test_checkpoints_named_by_their_bare_shipped_name_are_accelerated(test_config):
+    """A config may name a shipped checkpoint by its bare name (``synthesizer_test``), as
+    results folders do; the engine must find that file to digest and export it."""
+    env = VLNCEEnv(test_config.world, test_config.env)
+    settings = agent_settings(
+        "engine=onnxruntime",
+        "checkpoints.synthesizer=synthesizer_test",
+        "checkpoints.waypoints=waypoints_test",
+    )
+    agent = build_agent("dreamwalker", env, settings, preset="test")
+    synthesizer = agent.imagination.synthesizer
+    assert any(isinstance(m, engine.OnnxSubmodule) for m in synthesizer.modules())
+    assert any(isinstance(m, engine.OnnxSubmodule) for m in agent.predictor.modules())

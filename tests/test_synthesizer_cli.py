@@ -203,6 +203,9 @@ def test_a_width_variant_is_trained_by_set_and_loads_with_its_widths(tmp_path):
     card = read_card(weights)
     assert card["config"]["image_channels"] == [4, 8]
     assert card["command"].endswith(f"--set {widths}")
+    # A variant needs its own run folder (the default one holds the preset's training), so
+    # the command that remakes it names it.
+    assert f"--run-dir {run} " in card["command"]
     model = load_synthesizer(weights, "test")
     assert [block.conv2.out_channels for block in model.image.down] == [4, 8]
     assert (

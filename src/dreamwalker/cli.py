@@ -362,6 +362,8 @@ def train_synthesizer(
     from .parallel import torch_threads
 
     command = f"dreamwalker train synthesizer --preset {preset}"
+    if run_dir is not None:
+        command += f" --run-dir {run_dir}"
     if weights is not None:
         command += f" --weights {weights}"
     if epochs is not None:

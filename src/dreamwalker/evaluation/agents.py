@@ -78,6 +78,7 @@ def build_imagination(
 ):
     """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``);
     ``engine`` runs the learned synthesizer's networks (``onnx_engine.ENGINES``)."""
+    from ..checkpoint_io import checkpoint_path
     from ..world_model.imagination import (
         CopyMemoryImagination,
         LearnedImagination,
@@ -91,7 +92,9 @@ def build_imagination(
         from ..onnx_engine import accelerate_synthesizer
         from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
 
-        weights = Path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
+        weights = (
+            checkpoint_path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
+        )
         return LearnedImagination(accelerate_synthesizer(model, weights, engine), predictor, view)
     if variant == "copy_memory":
         return CopyMemoryImagination(predictor, view, model.config.height_px)
@@ -118,12 +121,15 @@ def build_agent(
         return OracleAgent(env, SceneFollower(env))
     if name not in WAYPOINT_AGENTS:
         raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
+    from ..checkpoint_io import checkpoint_path
     from ..onnx_engine import accelerate_waypoint_predictor
     from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
 
     predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
     waypoint_weights = (
-        Path(checkpoints.waypoints) if checkpoints.waypoints else shipped_waypoint_weights(preset)
+        checkpoint_path(checkpoints.waypoints)
+        if checkpoints.waypoints
+        else shipped_waypoint_weights(preset)
     )
     predictor = accelerate_waypoint_predictor(predictor, waypoint_weights, agent.engine)
     if name == "perfect-distance":
