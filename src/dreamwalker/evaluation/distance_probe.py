@@ -26,9 +26,10 @@ episode (``label_traces``) and stores them in the episode's record as ``distance
   on the same decisions (``imagined_sibling_*``). The search's move rewards are read from
   those imagined graphs, so this is the ranking the planner sees one step ahead;
 - **the planner's own choice** (``chosen_sibling_*``): at the decisions after which the agent
-  walked to one of the siblings (the next decision stands within ``ARRIVAL_SLACK_M`` of it), whether that sibling is truly
-  the nearest, beside the least ``F_d``'s ranking on the same decisions. It is conditioned on the
-  agent having chosen a sibling (not a stop or a farther candidate).
+  walked to one of the siblings (the next decision stands within ``ARRIVAL_SLACK_M`` of it),
+  whether that sibling is truly the nearest, beside the least ``F_d``'s ranking on the same
+  decisions. It is conditioned on the agent having chosen a sibling (not a stop or a farther
+  candidate).
 
 Every decision counts once: a node seen at ten decisions is ten samples, as the agent read it
 ten times.
