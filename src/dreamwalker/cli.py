@@ -144,7 +144,9 @@ def evaluate(
         False, help="Language check: give every episode another path's instruction."
     ),
     synthesizer: Path | None = typer.Option(
-        None, help="Scene synthesizer for dreamwalker (default: the shipped one)."
+        None,
+        help="Scene synthesizer for dreamwalker: a checkpoint file, or a shipped one by name "
+        "(synthesizer_cpu_half: half the widths, faster; default: the preset's own).",
     ),
     imagination: str | None = typer.Option(
         None, help="Dreamwalker's imagination: learned (default), copy_memory or perfect (oracle)."
