@@ -18,6 +18,7 @@ from dreamwalker.planning.distance import (
     DistanceNetwork,
     GraphBatch,
     collate_graphs,
+    edge_sourced_gatv2,
     predict_distances,
 )
 from dreamwalker.world_model.graph import EnvironmentGraph, GraphArrays, StartFrame
@@ -97,6 +98,29 @@ def test_batch_equals_per_graph_calls():
         pieces = batch.split(net(batch, sentences))
     for piece, b in zip(pieces, batched, strict=True):
         np.testing.assert_allclose(piece.numpy(), b, atol=1e-6)
+
+
+def test_edge_sourced_attention_equals_torch_geometrics_gatv2_bit_for_bit():
+    """The layer's own GATv2 arithmetic gives exactly what ``GATv2Conv.forward`` gives on the
+    bipartite edge-to-node index, forward and backward, with nodes that no edge enters."""
+    net = model(DistanceNetConfig(hidden_dim=32, heads=4, num_layers=1, mlp_hidden=64, dropout=0.0))
+    conv = net.layers[0].conv
+    generator = torch.Generator().manual_seed(3)
+    for edges, nodes in [(0, 3), (1, 2), (24, 11), (300, 60)]:
+        target = torch.randint(
+            0, max(nodes - 1, 1), (edges,), generator=generator
+        )  # last node: none
+        s = torch.randn(edges, 32, generator=generator, requires_grad=True)
+        h = torch.randn(nodes, 32, generator=generator, requires_grad=True)
+        ours = edge_sourced_gatv2(conv, s, h, target)
+        theirs = conv((s, h), torch.stack([torch.arange(edges), target]))
+        assert ours.shape == (nodes, 32) and torch.equal(ours, theirs)
+        (grad_s, grad_h), (ref_s, ref_h) = (
+            torch.autograd.grad(out.square().sum(), (s, h)) for out in (ours, theirs)
+        )
+        torch.testing.assert_close(grad_s, ref_s, rtol=1e-5, atol=1e-6)
+        torch.testing.assert_close(grad_h, ref_h, rtol=1e-5, atol=1e-6)
+        assert torch.equal(ours[-1], conv.bias)  # a node with no edge gets the bias alone
 
 
 def test_node_relabelling_permutes_outputs():

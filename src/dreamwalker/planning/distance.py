@@ -71,6 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from torch import Tensor, nn
+from torch.nn import functional as F
 from torch_geometric.nn import GATv2Conv
 
 from ..nn_modes import eval_mode
@@ -286,8 +287,42 @@ class _EdgeGATLayer(nn.Module):
         s = self.edge_node(h).index_select(0, source)
         s.add_((self.edge_text(graph_x) + self.edge_geometry.bias).index_select(0, edge_graph))
         s = self.act(s.addmm_(edge_features, self.edge_geometry.weight.t()))
-        out = self.conv((s, h), bipartite_index)
+        out = edge_sourced_gatv2(self.conv, s, h, bipartite_index[1])
         return self.norm(h + self.act(out))
+
+
+def edge_sourced_gatv2(conv: GATv2Conv, s: Tensor, h: Tensor, target: Tensor) -> Tensor:
+    """``conv((s, h), [arange(E), target])`` computed directly from ``conv``'s parameters:
+    edge sources ``s`` ``[E, H_in]``, node states ``h`` ``[N, H_in]``, ``target`` ``[E]`` (the
+    node each edge feeds) -> ``[N, heads * C]``.
+
+    The same operations in the same order as torch-geometric's ``GATv2Conv.forward`` (bipartite,
+    no self loops, concatenated heads, no edge attributes, no residual), so the outputs are
+    equal bit for bit (``tests/test_distance.py``); what it leaves out is the message-passing
+    machinery around them, which costs more than the arithmetic on the planner's graphs of a
+    dozen nodes (about 0.7 ms a layer against 0.2). Since every edge is its own source, the
+    gather of sources is the identity and is skipped."""
+    heads, channels = conv.heads, conv.out_channels
+    x_l = conv.lin_l(s).view(-1, heads, channels)  # [E, heads, C]
+    x_r = conv.lin_r(h).view(-1, heads, channels)  # [N, heads, C]
+    score = F.leaky_relu(x_r.index_select(0, target) + x_l, conv.negative_slope)
+    alpha = (score * conv.att).sum(dim=-1)  # [E, heads]
+    # The softmax over the edges entering each node (torch_geometric.utils.softmax).
+    num_nodes = h.shape[0]
+    index = target.view(-1, 1).expand_as(alpha)
+    most = alpha.new_zeros(num_nodes, heads).scatter_reduce_(
+        0, index, alpha.detach(), reduce="amax", include_self=False
+    )
+    alpha = (alpha - most.index_select(0, target)).exp()
+    total = alpha.new_zeros(num_nodes, heads).scatter_add_(0, index, alpha) + 1e-16
+    alpha = alpha / total.index_select(0, target)
+    alpha = F.dropout(alpha, p=conv.dropout, training=conv.training)
+    message = x_l * alpha.unsqueeze(-1)
+    out = message.new_zeros(num_nodes, heads, channels).scatter_add_(
+        0, target.view(-1, 1, 1).expand_as(message), message
+    )
+    out = out.view(-1, heads * channels)
+    return out if conv.bias is None else out + conv.bias
 
 
 class TokenGrounding(nn.Module):
@@ -486,5 +521,6 @@ __all__ = [
     "GraphBatch",
     "TokenGrounding",
     "collate_graphs",
+    "edge_sourced_gatv2",
     "predict_distances",
 ]
