@@ -4,6 +4,7 @@ torch (``auto``) or raises (``onnxruntime``); and agents decide the same with ei
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
@@ -17,7 +18,12 @@ from dreamwalker.perception.waypoint_checkpoint import (
     load_waypoint_predictor,
     shipped_waypoint_weights,
 )
+from dreamwalker.planning.distance_checkpoint import (
+    load_distance_function,
+    shipped_distance_weights,
+)
 from dreamwalker.world.env import VLNCEEnv
+from dreamwalker.world_model.graph import GraphArrays
 from dreamwalker.world_model.synthesizer import EquirectBatch
 from dreamwalker.world_model.synthesizer_checkpoint import (
     load_synthesizer,
@@ -76,6 +82,65 @@ def test_the_accelerated_waypoint_predictor_finds_the_same_heatmap():
         expected = reference.heatmap(rgb, depth)
         got = fast.heatmap(rgb, depth)
     assert float((got - expected).abs().max()) <= engine.TOLERANCE
+
+
+def _graph(rng: np.random.Generator, nodes: int, edges: int, feature_dim: int) -> GraphArrays:
+    positions = rng.uniform(-5, 5, (nodes, 2))
+    index = rng.integers(0, nodes, (2, edges)) if nodes > 1 else np.zeros((2, 0), np.int64)
+    visited = rng.random(nodes) < 0.4
+    visited[0] = True
+    return GraphArrays(
+        positions,
+        visited,
+        (rng.standard_normal((nodes, feature_dim)) * visited[:, None]).astype(np.float32),
+        index.astype(np.int64),
+        rng.standard_normal((index.shape[1], 3)).astype(np.float32),
+    )
+
+
+def test_the_accelerated_distance_function_predicts_what_torch_predicts():
+    """F_d through ONNX Runtime: graphs of any size (a lone node without edges included), one
+    call or many graphs in one batch, distances and stop probabilities within the tolerance."""
+    weights = shipped_distance_weights("test")
+    reference = load_distance_function(None, "test")
+    fast = engine.accelerate_distance(load_distance_function(None, "test"), weights, "onnxruntime")
+    assert isinstance(fast.network, engine.OnnxDistanceNetwork)
+    rng = np.random.default_rng(0)
+    width = reference.feature_dim
+    graphs = [_graph(rng, n, e, width) for n, e in [(1, 0), (3, 4), (12, 24), (40, 90), (2, 2)]]
+    sentence = reference.sentence("walk past the sofa and stop at the kitchen door")
+    singles = [fast.predict_with_stop([g], sentence)[0] for g in graphs]
+    batched = fast.predict_with_stop(graphs, sentence)
+    for graph, single, together, expected in zip(
+        graphs, singles, batched, reference.predict_with_stop(graphs, sentence), strict=True
+    ):
+        for got in (single, together):
+            assert got[0].shape == (len(graph.positions),)
+            np.testing.assert_allclose(got[0], expected[0], atol=engine.TOLERANCE)
+            np.testing.assert_allclose(got[1], expected[1], atol=engine.TOLERANCE)
+    # the torch engine leaves the network alone
+    same = engine.accelerate_distance(load_distance_function(None, "test"), weights, "torch")
+    assert not isinstance(same.network, engine.OnnxDistanceNetwork)
+
+
+def test_a_distance_function_the_export_cannot_express_keeps_torch(tmp_path):
+    """Token grounding reads the instruction's token states, which the exported graph does not
+    take: ``auto`` keeps torch with a warning, ``onnxruntime`` raises."""
+    from dataclasses import replace
+
+    from dreamwalker.planning.distance_model import DistanceFunction
+
+    reference = load_distance_function(None, "test")
+    config = replace(
+        reference.config, network=replace(reference.config.network, token_grounding=True)
+    )
+    grounded = DistanceFunction(config, reference.vocab, reference.feature_dim, glove=False)
+    weights = shipped_distance_weights("test")
+    with pytest.warns(UserWarning, match="torch does"):
+        kept = engine.accelerate_distance(grounded, weights, "auto")
+    assert not isinstance(kept.network, engine.OnnxDistanceNetwork)
+    with pytest.raises(engine.EngineError, match="token grounding"):
+        engine.accelerate_distance(grounded, weights, "onnxruntime")
 
 
 def test_exports_are_cached_by_the_weights_digest(tmp_path, engine_cache):
@@ -152,3 +217,4 @@ def test_checkpoints_named_by_their_bare_shipped_name_are_accelerated(test_confi
     synthesizer = agent.imagination.synthesizer
     assert any(isinstance(m, engine.OnnxSubmodule) for m in synthesizer.modules())
     assert any(isinstance(m, engine.OnnxSubmodule) for m in agent.predictor.modules())
+    assert isinstance(agent.distance.network, engine.OnnxDistanceNetwork)

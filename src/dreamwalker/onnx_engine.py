@@ -5,8 +5,10 @@ Dreamwalker's decision time is mostly imagination: the scene synthesizer's two p
 and the waypoint predictor's per-view CNNs on every imagined panorama (docs/benchmarks.md).
 ``accelerate_synthesizer`` and ``accelerate_waypoint_predictor`` swap those submodules for
 ``OnnxSubmodule`` s: the same module exported by ``torch.onnx`` and run by an ONNX Runtime
-session with as many threads as torch has. Everything else (the reprojection, the transformer,
-``F_d``'s graph attention) stays in torch.
+session with as many threads as torch has. ``accelerate_distance`` does the same for ``F_d``'s
+network (``OnnxDistanceNetwork``): its calls are small (a dozen nodes), so what it saves is
+torch's per-operation overhead, about 1 ms of 1.7 a call. Everything else (the reprojection, the
+transformer, the instruction encoder) stays in torch.
 
 Exports are made by the library itself from the loaded checkpoint and cached under
 ``cache_folder()`` (``$DREAMWALKER_CACHE`` or ``$XDG_CACHE_HOME/dreamwalker``, default
@@ -106,11 +108,18 @@ class OnnxSubmodule(nn.Module):
         return torch.from_numpy(output)
 
 
-def export_onnx(module: nn.Module, example: Sequence[torch.Tensor], path: Path) -> None:
-    """Export ``module`` (in eval mode) for inputs shaped like ``example`` (batch first, the
-    batch dimension dynamic) to ``path``, written atomically."""
+def export_onnx(
+    module: nn.Module,
+    example: Sequence[torch.Tensor],
+    path: Path,
+    names: Sequence[str] | None = None,
+    axes: dict[str, dict[int, str]] | None = None,
+) -> None:
+    """Export ``module`` (in eval mode) for inputs shaped like ``example`` to ``path``, written
+    atomically. Inputs are ``names`` (default ``input_0``, ...) and the one output ``output``;
+    ``axes`` names their dynamic dimensions (default: the first of each, the batch)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    names = [f"input_{i}" for i in range(len(example))]
+    names = list(names) if names is not None else [f"input_{i}" for i in range(len(example))]
     partial = path.with_name(path.name + f".{os.getpid()}.partial")
     with warnings.catch_warnings(), torch.no_grad():
         warnings.simplefilter("ignore")
@@ -120,7 +129,7 @@ def export_onnx(module: nn.Module, example: Sequence[torch.Tensor], path: Path) 
             str(partial),
             input_names=names,
             output_names=["output"],
-            dynamic_axes={**{n: {0: "batch"} for n in names}, "output": {0: "batch"}},
+            dynamic_axes=axes or {**{n: {0: "batch"} for n in names}, "output": {0: "batch"}},
             opset_version=OPSET,
             dynamo=False,
         )
@@ -193,6 +202,165 @@ def accelerate_synthesizer(model, weights: Path, engine: str = "auto"):
     return model
 
 
+class _DistanceNetworkGraph(nn.Module):
+    """``DistanceNetwork.forward`` with the batch spelt out as tensors, for the export."""
+
+    def __init__(self, network: nn.Module):
+        super().__init__()
+        self.network = network
+
+    def forward(self, *tensors: torch.Tensor) -> torch.Tensor:
+        """``tensors``: the ``DISTANCE_INPUTS`` in order -> the network's raw output."""
+        from .planning.distance import GraphBatch
+
+        *graph, graph_text, sentence = tensors
+        # graph_offsets is not read by the forward; one graph keeps its checks quiet.
+        return self.network(GraphBatch(*graph, graph_text, graph_text, 1), sentence)
+
+
+DISTANCE_INPUTS = (
+    "node_features",
+    "visited",
+    "edge_index",
+    "edge_features",
+    "node_graph",
+    "graph_text",
+    "sentence",
+)
+"""The exported ``F_d``'s inputs: a ``GraphBatch``'s tensors and the sentence vectors."""
+
+
+class OnnxDistanceNetwork(nn.Module):
+    """``DistanceNetwork.forward(batch, sentence)`` run by an ONNX Runtime session: any number
+    of graphs, nodes and edges (none included), sentence vectors ``[T, text_dim]`` or
+    ``[text_dim]``. Holds no parameters (inference only); keeps the network's ``config``,
+    ``outputs``, ``feature_dim`` and ``text_dim``."""
+
+    def __init__(self, path: Path, network: nn.Module, threads: int):
+        super().__init__()
+        import onnxruntime as ort
+
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = max(1, threads)
+        options.inter_op_num_threads = 1
+        options.log_severity_level = 3
+        self.path = Path(path)
+        self.config = network.config
+        self.outputs = network.outputs
+        self.feature_dim = network.feature_dim
+        self.text_dim = network.text_dim
+        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+
+    def forward(self, batch, sentence: torch.Tensor) -> torch.Tensor:
+        if not isinstance(sentence, torch.Tensor):
+            raise TypeError("the ONNX F_d reads sentence vectors, not token states")
+        sentence = sentence.unsqueeze(0) if sentence.dim() == 1 else sentence
+        if batch.node_features.shape[1] != self.feature_dim:
+            raise ValueError(
+                f"node features are {batch.node_features.shape[1]} wide, the network expects "
+                f"{self.feature_dim}"
+            )
+        feeds = {
+            name: x.detach().contiguous().numpy()
+            for name, x in zip(DISTANCE_INPUTS, _distance_tensors(batch, sentence), strict=True)
+        }
+        (output,) = self.session.run(None, feeds)
+        return torch.from_numpy(output)
+
+
+def _distance_tensors(batch, sentence: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """The ``DISTANCE_INPUTS`` of a ``GraphBatch`` and sentence vectors ``[T, text_dim]``."""
+    return (
+        batch.node_features,
+        batch.visited,
+        batch.edge_index,
+        batch.edge_features,
+        batch.node_graph,
+        batch.graph_text,
+        sentence,
+    )
+
+
+def _check_graphs(feature_dim: int, text_dim: int):
+    """A fixed batch of two graphs, a lone node without edges and 7 nodes with 16 directed edges,
+    and one sentence vector: the real shapes of the planner's ``F_d`` calls."""
+    from .planning.distance import EDGE_FEATURE_DIM, GraphBatch
+
+    generator = torch.Generator().manual_seed(4)
+    nodes, edges = 8, 16
+    target = torch.randint(1, nodes, (edges,), generator=generator)
+    source = torch.randint(1, nodes, (edges,), generator=generator)
+    batch = GraphBatch(
+        node_features=torch.randn(nodes, feature_dim, generator=generator),
+        visited=(torch.rand(nodes, generator=generator) < 0.4).float(),
+        edge_index=torch.stack([source, target]),
+        edge_features=torch.randn(edges, EDGE_FEATURE_DIM, generator=generator),
+        node_graph=torch.tensor([0] + [1] * (nodes - 1)),
+        graph_text=torch.zeros(2, dtype=torch.long),
+        graph_offsets=torch.tensor([0, 1, nodes]),
+        num_graphs=2,
+    )
+    return batch, torch.randn(1, text_dim, generator=generator)
+
+
+def accelerate_distance(distance, weights: Path, engine: str = "auto"):
+    """``distance`` (a ``DistanceFunction``) with its network run by ONNX Runtime when
+    ``engine`` resolves to it; returns it (changed in place). A network that reads more than the
+    sentence vector and the graph (token grounding, progress inputs, a graph readout) keeps
+    torch under ``auto`` and raises under ``onnxruntime``."""
+    if resolve_engine(engine) == "torch":
+        return distance
+    network = distance.network
+    c = network.config
+    try:
+        if c.token_grounding or c.progress_inputs or c.graph_readout:
+            raise EngineError(
+                f"{weights}: the ONNX F_d takes no token grounding, progress inputs or readout"
+            )
+        import onnxruntime as ort
+
+        key = hashlib.sha256(
+            f"{file_digest(weights)}|distance|{torch.__version__}|{ort.__version__}|{OPSET}".encode()
+        ).hexdigest()[:16]
+        path = cache_folder() / "onnx" / f"{Path(weights).stem}.distance.{key}.onnx"
+        batch, sentence = _check_graphs(network.feature_dim, network.text_dim)
+        if not path.exists():
+            try:
+                graph = _DistanceNetworkGraph(network).eval()
+                example = _distance_tensors(batch, sentence)
+                export_onnx(graph, example, path, DISTANCE_INPUTS, DISTANCE_AXES)
+            except Exception as error:  # an exporter failure of any kind: torch runs it
+                raise EngineError(f"{path}: torch.onnx could not export F_d: {error}") from error
+        accelerated = OnnxDistanceNetwork(path, network, torch.get_num_threads())
+        with torch.no_grad():
+            expected = network.eval()(batch, sentence)
+        difference = float((accelerated(batch, sentence) - expected).abs().max())
+        if not difference <= TOLERANCE:
+            raise EngineError(
+                f"{path}: ONNX Runtime's F_d differs from torch's by {difference:.3g} "
+                f"(tolerance {TOLERANCE:g})"
+            )
+    except EngineError:
+        if engine == "onnxruntime":
+            raise
+        warnings.warn("F_d: ONNX Runtime cannot run it, torch does", stacklevel=2)
+        return distance
+    distance.network = accelerated
+    return distance
+
+
+DISTANCE_AXES = {
+    "node_features": {0: "nodes"},
+    "visited": {0: "nodes"},
+    "edge_index": {1: "edges"},
+    "edge_features": {0: "edges"},
+    "node_graph": {0: "nodes"},
+    "graph_text": {0: "graphs"},
+    "sentence": {0: "texts"},
+    "output": {0: "nodes"},
+}
+
+
 def accelerate_waypoint_predictor(model, weights: Path, engine: str = "auto"):
     """``model`` (a ``WaypointPredictor``) with its per-view RGB and depth CNNs run by ONNX
     Runtime when ``engine`` resolves to it; returns the model (changed in place)."""
@@ -211,7 +379,9 @@ __all__ = [
     "ENGINES",
     "TOLERANCE",
     "EngineError",
+    "OnnxDistanceNetwork",
     "OnnxSubmodule",
+    "accelerate_distance",
     "accelerate_synthesizer",
     "accelerate_waypoint_predictor",
     "cache_folder",

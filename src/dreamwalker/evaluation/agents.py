@@ -136,9 +136,16 @@ def build_agent(
         from ..planning.agents import PerfectDistanceAgent
 
         return PerfectDistanceAgent(env, predictor, agent.loop)
-    from ..planning.distance_checkpoint import load_distance_function
+    from ..onnx_engine import accelerate_distance
+    from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
 
     distance = load_distance_function(checkpoints.distance, preset)
+    distance_weights = (
+        checkpoint_path(checkpoints.distance)
+        if checkpoints.distance
+        else shipped_distance_weights(preset)
+    )
+    distance = accelerate_distance(distance, distance_weights, agent.engine)
     if name == "greedy":
         from ..planning.agents import GreedyAgent
 

@@ -275,19 +275,19 @@ class _EdgeGATLayer(nn.Module):
         h: Tensor,
         edge_features: Tensor,
         source: Tensor,
-        bipartite_index: Tensor,
+        target: Tensor,
         edge_graph: Tensor,
         graph_x: Tensor,
     ) -> Tensor:
         """``h`` ``[N, H]`` node states -> ``[N, H]``; ``source`` ``[E]`` edge sources u,
-        ``bipartite_index`` ``[2, E]`` = ``[edge id, v]``, ``edge_graph`` ``[E]``, ``graph_x``
+        ``target`` ``[E]`` the node v each edge feeds (the bipartite index is ``[edge id, v]``), ``edge_graph`` ``[E]``, ``graph_x``
         ``[G, T]`` per-graph sentence vectors."""
         # Linear([e_uv, h_u, X]) as per-part maps, summed into one [E, H] buffer in place; the
         # geometry bias rides on the per-graph text term.
         s = self.edge_node(h).index_select(0, source)
         s.add_((self.edge_text(graph_x) + self.edge_geometry.bias).index_select(0, edge_graph))
         s = self.act(s.addmm_(edge_features, self.edge_geometry.weight.t()))
-        out = edge_sourced_gatv2(self.conv, s, h, bipartite_index[1])
+        out = edge_sourced_gatv2(self.conv, s, h, target)
         return self.norm(h + self.act(out))
 
 
@@ -310,8 +310,10 @@ def edge_sourced_gatv2(conv: GATv2Conv, s: Tensor, h: Tensor, target: Tensor) ->
     # The softmax over the edges entering each node (torch_geometric.utils.softmax).
     num_nodes = h.shape[0]
     index = target.view(-1, 1).expand_as(alpha)
-    most = alpha.new_zeros(num_nodes, heads).scatter_reduce_(
-        0, index, alpha.detach(), reduce="amax", include_self=False
+    # Starting from -inf with include_self is the same maximum as include_self=False (exact),
+    # and it is what ONNX's ScatterElements can express.
+    most = alpha.new_full((num_nodes, heads), float("-inf")).scatter_reduce_(
+        0, index, alpha.detach(), reduce="amax", include_self=True
     )
     alpha = (alpha - most.index_select(0, target)).exp()
     total = alpha.new_zeros(num_nodes, heads).scatter_add_(0, index, alpha) + 1e-16
@@ -446,11 +448,9 @@ class DistanceNetwork(nn.Module):
             node_text = batch.graph_text.index_select(0, node_graph)
             h = h + self.grounding(nodes, text.tokens, text.mask, node_text)
         source, target = batch.edge_index[0], batch.edge_index[1]
-        edge_ids = torch.arange(batch.num_edges, device=target.device)
-        bipartite_index = torch.stack([edge_ids, target])
         edge_graph = node_graph.index_select(0, target)
         for layer in self.layers:
-            h = layer(h, batch.edge_features, source, bipartite_index, edge_graph, graph_x)
+            h = layer(h, batch.edge_features, source, target, edge_graph, graph_x)
         # Linear([h, X]) -> ReLU built in one [N, mlp_hidden] buffer (the largest activation).
         if self.head_text is not None:
             per_graph = self.head_text(graph_x) + self.head_in.bias

@@ -90,7 +90,8 @@ class DreamWorld:
         self._distances: dict[int, np.ndarray] = {}
         self._stops: dict[int, np.ndarray | None] = {}
         self._alive: list[WorldState] = []
-        self._panoramas: OrderedDict[tuple[int, int, int], tuple[DreamState, DreamState]] = (
+        # (source id, target mm) -> (source, imagined DreamState, its node features)
+        self._panoramas: OrderedDict[tuple[int, int, int], tuple[DreamState, DreamState, tuple]] = (
             OrderedDict()
         )
         self.imagined = 0
@@ -197,11 +198,12 @@ class DreamWorld:
         )
         self.imagined += len(missing)
         for i, (_, dream) in zip(missing, imagined, strict=True):
-            self._panoramas[keys[i]] = (state.dreams[sources[i]], dream)
+            self._panoramas[keys[i]] = (state.dreams[sources[i]], dream, self._features(dream))
         children = []
         for action, source, key in zip(todo, sources, keys, strict=True):
             self._panoramas.move_to_end(key)
-            child = self._visit(state, action, source, self._panoramas[key][1])
+            _, dream, features = self._panoramas[key]
+            child = self._visit(state, action, source, dream, features)
             self._children[(id(state), action)] = child
             children.append(child)
         while len(self._panoramas) > self.cache_size:
@@ -234,15 +236,29 @@ class DreamWorld:
             raise ValueError(f"candidate {action} has no visited predictor with a panorama")
         return source
 
-    def _visit(self, state: WorldState, action: int, source: int, dream: DreamState) -> WorldState:
-        """The child state: ``action`` visited (imagined) with ``dream``'s panorama."""
-        graph = state.graph
-        feature, features = observed_node_features(
+    def _features(self, dream: DreamState) -> tuple:
+        """The node feature and candidate features read from ``dream``'s panorama
+        (``observed_node_features``): a function of the dream alone, so a cached panorama keeps
+        them."""
+        return observed_node_features(
             dream.prediction.view_features,
             dream.views["semantic"],
             dream.prediction.candidates,
             self.node_features,
         )
+
+    def _visit(
+        self,
+        state: WorldState,
+        action: int,
+        source: int,
+        dream: DreamState,
+        features: tuple | None = None,
+    ) -> WorldState:
+        """The child state: ``action`` visited (imagined) with ``dream``'s panorama (its
+        ``_features``, computed here when not given)."""
+        graph = state.graph
+        feature, features = self._features(dream) if features is None else features
         child, node = graph.visit(
             action,
             dream.position[[0, 2]],
