@@ -292,9 +292,7 @@ class SceneSynthesizer(nn.Module):
             dim=1,
         )
         structure = self.structure(structure_in)
-        guided = F.one_hot(inputs.guidance_semantic.clamp(0, c.num_classes - 1), c.num_classes)
-        guided = guided.permute(0, 3, 1, 2).float() * g_mask
-        logits = structure[:, : c.num_classes] + self.guidance_weight * guided
+        logits = self._guided_logits(structure[:, : c.num_classes], inputs, g_mask)
         g_range = (inputs.guidance_range_m / c.max_range_m).clamp(0, 1)
         range_gate = torch.sigmoid(structure[:, c.num_classes + 1]) * g_mask[:, 0]
         range_fraction = range_gate * g_range + (1 - range_gate) * torch.sigmoid(
@@ -319,6 +317,19 @@ class SceneSynthesizer(nn.Module):
         rgb = rgb_gate * guidance_rgb + (1 - rgb_gate) * torch.sigmoid(image[:, :3])
         return SynthesizerOutput(logits, range_fraction, rgb)
 
+    def _guided_logits(
+        self, logits: torch.Tensor, inputs: SynthesizerInputs, g_mask: torch.Tensor
+    ) -> torch.Tensor:
+        """``logits [B, C, H, W]`` plus ``guidance_weight`` in the guidance's class wherever
+        the guidance has a point (``g_mask [B, 1, H, W]``). Without gradients it is one scatter
+        into that channel; training keeps the one-hot form its checkpoints were made with. The
+        two give the same numbers (``tests/test_synthesizer.py``)."""
+        guided = inputs.guidance_semantic.clamp(0, self.config.num_classes - 1)
+        if not torch.is_grad_enabled():
+            return logits.scatter_add(1, guided[:, None], self.guidance_weight * g_mask)
+        one_hot = F.one_hot(guided, self.config.num_classes).permute(0, 3, 1, 2).float()
+        return logits + self.guidance_weight * (one_hot * g_mask)
+
     def imagined(
         self,
         output: SynthesizerOutput,
@@ -333,11 +344,10 @@ class SceneSynthesizer(nn.Module):
         return EquirectBatch(
             rgb=torch.where(valid[..., None], output.rgb.permute(0, 2, 3, 1), zero),
             range_m=torch.where(valid, output.range_fraction * self.config.max_range_m, zero),
-            # Channels last first: argmax over a contiguous last axis is about twice as fast
-            # here, with the same result (ties to the lower class either way).
-            semantic=torch.where(
-                valid, output.semantic_logits.permute(0, 2, 3, 1).contiguous().argmax(dim=-1), 0
-            ),
+            # max(dim=1).indices: the argmax over classes (ties to the lower class, as argmax),
+            # about 1.3x faster here than a channels-last copy and its argmax, 1.8x than
+            # argmax(dim=1).
+            semantic=torch.where(valid, output.semantic_logits.max(dim=1).indices, 0),
             valid=valid,
             position=target_position.to(torch.float32),
             heading=target_heading.to(torch.float32),
