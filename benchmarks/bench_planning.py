@@ -12,12 +12,15 @@ in it; not the real observation or the walk), with the count of panoramas freshl
 
 - ``fast_s_per_step`` (50 iterations, horizon 4, the cpu preset's search): the default search,
   with fast rollouts, the world model's caches and batches (``DreamWorld(reuse=True)``) and the
-  default engine (``auto``: ONNX Runtime for the synthesizer's U-Nets and the waypoint CNNs);
+  default engine (``auto``: ONNX Runtime for the synthesizer's U-Nets, the waypoint CNNs and
+  ``F_d``);
 - ``fast_torch_s_per_step``: the same with eager torch (``engine="torch"``);
   ``engine_speedup`` is the ratio;
 - ``straightforward_s_per_step``: the same search without caches, batches or engine
   (``reuse=False``: every transition imagined anew, ``F_d`` one graph per call; eager torch),
   same run and same decisions; ``speedup`` is the ratio to ``fast``;
+- ``fast_2threads_s_per_step`` and ``straightforward_2threads_s_per_step``: the same two with
+  two threads (torch's and the engine's), one agent on both cores; ``speedup_2threads``;
 - ``imagined_rollouts_*``: rollouts that imagine each step (``SearchConfig(rollout=
   "imagined")``), with and without the caches (the slowest is what a direct transcription of
   the paper's algorithm costs);
@@ -102,8 +105,13 @@ def run(quick: bool = False, synthesizer: str | None = None) -> dict:
         env = VLNCEEnv(config.world, config.env)
         out["episodes"] = len(episodes)
 
-        def record(name: str, search: dict, reuse: bool = True, engine: str = "auto") -> float:
-            seconds, imagined = _plan(env, episodes, search, reuse, decisions, engine, synthesizer)
+        def record(
+            name: str, search: dict, reuse: bool = True, engine: str = "auto", threads: int = 1
+        ) -> float:
+            with torch_threads(threads):  # the engine's sessions take torch's thread count
+                seconds, imagined = _plan(
+                    env, episodes, search, reuse, decisions, engine, synthesizer
+                )
             out[f"{name}_s_per_step"] = round(seconds, 4)
             out[f"{name}_imagined_per_step"] = round(imagined, 2)
             return seconds
@@ -113,6 +121,12 @@ def run(quick: bool = False, synthesizer: str | None = None) -> dict:
         out["engine_speedup"] = round(eager / fast, 2)
         slow = record("straightforward", PAPER_SEARCH, reuse=False, engine="torch")
         out["speedup"] = round(slow / fast, 2)
+        # One agent on both cores (the demo, a report); evaluation workers take one each.
+        fast_2 = record("fast_2threads", PAPER_SEARCH, threads=2)
+        slow_2 = record(
+            "straightforward_2threads", PAPER_SEARCH, reuse=False, engine="torch", threads=2
+        )
+        out["speedup_2threads"] = round(slow_2 / fast_2, 2)
         imagined = {**PAPER_SEARCH, "rollout": "imagined"}
         record("imagined_rollouts_cached", imagined)
         naive = record("imagined_rollouts_straightforward", imagined, reuse=False, engine="torch")

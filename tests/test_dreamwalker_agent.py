@@ -194,3 +194,38 @@ def test_the_search_stop_radius_sets_the_stop_probabilities(tiny_benchmark, test
         assert agent._world.stop_radius_m == radius
         scores[radius] = agent.stop_scores(agent.graph)
     assert (scores[6.0] >= scores[3.0] - 1e-6).all() and (scores[6.0] > scores[3.0] + 1e-4).any()
+
+
+def test_arrival_reuse_serves_candidates_from_the_last_search_and_is_off_by_default(
+    tiny_benchmark, test_config
+):
+    """With ``arrival_reuse_m``, candidates of a real arrival take panoramas the last search
+    imagined (fewer fresh imaginations, every one counted); it is off by default, and then
+    nothing is reused."""
+    episodes = split_episodes(tiny_benchmark, "val_unseen")[:2]
+    runs = {}
+    for radius in (None, 5.0):
+        env = VLNCEEnv(test_config.world, test_config.env)
+        extra = [] if radius is None else [f"arrival_reuse_m={radius}"]
+        settings = agent_settings("search.iterations=8", "search.horizon=3", *extra)
+        agent = build_agent("dreamwalker", env, settings, preset="test")
+        imagined, reused, decisions = 0, 0, []
+        for episode in episodes:
+            run_episode(agent, env, episode)
+            assert len(agent.reused_on_arrival) == len(agent.decision_imagined)
+            info = agent.episode_info()
+            imagined += info["imagined"]
+            reused += info["reused_on_arrival"]
+            decisions.append([r.decision for r in agent.records])
+        runs[radius] = (imagined, reused, decisions)
+    default = build_agent(
+        "dreamwalker",
+        VLNCEEnv(test_config.world, test_config.env),
+        agent_settings("search.iterations=8", "search.horizon=3"),
+        preset="test",
+    )
+    assert default.arrival_reuse_m is None and runs[None][1] == 0
+    assert runs[5.0][1] > 0, "some arrival should find its candidates imagined"
+    assert runs[5.0][0] < runs[None][0]
+    with pytest.raises(ValueError, match="arrival_reuse_m"):
+        DreamWorld(None, None, None, None, arrival_reuse_m=0.0)

@@ -72,6 +72,10 @@ class AgentConfig:
     """Dreamwalker, beyond the paper: stop at the most probable visited node without searching
     once its ``P(d < 3 m)`` reaches this (greedy's stop rule; ``None``: the search decides
     every stop)."""
+    arrival_reuse_m: float | None = None
+    """Dreamwalker, beyond the paper: at a real arrival, serve candidates from the last
+    search's imagined panoramas within this many metres (``planning.dream_world``; ``None``:
+    imagine them anew from the real panorama, the paper's way)."""
     true_distance_fraction: float = 0.0
     """Dreamwalker, the Fig. 3 probe (privileged): share of places whose ``F_d`` is replaced
     by the true geodesic distance."""

@@ -319,9 +319,9 @@ def accelerate_distance(distance, weights: Path, engine: str = "auto"):
             )
         import onnxruntime as ort
 
-        key = hashlib.sha256(
-            f"{file_digest(weights)}|distance|{torch.__version__}|{ort.__version__}|{OPSET}".encode()
-        ).hexdigest()[:16]
+        versions = f"{torch.__version__}|{ort.__version__}|{OPSET}"
+        key = hashlib.sha256(f"{file_digest(weights)}|distance|{versions}".encode()).hexdigest()
+        key = key[:16]
         path = cache_folder() / "onnx" / f"{Path(weights).stem}.distance.{key}.onnx"
         batch, sentence = _check_graphs(network.feature_dim, network.text_dim)
         if not path.exists():

@@ -172,6 +172,7 @@ def build_agent(
         env=env if probe else None,  # the probe alone reads the simulator
         patience=agent.patience,
         stop_probability=agent.stop_probability,
+        arrival_reuse_m=agent.arrival_reuse_m,
     )
 
 

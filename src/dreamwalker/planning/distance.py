@@ -280,8 +280,8 @@ class _EdgeGATLayer(nn.Module):
         graph_x: Tensor,
     ) -> Tensor:
         """``h`` ``[N, H]`` node states -> ``[N, H]``; ``source`` ``[E]`` edge sources u,
-        ``target`` ``[E]`` the node v each edge feeds (the bipartite index is ``[edge id, v]``), ``edge_graph`` ``[E]``, ``graph_x``
-        ``[G, T]`` per-graph sentence vectors."""
+        ``target`` ``[E]`` the node v each edge feeds (the bipartite index is ``[edge id, v]``),
+        ``edge_graph`` ``[E]``, ``graph_x`` ``[G, T]`` per-graph sentence vectors."""
         # Linear([e_uv, h_u, X]) as per-part maps, summed into one [E, H] buffer in place; the
         # geometry bias rides on the per-graph text term.
         s = self.edge_node(h).index_select(0, source)

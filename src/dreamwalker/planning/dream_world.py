@@ -23,11 +23,18 @@ benchmark compares with, and gives the same states):
   recently used dropped);
 - ``prefetch`` (called by the search with the root actions it is about to expand) imagines
   them in one synthesizer and predictor batch and runs ``F_d`` on their graphs in one batch;
+- beyond the paper, and off unless ``arrival_reuse_m`` is set (it changes decisions): when the
+  agent really arrives where the last search had imagined it (``arrived``), a candidate of the
+  real arrival takes the panorama that search imagined, from the imagined arrival, at a point
+  within ``arrival_reuse_m`` of it (the nearest one not yet taken), instead of imagining it
+  anew from the real panorama. The node then stands where that panorama was imagined, and
+  everything imagined beyond it in the last search is found in the cache again;
 - graphs are persistent values, so a child graph shares all but its new nodes with its parent.
 """
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -65,6 +72,7 @@ class DreamWorld:
             ``true_distance_mix.TrueDistanceMix``); None leaves ``F_d`` as it is.
         stop_radius_m: the radius (m) of the stop probabilities ``P(d < r)`` (the search's
             ``stop_radius_m``); None: the one ``F_d`` was trained with.
+        arrival_reuse_m: see the module docstring (metres; None: off).
     """
 
     def __init__(
@@ -77,7 +85,10 @@ class DreamWorld:
         cache_size: int = 256,
         adjust: Callable[[EnvironmentGraph, np.ndarray], np.ndarray] | None = None,
         stop_radius_m: float | None = None,
+        arrival_reuse_m: float | None = None,
     ):
+        if arrival_reuse_m is not None and not arrival_reuse_m > 0:
+            raise ValueError(f"arrival_reuse_m must be > 0 or None, got {arrival_reuse_m}")
         self.imagination = imagination
         self.distance = distance
         self.sentence = sentence
@@ -86,6 +97,9 @@ class DreamWorld:
         self.cache_size = cache_size
         self.adjust = adjust
         self.stop_radius_m = stop_radius_m
+        self.arrival_reuse_m = arrival_reuse_m
+        self._arrivals: dict[int, tuple[DreamState, DreamState]] = {}
+        self._claimed: set[tuple[int, int, int]] = set()
         self._children: dict[tuple[int, int], WorldState] = {}
         self._distances: dict[int, np.ndarray] = {}
         self._stops: dict[int, np.ndarray | None] = {}
@@ -96,6 +110,9 @@ class DreamWorld:
         )
         self.imagined = 0
         """Panoramas imagined (fresh, not from a cache) since the last ``reset``."""
+        self.reused_on_arrival = 0
+        """Candidates of a real arrival served from the last search (``arrival_reuse_m``)
+        since the last ``reset``."""
 
     def reset(self) -> None:
         """Forget the per-search caches (call before each decision); imagined panoramas are
@@ -104,7 +121,16 @@ class DreamWorld:
         self._distances.clear()
         self._stops.clear()
         self._alive.clear()
+        self._claimed.clear()
         self.imagined = 0
+        self.reused_on_arrival = 0
+
+    def arrived(self, real: DreamState, imagined: DreamState) -> None:
+        """The agent stands, really, where the last search imagined ``imagined``: with
+        ``arrival_reuse_m``, candidates imagined from ``real`` may be served from what was
+        imagined from ``imagined`` (module docstring). A no-op otherwise."""
+        if self.arrival_reuse_m is not None and self.reuse:
+            self._arrivals[id(real)] = (real, imagined)
 
     # --- mcts.SearchModel --------------------------------------------------------------------
     def actions(self, state: WorldState) -> Sequence[int]:
@@ -193,6 +219,8 @@ class DreamWorld:
             self._panorama_key(state.dreams[p], xz) for p, xz in zip(sources, targets, strict=True)
         ]
         missing = [i for i, k in enumerate(keys) if k not in self._panoramas]
+        if self._arrivals:
+            missing = [i for i in missing if not self._reuse_arrival(keys[i], state, sources[i])]
         imagined = self.imagination.imagine_many(
             [state.dreams[sources[i]] for i in missing], [targets[i] for i in missing]
         )
@@ -211,6 +239,28 @@ class DreamWorld:
         self.distances_of(children)
 
     # --- internals ---------------------------------------------------------------------------
+    def _reuse_arrival(self, key: tuple[int, int, int], state: WorldState, source: int) -> bool:
+        """Serve ``key`` (a panorama to imagine from the real arrival ``source``) from the
+        nearest unclaimed panorama imagined from the imagined arrival within
+        ``arrival_reuse_m``; whether it was."""
+        arrival = self._arrivals.get(key[0])
+        if arrival is None:
+            return False
+        imagined_id = id(arrival[1])
+        best, best_m = None, float(self.arrival_reuse_m)
+        for other in self._panoramas:
+            if other[0] != imagined_id or other in self._claimed:
+                continue
+            metres = math.hypot(other[1] - key[1], other[2] - key[2]) / 1000.0
+            if metres <= best_m:
+                best, best_m = other, metres
+        if best is None:
+            return False
+        self._claimed.add(best)
+        self._panoramas[key] = (state.dreams[source], *self._panoramas[best][1:])
+        self.reused_on_arrival += 1
+        return True
+
     def _adjusted(self, state: WorldState, d: np.ndarray) -> np.ndarray:
         d = d.astype(np.float64)
         return d if self.adjust is None else self.adjust(state.graph, d)

@@ -63,6 +63,9 @@ class DreamwalkerAgent(WaypointAgent):
             search, if the visited node with the highest ``P(d < 3 m)`` on the real graph has at
             least this probability, walk there and stop without searching (the greedy agent's
             stop rule; the search still chooses every move).
+        arrival_reuse_m: beyond the paper, off by default: at a real arrival where the last
+            search imagined the agent, candidates take that search's panoramas within this many
+            metres instead of being imagined anew (``DreamWorld``'s module docstring).
     """
 
     def __init__(
@@ -78,6 +81,7 @@ class DreamwalkerAgent(WaypointAgent):
         env: NavigationEnv | None = None,
         patience: int | None = None,
         stop_probability: float | None = None,
+        arrival_reuse_m: float | None = None,
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
@@ -92,6 +96,11 @@ class DreamwalkerAgent(WaypointAgent):
         if stop_probability is not None and not 0.0 < stop_probability <= 1.0:
             raise ValueError(f"stop_probability must be in (0, 1], got {stop_probability}")
         self.stop_probability = stop_probability
+        self.arrival_reuse_m = arrival_reuse_m
+        self._expected: tuple[int, DreamState] | None = None
+        self.reused_on_arrival: list[int] = []
+        """Per decision, the root candidates served from the last search's imagination
+        (``arrival_reuse_m``)."""
         self.satisficed_stops = 0
         """Decisions that stopped by ``stop_probability`` in this episode (no search)."""
         self._progress = ProgressWatch()
@@ -128,7 +137,10 @@ class DreamwalkerAgent(WaypointAgent):
             self.reuse,
             adjust=self._true_distance_mix(episode),
             stop_radius_m=self.search_config.stop_radius_m,
+            arrival_reuse_m=self.arrival_reuse_m,
         )
+        self._expected = None
+        self.reused_on_arrival = []
         self._dreams = {}
         self._memory = ()
         self.searches = []
@@ -167,6 +179,10 @@ class DreamwalkerAgent(WaypointAgent):
         )
         self._memory = dream.memory
         self._dreams.setdefault(self.graph.current, dream)
+        expected, self._expected = self._expected, None
+        if expected is not None and expected[0] == self.graph.current:
+            if self._dreams[self.graph.current] is dream and self._world is not None:
+                self._world.arrived(dream, expected[1])
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
         world = self._world
@@ -184,6 +200,11 @@ class DreamwalkerAgent(WaypointAgent):
             result = search(root, world, replace(self.search_config, seed=seed))
         self.decision_seconds.append(time.perf_counter() - start)
         self.decision_imagined.append(world.imagined)
+        self.reused_on_arrival.append(world.reused_on_arrival)
+        edge = result.root.edges.get(result.action)
+        if edge is not None and not edge.stop and edge.child is not None:
+            # Where the agent walks next, as this search imagined it (``arrival_reuse_m``).
+            self._expected = (result.action, edge.child.state.dreams[result.action])
         if self.keep_trees:
             self.searches.append(result)
         self.distance_traces.append(self._trace(graph, result, selectable))
@@ -269,6 +290,7 @@ class DreamwalkerAgent(WaypointAgent):
             "decisions": len(self.decision_seconds),
             "search_seconds": round(float(sum(self.decision_seconds)), 4),
             "imagined": int(sum(self.decision_imagined)),
+            "reused_on_arrival": int(sum(self.reused_on_arrival)),
             "satisficed_stops": self.satisficed_stops,
         }
 
