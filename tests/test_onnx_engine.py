@@ -105,6 +105,9 @@ def test_the_accelerated_distance_function_predicts_what_torch_predicts():
     reference = load_distance_function(None, "test")
     fast = engine.accelerate_distance(load_distance_function(None, "test"), weights, "onnxruntime")
     assert isinstance(fast.network, engine.OnnxDistanceNetwork)
+    # Waiting threads must not spin: they would take the cores from torch's between calls.
+    options = fast.network.session.get_session_options()
+    assert options.get_session_config_entry("session.intra_op.allow_spinning") == "0"
     rng = np.random.default_rng(0)
     width = reference.feature_dim
     graphs = [_graph(rng, n, e, width) for n, e in [(1, 0), (3, 4), (12, 24), (40, 90), (2, 2)]]

@@ -83,21 +83,30 @@ def cache_folder() -> Path:
     return Path(base) / "dreamwalker"
 
 
+def inference_session(path: Path, threads: int):
+    """An ONNX Runtime CPU session for ``path`` with ``threads`` intra-op threads that do not
+    spin while they wait. Spinning threads fight torch's own threads for the cores between the
+    engine's calls: with two threads on the 2-core machine a decision took 2.03 s with spinning
+    and 0.51 s without (docs/benchmarks.md)."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = max(1, threads)
+    options.inter_op_num_threads = 1
+    options.log_severity_level = 3
+    options.add_session_config_entry("session.intra_op.allow_spinning", "0")
+    return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+
+
 class OnnxSubmodule(nn.Module):
     """A module's forward run by an ONNX Runtime session: float32 tensors in, one float32
     tensor out, the batch dimension free. Holds no parameters (inference only)."""
 
     def __init__(self, path: Path, input_names: Sequence[str], threads: int):
         super().__init__()
-        import onnxruntime as ort
-
-        options = ort.SessionOptions()
-        options.intra_op_num_threads = max(1, threads)
-        options.inter_op_num_threads = 1
-        options.log_severity_level = 3
         self.path = Path(path)
         self.input_names = tuple(input_names)
-        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self.session = inference_session(path, threads)
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
         feeds = {
@@ -238,18 +247,12 @@ class OnnxDistanceNetwork(nn.Module):
 
     def __init__(self, path: Path, network: nn.Module, threads: int):
         super().__init__()
-        import onnxruntime as ort
-
-        options = ort.SessionOptions()
-        options.intra_op_num_threads = max(1, threads)
-        options.inter_op_num_threads = 1
-        options.log_severity_level = 3
         self.path = Path(path)
         self.config = network.config
         self.outputs = network.outputs
         self.feature_dim = network.feature_dim
         self.text_dim = network.text_dim
-        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self.session = inference_session(path, threads)
 
     def forward(self, batch, sentence: torch.Tensor) -> torch.Tensor:
         if not isinstance(sentence, torch.Tensor):
@@ -386,6 +389,7 @@ __all__ = [
     "accelerate_waypoint_predictor",
     "cache_folder",
     "export_onnx",
+    "inference_session",
     "onnx_submodule",
     "resolve_engine",
 ]
