@@ -242,20 +242,6 @@ def test_offset_is_the_source_eye_minus_the_target_eye_along_each_pixel(fresh_mo
     assert float(inputs.offset[0, 1, 0, W // 4].abs()) == pytest.approx(1.5 / scale, abs=0.05)
 
 
-def test_inference_adds_the_guidance_logit_as_training_does(fresh_model):
-    """Without gradients the guidance's class gets its logit by a scatter, with them by the
-    one-hot form: every output is the same bit for bit."""
-    inputs = random_inputs(fresh_model.config, batch=3, seed=2)
-    with torch.no_grad():
-        fast = fresh_model(inputs)
-    with torch.enable_grad():
-        trained = fresh_model(inputs)
-    assert trained.semantic_logits.requires_grad
-    assert torch.equal(fast.semantic_logits, trained.semantic_logits.detach())
-    assert torch.equal(fast.range_fraction, trained.range_fraction.detach())
-    assert torch.equal(fast.rgb, trained.rgb.detach())
-
-
 def test_gates_start_near_the_guidance(fresh_model):
     inputs = random_inputs(fresh_model.config, batch=2, seed=1)
     with torch.no_grad():

@@ -29,7 +29,6 @@ Everything here is batched torch (``float32``): the synthesizer trains and imagi
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -56,8 +55,7 @@ def equirect_angles(height_px: int) -> tuple[np.ndarray, np.ndarray]:
     return lon, lat
 
 
-@functools.lru_cache(maxsize=8)
-def _local_directions(height_px: int) -> torch.Tensor:
+def local_directions(height_px: int) -> torch.Tensor:
     """Unit ray directions ``[H, W, 3]`` float32 of an equirectangular panorama at heading 0.
 
     World axes (x, y, z); at heading 0 the agent looks along -z and its right is +x, so the
@@ -72,15 +70,9 @@ def _local_directions(height_px: int) -> torch.Tensor:
     return torch.from_numpy(np.stack([x, y, z], axis=-1).astype(np.float32))
 
 
-def local_directions(height_px: int) -> torch.Tensor:
-    """Unit ray directions ``[H, W, 3]`` float32 of an equirectangular panorama at heading 0 (a
-    fresh copy; the planner's ``world_directions`` reads one table kept per height)."""
-    return _local_directions(height_px).clone()
-
-
 def world_directions(height_px: int, heading_rad: torch.Tensor) -> torch.Tensor:
     """Unit ray directions ``[B, H, W, 3]`` of panoramas at headings ``heading_rad [B]``."""
-    base = _local_directions(height_px).to(heading_rad.device)  # [H, W, 3], never written
+    base = local_directions(height_px).to(heading_rad.device)  # [H, W, 3]
     c = torch.cos(heading_rad).to(torch.float32)[:, None, None]
     s = torch.sin(heading_rad).to(torch.float32)[:, None, None]
     x, y, z = base[..., 0], base[..., 1], base[..., 2]

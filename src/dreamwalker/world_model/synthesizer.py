@@ -292,7 +292,9 @@ class SceneSynthesizer(nn.Module):
             dim=1,
         )
         structure = self.structure(structure_in)
-        logits = self._guided_logits(structure[:, : c.num_classes], inputs, g_mask)
+        guided = F.one_hot(inputs.guidance_semantic.clamp(0, c.num_classes - 1), c.num_classes)
+        guided = guided.permute(0, 3, 1, 2).float() * g_mask
+        logits = structure[:, : c.num_classes] + self.guidance_weight * guided
         g_range = (inputs.guidance_range_m / c.max_range_m).clamp(0, 1)
         range_gate = torch.sigmoid(structure[:, c.num_classes + 1]) * g_mask[:, 0]
         range_fraction = range_gate * g_range + (1 - range_gate) * torch.sigmoid(
@@ -316,19 +318,6 @@ class SceneSynthesizer(nn.Module):
         guidance_rgb = inputs.guidance_rgb.permute(0, 3, 1, 2)
         rgb = rgb_gate * guidance_rgb + (1 - rgb_gate) * torch.sigmoid(image[:, :3])
         return SynthesizerOutput(logits, range_fraction, rgb)
-
-    def _guided_logits(
-        self, logits: torch.Tensor, inputs: SynthesizerInputs, g_mask: torch.Tensor
-    ) -> torch.Tensor:
-        """``logits [B, C, H, W]`` plus ``guidance_weight`` in the guidance's class wherever
-        the guidance has a point (``g_mask [B, 1, H, W]``). Without gradients it is one scatter
-        into that channel; training keeps the one-hot form its checkpoints were made with. The
-        two give the same numbers (``tests/test_synthesizer.py``)."""
-        guided = inputs.guidance_semantic.clamp(0, self.config.num_classes - 1)
-        if not torch.is_grad_enabled():
-            return logits.scatter_add(1, guided[:, None], self.guidance_weight * g_mask)
-        one_hot = F.one_hot(guided, self.config.num_classes).permute(0, 3, 1, 2).float()
-        return logits + self.guidance_weight * (one_hot * g_mask)
 
     def imagined(
         self,
