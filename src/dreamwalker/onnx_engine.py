@@ -7,7 +7,7 @@ and the waypoint predictor's per-view CNNs on every imagined panorama (docs/benc
 ``OnnxSubmodule`` s: the same module exported by ``torch.onnx`` and run by an ONNX Runtime
 session with as many threads as torch has. ``accelerate_distance`` does the same for ``F_d``'s
 network (``OnnxDistanceNetwork``): its calls are small (a dozen nodes), so what it saves is
-torch's per-operation overhead, about 1 ms of 1.7 a call. Everything else (the reprojection, the
+torch's per-operation overhead, about 0.7 ms of a 1.3 ms call. Everything else (the reprojection, the
 transformer, the instruction encoder) stays in torch.
 
 Exports are made by the library itself from the loaded checkpoint and cached under
@@ -154,11 +154,17 @@ def largest_difference(
     return float((accelerated(*example) - expected).abs().max())
 
 
-def onnx_submodule(
-    module: nn.Module, example: Sequence[torch.Tensor], weights: Path, part: str
-) -> OnnxSubmodule:
-    """``module`` exported (or read from the cache) and checked against torch on ``example``;
-    raises ``EngineError`` when the check fails."""
+def cached_export(
+    module: nn.Module,
+    example: Sequence[torch.Tensor],
+    weights: Path,
+    part: str,
+    names: Sequence[str] | None = None,
+    axes: dict[str, dict[int, str]] | None = None,
+) -> Path:
+    """The cached export of ``part`` of the checkpoint ``weights`` (``module``, exported now
+    by ``export_onnx`` when the cache has none); raises ``EngineError`` when torch cannot
+    export it."""
     import onnxruntime as ort
 
     key = hashlib.sha256(
@@ -167,9 +173,18 @@ def onnx_submodule(
     path = cache_folder() / "onnx" / f"{Path(weights).stem}.{part}.{key}.onnx"
     if not path.exists():
         try:
-            export_onnx(module.eval(), example, path)
+            export_onnx(module.eval(), example, path, names, axes)
         except Exception as error:  # an exporter failure of any kind: torch runs it
             raise EngineError(f"{path}: torch.onnx could not export {part}: {error}") from error
+    return path
+
+
+def onnx_submodule(
+    module: nn.Module, example: Sequence[torch.Tensor], weights: Path, part: str
+) -> OnnxSubmodule:
+    """``module`` exported (or read from the cache) and checked against torch on ``example``;
+    raises ``EngineError`` when the check fails."""
+    path = cached_export(module, example, weights, part)
     accelerated = OnnxSubmodule(path, [f"input_{i}" for i in range(len(example))],
                                 torch.get_num_threads())  # fmt: skip
     difference = largest_difference(module, accelerated, example)
@@ -320,24 +335,12 @@ def accelerate_distance(distance, weights: Path, engine: str = "auto"):
             raise EngineError(
                 f"{weights}: the ONNX F_d takes no token grounding, progress inputs or readout"
             )
-        import onnxruntime as ort
-
-        versions = f"{torch.__version__}|{ort.__version__}|{OPSET}"
-        key = hashlib.sha256(f"{file_digest(weights)}|distance|{versions}".encode()).hexdigest()
-        key = key[:16]
-        path = cache_folder() / "onnx" / f"{Path(weights).stem}.distance.{key}.onnx"
         batch, sentence = _check_graphs(network.feature_dim, network.text_dim)
-        if not path.exists():
-            try:
-                graph = _DistanceNetworkGraph(network).eval()
-                example = _distance_tensors(batch, sentence)
-                export_onnx(graph, example, path, DISTANCE_INPUTS, DISTANCE_AXES)
-            except Exception as error:  # an exporter failure of any kind: torch runs it
-                raise EngineError(f"{path}: torch.onnx could not export F_d: {error}") from error
+        graph = _DistanceNetworkGraph(network)
+        example = _distance_tensors(batch, sentence)
+        path = cached_export(graph, example, weights, "distance", DISTANCE_INPUTS, DISTANCE_AXES)
         accelerated = OnnxDistanceNetwork(path, network, torch.get_num_threads())
-        with torch.no_grad():
-            expected = network.eval()(batch, sentence)
-        difference = float((accelerated(batch, sentence) - expected).abs().max())
+        difference = largest_difference(network.eval(), accelerated, (batch, sentence))
         if not difference <= TOLERANCE:
             raise EngineError(
                 f"{path}: ONNX Runtime's F_d differs from torch's by {difference:.3g} "
@@ -388,6 +391,7 @@ __all__ = [
     "accelerate_synthesizer",
     "accelerate_waypoint_predictor",
     "cache_folder",
+    "cached_export",
     "export_onnx",
     "inference_session",
     "onnx_submodule",

@@ -298,10 +298,11 @@ def edge_sourced_gatv2(conv: GATv2Conv, s: Tensor, h: Tensor, target: Tensor) ->
 
     The same operations in the same order as torch-geometric's ``GATv2Conv.forward`` (bipartite,
     no self loops, concatenated heads, no edge attributes, no residual), so the outputs are
-    equal bit for bit (``tests/test_distance.py``); what it leaves out is the message-passing
-    machinery around them, which costs more than the arithmetic on the planner's graphs of a
-    dozen nodes (about 0.7 ms a layer against 0.2). Since every edge is its own source, the
-    gather of sources is the identity and is skipped."""
+    equal bit for bit (``tests/test_distance_function.py``); what it leaves out is the
+    message-passing machinery around them, which costs more than the arithmetic on the
+    planner's graphs of a dozen nodes (a whole F_d call there: 1.30 ms, against 1.71 ms with
+    ``GATv2Conv.forward``). Since every edge is its own source, the gather of sources is the
+    identity and is skipped."""
     heads, channels = conv.heads, conv.out_channels
     x_l = conv.lin_l(s).view(-1, heads, channels)  # [E, heads, C]
     x_r = conv.lin_r(h).view(-1, heads, channels)  # [N, heads, C]
