@@ -20,6 +20,11 @@ Reports, for 1, 16 and 256 graphs per batch:
   overhead and Python objects. (``tracemalloc`` does not see torch's allocations, and the
   process RSS is too coarse and too dependent on what ran before to attribute to one call.)
 
+- ``forward_{G}_graphs_onnx_1_thread_ms``: the same forward exported by the library
+  (``onnx_engine.DistanceNetworkGraph``) and run by ONNX Runtime on one thread, as the agents'
+  default engine runs it; and ``forward_small_graph_*`` for one graph of the size the planner
+  sends most (``SMALL_NODES`` nodes, 3 visited), in torch and in ONNX Runtime, on one thread.
+
 Times are medians over repeats. torch's thread count is left as it is, as in the other
 benchmarks, and reported (``torch_threads``); each forward is also timed with one thread
 (``forward_{G}_graphs_1_thread_ms``), since with several threads the latency of these small
@@ -32,10 +37,13 @@ from __future__ import annotations
 import functools
 import json
 import sys
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import torch
 
+import dreamwalker.onnx_engine as engine
 from dreamwalker.benchmarking import PeakTensorBytes, median_ms
 from dreamwalker.planning.distance import DistanceNetConfig, DistanceNetwork, collate_graphs
 from dreamwalker.world_model.graph import GraphArrays
@@ -45,21 +53,25 @@ TEXT_DIM = 256
 NODES = 30
 VISITED = 8
 BATCHES = (1, 16, 256)
+SMALL_NODES = 11
 
 
-def planner_graph(rng: np.random.Generator) -> GraphArrays:
-    """A 30-node graph: a chain of 8 visited nodes 1-3 m apart, 22 candidates 1-3 m from a
-    random visited node (one edge each) and one extra candidate-visited edge (60 directed)."""
-    steps = rng.uniform(1.0, 3.0, VISITED - 1)[:, None] * _unit(rng, VISITED - 1)
+def planner_graph(
+    rng: np.random.Generator, nodes: int = NODES, visited: int = VISITED
+) -> GraphArrays:
+    """A graph of ``nodes`` (default 30): a chain of ``visited`` (8) visited nodes 1-3 m apart,
+    the other nodes candidates 1-3 m from a random visited node (one edge each) and one extra
+    candidate-visited edge (60 directed edges at the default size)."""
+    steps = rng.uniform(1.0, 3.0, visited - 1)[:, None] * _unit(rng, visited - 1)
     visited_xz = np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
-    owners = rng.integers(0, VISITED, NODES - VISITED)
-    offsets = rng.uniform(1.0, 3.0, NODES - VISITED)[:, None] * _unit(rng, NODES - VISITED)
+    owners = rng.integers(0, visited, nodes - visited)
+    offsets = rng.uniform(1.0, 3.0, nodes - visited)[:, None] * _unit(rng, nodes - visited)
     positions = np.concatenate([visited_xz, visited_xz[owners] + offsets])
-    candidates = np.arange(VISITED, NODES)
-    extra = (int((owners[0] + 1) % VISITED), VISITED)
+    candidates = np.arange(visited, nodes)
+    extra = (int((owners[0] + 1) % visited), visited)
     pairs = np.concatenate(
         [
-            np.stack([np.arange(VISITED - 1), np.arange(1, VISITED)], 1),
+            np.stack([np.arange(visited - 1), np.arange(1, visited)], 1),
             np.stack([owners, candidates], 1),
             np.array([extra]),
         ]
@@ -69,11 +81,11 @@ def planner_graph(rng: np.random.Generator) -> GraphArrays:
     delta = positions[edge_index[1]] - positions[edge_index[0]]
     distance = np.hypot(delta[:, 0], delta[:, 1])
     edge_features = np.stack([-delta[:, 1] / distance, -delta[:, 0] / distance, distance], 1)
-    features = np.zeros((NODES, FEATURE_DIM), dtype=np.float32)
-    features[:VISITED] = rng.standard_normal((VISITED, FEATURE_DIM))
+    features = np.zeros((nodes, FEATURE_DIM), dtype=np.float32)
+    features[:visited] = rng.standard_normal((visited, FEATURE_DIM))
     return GraphArrays(
         positions,
-        np.arange(NODES) < VISITED,
+        np.arange(nodes) < visited,
         features,
         edge_index,
         edge_features.astype(np.float32),
@@ -92,6 +104,25 @@ def _peak_forward_bytes(model: DistanceNetwork, batch, sentence: torch.Tensor) -
             out = model(batch, sentence)
         del out
     return tracker.peak
+
+
+def _onnx_model(model: DistanceNetwork, batch, sentence: torch.Tensor, folder: Path):
+    """``model`` exported as the engine exports ``F_d``, in a one-thread ONNX Runtime session."""
+    path = folder / "distance.onnx"
+    graph = engine.DistanceNetworkGraph(model)
+    example = engine.distance_tensors(batch, sentence)
+    engine.export_onnx(graph, example, path, engine.DISTANCE_INPUTS, engine.DISTANCE_AXES)
+    return engine.OnnxDistanceNetwork(path, model, threads=1)
+
+
+def _one_thread_ms(forward, repeats: int) -> float:
+    threads = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        forward()  # warm up
+        return median_ms(forward, repeats)
+    finally:
+        torch.set_num_threads(threads)
 
 
 def run(quick: bool = False) -> dict:
@@ -115,7 +146,17 @@ def run(quick: bool = False) -> dict:
         "parameter_bytes": sum(p.numel() * p.element_size() for p in model.parameters()),
     }
     threads = torch.get_num_threads()
+    folder = tempfile.TemporaryDirectory()
     with torch.no_grad():
+        onnx = _onnx_model(model, collate_graphs(graphs[:2]), sentence, Path(folder.name))
+        small = collate_graphs([planner_graph(rng, SMALL_NODES, 3)])
+        results["small_graph_directed_edges"] = int(small.num_edges)
+        results["forward_small_graph_1_thread_ms"] = _one_thread_ms(
+            functools.partial(model, small, sentence), repeats
+        )
+        results["forward_small_graph_onnx_1_thread_ms"] = _one_thread_ms(
+            functools.partial(onnx, small, sentence), repeats
+        )
         for count in BATCHES:
             chosen = graphs[:count]
             batch = collate_graphs(chosen)
@@ -132,9 +173,13 @@ def run(quick: bool = False) -> dict:
                 results[f"forward_{count}_graphs_1_thread_ms"] = median_ms(forward, reps)
             finally:
                 torch.set_num_threads(threads)
+            results[f"forward_{count}_graphs_onnx_1_thread_ms"] = _one_thread_ms(
+                functools.partial(onnx, batch, sentence), reps
+            )
             results[f"forward_{count}_graphs_peak_tensor_bytes"] = _peak_forward_bytes(
                 model, batch, sentence
             )
+    folder.cleanup()
     return results
 
 

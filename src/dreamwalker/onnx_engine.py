@@ -226,7 +226,7 @@ def accelerate_synthesizer(model, weights: Path, engine: str = "auto"):
     return model
 
 
-class _DistanceNetworkGraph(nn.Module):
+class DistanceNetworkGraph(nn.Module):
     """``DistanceNetwork.forward`` with the batch spelt out as tensors, for the export."""
 
     def __init__(self, network: nn.Module):
@@ -280,13 +280,13 @@ class OnnxDistanceNetwork(nn.Module):
             )
         feeds = {
             name: x.detach().contiguous().numpy()
-            for name, x in zip(DISTANCE_INPUTS, _distance_tensors(batch, sentence), strict=True)
+            for name, x in zip(DISTANCE_INPUTS, distance_tensors(batch, sentence), strict=True)
         }
         (output,) = self.session.run(None, feeds)
         return torch.from_numpy(output)
 
 
-def _distance_tensors(batch, sentence: torch.Tensor) -> tuple[torch.Tensor, ...]:
+def distance_tensors(batch, sentence: torch.Tensor) -> tuple[torch.Tensor, ...]:
     """The ``DISTANCE_INPUTS`` of a ``GraphBatch`` and sentence vectors ``[T, text_dim]``."""
     return (
         batch.node_features,
@@ -336,8 +336,8 @@ def accelerate_distance(distance, weights: Path, engine: str = "auto"):
                 f"{weights}: the ONNX F_d takes no token grounding, progress inputs or readout"
             )
         batch, sentence = _check_graphs(network.feature_dim, network.text_dim)
-        graph = _DistanceNetworkGraph(network)
-        example = _distance_tensors(batch, sentence)
+        graph = DistanceNetworkGraph(network)
+        example = distance_tensors(batch, sentence)
         path = cached_export(graph, example, weights, "distance", DISTANCE_INPUTS, DISTANCE_AXES)
         accelerated = OnnxDistanceNetwork(path, network, torch.get_num_threads())
         difference = largest_difference(network.eval(), accelerated, (batch, sentence))
@@ -385,6 +385,9 @@ __all__ = [
     "ENGINES",
     "TOLERANCE",
     "EngineError",
+    "DISTANCE_AXES",
+    "DISTANCE_INPUTS",
+    "DistanceNetworkGraph",
     "OnnxDistanceNetwork",
     "OnnxSubmodule",
     "accelerate_distance",
@@ -392,6 +395,7 @@ __all__ = [
     "accelerate_waypoint_predictor",
     "cache_folder",
     "cached_export",
+    "distance_tensors",
     "export_onnx",
     "inference_session",
     "onnx_submodule",
