@@ -34,6 +34,9 @@ Reports, for B = 1 and 16 (source, target) pairs per batch:
   0-31), made outside the timing: 4 distinct states, repeated to fill the batch (the cost
   does not depend on which states they are); each waypoint is 1-3 m from its state.
 
+- ``synthesize_{B}_onnx_1_thread_ms``: the same ``synthesize``, one thread, with the two U-Nets
+  exported and run by ONNX Runtime as the agents' default engine runs them
+  (``onnx_engine.OnnxSubmodule``, one thread);
 - ``half_width_synthesize_{B}_1_thread_ms``: ``synthesize`` on the same inputs, one thread,
   for a half-width variant (``HALF_WIDTHS`` in both stages, about a quarter of the
   parameters, ``half_width_parameters``): what a narrower synthesizer would save, before
@@ -47,12 +50,16 @@ Reports, for B = 1 and 16 (source, target) pairs per batch:
 
 from __future__ import annotations
 
+import copy
 import json
 import sys
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import torch
 
+import dreamwalker.onnx_engine as engine
 from dreamwalker.benchmarking import PeakTensorBytes, median_ms
 from dreamwalker.config import preset
 from dreamwalker.parallel import torch_threads
@@ -121,6 +128,22 @@ def _peak_synthesize_bytes(model: SceneSynthesizer, source, position, heading) -
     return tracker.peak
 
 
+def _onnx_synthesizer(model: SceneSynthesizer, folder: Path) -> SceneSynthesizer:
+    """A copy of ``model`` whose two U-Nets run in ONNX Runtime on one thread, exported as
+    ``onnx_engine.accelerate_synthesizer`` exports them (into ``folder``, not the cache)."""
+    fast = copy.deepcopy(model)
+    c = model.config
+    h, w = c.height_px, 2 * c.height_px
+    for name, channels in (
+        ("structure", 2 * c.semantic_embedding + 7),
+        ("image", c.num_classes + 12),
+    ):
+        path = folder / f"{name}.onnx"
+        engine.export_onnx(getattr(fast, name), [torch.rand(2, channels, h, w)], path)
+        setattr(fast, name, engine.OnnxSubmodule(path, ["input_0"], threads=1))
+    return fast
+
+
 def run(quick: bool = False) -> dict:
     """Time the synthesizer's stages and ``imagine_many``; returns milliseconds (``_ms``) and
     MiB (``_mb``)."""
@@ -131,6 +154,8 @@ def run(quick: bool = False) -> dict:
     synthesizer = SceneSynthesizer(config).eval()
     half = SynthesizerConfig(structure_channels=HALF_WIDTHS, image_channels=HALF_WIDTHS)
     half_width = SceneSynthesizer(half).eval()
+    folder = tempfile.TemporaryDirectory()
+    accelerated = _onnx_synthesizer(synthesizer, Path(folder.name))
     predictor = WaypointPredictor(preset("cpu").waypoints.model).eval()
     imagination = LearnedImagination(synthesizer, predictor, VIEW_SIZE_PX)
     covered = ViewEquirectMap.build(VIEW_SIZE_PX, config.height_px).covered
@@ -181,6 +206,12 @@ def run(quick: bool = False) -> dict:
             narrow()  # warm up
             results[f"half_width_synthesize_{count}_1_thread_ms"] = median_ms(narrow, repeats)
 
+            def onnx(source=source, position_t=position_t, heading_t=heading_t):
+                return accelerated.synthesize(source, position_t, heading_t)
+
+            onnx()  # warm up
+            results[f"synthesize_{count}_onnx_1_thread_ms"] = median_ms(onnx, repeats)
+
         chosen = [states[i % STATES] for i in range(count)]
         positions = np.stack([s.position for s in chosen])
         waypoints = list(_targets(rng, positions)[0][:, [0, 2]].astype(np.float64))
@@ -190,6 +221,7 @@ def run(quick: bool = False) -> dict:
 
         imagine()  # warm up
         results[f"imagine_{count}_ms"] = median_ms(imagine, repeats)
+    folder.cleanup()
     return results
 
 
