@@ -132,14 +132,10 @@ def _onnx_synthesizer(model: SceneSynthesizer, folder: Path) -> SceneSynthesizer
     """A copy of ``model`` whose two U-Nets run in ONNX Runtime on one thread, exported as
     ``onnx_engine.accelerate_synthesizer`` exports them (into ``folder``, not the cache)."""
     fast = copy.deepcopy(model)
-    c = model.config
-    h, w = c.height_px, 2 * c.height_px
-    for name, channels in (
-        ("structure", 2 * c.semantic_embedding + 7),
-        ("image", c.num_classes + 12),
-    ):
+    examples = engine.synthesizer_check_inputs(model.config)
+    for name, example in zip(("structure", "image"), examples, strict=True):
         path = folder / f"{name}.onnx"
-        engine.export_onnx(getattr(fast, name), [torch.rand(2, channels, h, w)], path)
+        engine.export_onnx(getattr(fast, name), [example], path)
         setattr(fast, name, engine.OnnxSubmodule(path, ["input_0"], threads=1))
     return fast
 

@@ -212,15 +212,21 @@ def _swap(owner: nn.Module, name: str, example, weights: Path, part: str, engine
     return True
 
 
+def synthesizer_check_inputs(config) -> tuple[torch.Tensor, torch.Tensor]:
+    """The fixed inputs ``[2, C, H, 2H]`` of a ``SynthesizerConfig``'s structure and image
+    U-Nets that their exports are made from and checked on."""
+    h, w = config.height_px, 2 * config.height_px
+    structure = _check_input((2, 2 * config.semantic_embedding + 7, h, w), 0)
+    image = _check_input((2, config.num_classes + 12, h, w), 1)
+    return structure, image
+
+
 def accelerate_synthesizer(model, weights: Path, engine: str = "auto"):
     """``model`` (a ``SceneSynthesizer``) with its two U-Nets run by ONNX Runtime when
     ``engine`` resolves to it; returns the model (changed in place)."""
     if resolve_engine(engine) == "torch":
         return model
-    c = model.config
-    h, w = c.height_px, 2 * c.height_px
-    structure = _check_input((2, 2 * c.semantic_embedding + 7, h, w), 0)
-    image = _check_input((2, c.num_classes + 12, h, w), 1)
+    structure, image = synthesizer_check_inputs(model.config)
     _swap(model, "structure", [structure], Path(weights), "structure", engine)
     _swap(model, "image", [image], Path(weights), "image", engine)
     return model
@@ -400,4 +406,5 @@ __all__ = [
     "inference_session",
     "onnx_submodule",
     "resolve_engine",
+    "synthesizer_check_inputs",
 ]
