@@ -45,6 +45,7 @@ import torch
 
 import dreamwalker.onnx_engine as engine
 from dreamwalker.benchmarking import PeakTensorBytes, median_ms
+from dreamwalker.parallel import torch_threads
 from dreamwalker.planning.distance import DistanceNetConfig, DistanceNetwork, collate_graphs
 from dreamwalker.world_model.graph import GraphArrays
 
@@ -116,13 +117,10 @@ def _onnx_model(model: DistanceNetwork, batch, sentence: torch.Tensor, folder: P
 
 
 def _one_thread_ms(forward, repeats: int) -> float:
-    threads = torch.get_num_threads()
-    try:
-        torch.set_num_threads(1)
-        forward()  # warm up
+    """Median milliseconds of ``forward`` on one torch thread, after a warm-up call."""
+    with torch_threads(1):
+        forward()
         return median_ms(forward, repeats)
-    finally:
-        torch.set_num_threads(threads)
 
 
 def run(quick: bool = False) -> dict:
@@ -145,10 +143,9 @@ def run(quick: bool = False) -> dict:
         "parameters": parameters,
         "parameter_bytes": sum(p.numel() * p.element_size() for p in model.parameters()),
     }
-    threads = torch.get_num_threads()
-    folder = tempfile.TemporaryDirectory()
     with torch.no_grad():
-        onnx = _onnx_model(model, collate_graphs(graphs[:2]), sentence, Path(folder.name))
+        with tempfile.TemporaryDirectory() as folder:  # the session keeps what it read
+            onnx = _onnx_model(model, collate_graphs(graphs[:2]), sentence, Path(folder))
         small = collate_graphs([planner_graph(rng, SMALL_NODES, 3)])
         results["small_graph_directed_edges"] = int(small.num_edges)
         results["forward_small_graph_1_thread_ms"] = _one_thread_ms(
@@ -167,19 +164,13 @@ def run(quick: bool = False) -> dict:
             forward = functools.partial(model, batch, sentence)
             forward()  # warm up
             results[f"forward_{count}_graphs_ms"] = median_ms(forward, reps)
-            try:
-                torch.set_num_threads(1)
-                forward()
-                results[f"forward_{count}_graphs_1_thread_ms"] = median_ms(forward, reps)
-            finally:
-                torch.set_num_threads(threads)
+            results[f"forward_{count}_graphs_1_thread_ms"] = _one_thread_ms(forward, reps)
             results[f"forward_{count}_graphs_onnx_1_thread_ms"] = _one_thread_ms(
                 functools.partial(onnx, batch, sentence), reps
             )
             results[f"forward_{count}_graphs_peak_tensor_bytes"] = _peak_forward_bytes(
                 model, batch, sentence
             )
-    folder.cleanup()
     return results
 
 

@@ -150,8 +150,8 @@ def run(quick: bool = False) -> dict:
     synthesizer = SceneSynthesizer(config).eval()
     half = SynthesizerConfig(structure_channels=HALF_WIDTHS, image_channels=HALF_WIDTHS)
     half_width = SceneSynthesizer(half).eval()
-    folder = tempfile.TemporaryDirectory()
-    accelerated = _onnx_synthesizer(synthesizer, Path(folder.name))
+    with tempfile.TemporaryDirectory() as folder:  # the sessions keep what they read
+        accelerated = _onnx_synthesizer(synthesizer, Path(folder))
     predictor = WaypointPredictor(preset("cpu").waypoints.model).eval()
     imagination = LearnedImagination(synthesizer, predictor, VIEW_SIZE_PX)
     covered = ViewEquirectMap.build(VIEW_SIZE_PX, config.height_px).covered
@@ -217,7 +217,6 @@ def run(quick: bool = False) -> dict:
 
         imagine()  # warm up
         results[f"imagine_{count}_ms"] = median_ms(imagine, repeats)
-    folder.cleanup()
     return results
 
 
