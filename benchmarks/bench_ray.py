@@ -28,11 +28,13 @@ import time
 from functools import partial
 from pathlib import Path
 
-from dreamwalker.commands.evaluate import benchmark_config, split_episodes
 from dreamwalker.config import preset
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.evaluation.agents import agent_factory, make_eval_env
-from dreamwalker.evaluation.runner import run_evaluation
+from dreamwalker.evaluation.run_identity import RunIdentity
+from dreamwalker.evaluation.runner import EvalConfig, run_evaluation
+from dreamwalker.evaluation.session import benchmark_config, split_episodes
+from dreamwalker.execution import ExecutionConfig
 from dreamwalker.parallel import run_jobs
 from dreamwalker.ray_backend import ray_session
 
@@ -86,8 +88,9 @@ def measure(data: Path, out: Path, backend: str, workers: int, repeats: int) -> 
     make_agent = agent_factory("greedy", settings, "test")
     start = time.perf_counter()
     with _LineClock(out / "episodes.jsonl", len(episodes)) as clock:
-        summary = run_evaluation(episodes, make_env, make_agent, out, workers=workers,
-                                 progress=False, backend=backend)  # fmt: skip
+        config = EvalConfig(RunIdentity("val_unseen", "greedy"), str(out))
+        execution = ExecutionConfig(workers=workers, backend=backend, progress=False)
+        summary = run_evaluation(config, execution, episodes, make_env, make_agent)
     wall = time.perf_counter() - start
     steady = (len(episodes) - 1) / (clock.last - clock.first)
     return {"backend": backend, "workers": workers, "episodes": summary.run,

@@ -14,8 +14,8 @@ from typer.testing import CliRunner
 
 from dreamwalker.agent_config import AgentConfig, CheckpointsConfig
 from dreamwalker.cli import app
-from dreamwalker.commands.evaluate import load_run
 from dreamwalker.config import apply_overrides, preset
+from dreamwalker.evaluation.session import load_run
 from dreamwalker.planning.mcts import SearchConfig
 
 TORCH_THREADS = 1
@@ -102,7 +102,7 @@ def test_a_results_folder_records_and_rebuilds_the_resolved_config(tiny_benchmar
     assert (search["iterations"], search["horizon"], search["gamma"]) == (3, 1, 0.9)
     assert recorded["config"]["world"]["render"]["view_size_px"] == 16
     assert (
-        recorded["benchmark"]["digest"]
+        recorded["identity"]["benchmark"]
         == json.loads((tiny_benchmark / "benchmark.json").read_text())["digest"]["benchmark"]
     )
     setup = load_run(out)
@@ -115,7 +115,7 @@ def test_a_results_folder_records_and_rebuilds_the_resolved_config(tiny_benchmar
             "--max-episodes", "1", "--workers", "1", "--out", str(out), "--iterations", "4",
         ],
     )  # fmt: skip
-    assert again.exit_code != 0 and "agent_kwargs" in " ".join(again.output.split())
+    assert again.exit_code != 0 and "identity.setting.search" in " ".join(again.output.split())
 
 
 def test_loading_checkpoints_for_inference_imports_no_training_code():

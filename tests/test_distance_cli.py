@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import json
 
-from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.language_check import swap_instructions
 from dreamwalker.evaluation.runner import load_results
+from dreamwalker.evaluation.session import split_episodes
 from test_cli import invoke, one_line_error
 
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from data_helpers import agent_settings
-from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.evaluation.distance_probe import auroc, balanced_accuracy, probe_metrics
 from dreamwalker.evaluation.episode_run import run_episode
+from dreamwalker.evaluation.session import split_episodes
 from dreamwalker.world.env import VLNCEEnv
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dreamwalker.commands.evaluate import split_episodes
+from dreamwalker.evaluation.session import split_episodes
 from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.planning.distance_checkpoint import load_distance_function
 from dreamwalker.training.distance_rollouts import (

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import torch
 
-from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.data.io import read_episodes
 from dreamwalker.errors import CheckpointError
+from dreamwalker.evaluation.session import split_episodes
 from dreamwalker.perception.heatmap import Waypoint
 from dreamwalker.perception.node_features import (
     NodeFeatureConfig,

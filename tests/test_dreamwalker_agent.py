@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from data_helpers import agent_settings
-from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
+from dreamwalker.evaluation.session import split_episodes
 from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.planning.distance_checkpoint import load_distance_function
 from dreamwalker.planning.dream_world import DreamWorld, WorldState

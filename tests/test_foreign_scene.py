@@ -13,7 +13,9 @@ import trimesh
 from dreamwalker.config import preset
 from dreamwalker.data.generate import BenchmarkConfig, records_to_splits, scene_paths
 from dreamwalker.evaluation.agents import agent_factory
-from dreamwalker.evaluation.runner import run_evaluation
+from dreamwalker.evaluation.run_identity import RunIdentity
+from dreamwalker.evaluation.runner import EvalConfig, run_evaluation
+from dreamwalker.execution import ExecutionConfig
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world.gltf_export import export_glb
 from dreamwalker.world.gltf_import import load_scene_file
@@ -99,13 +101,11 @@ def test_foreign_scene_episodes_and_oracle(flat_path, world, tmp_path):
         assert 5.0 <= episode.geodesic_distance <= 20.0
         assert "meter" in episode.instruction.instruction_text
     summary = run_evaluation(
+        EvalConfig(RunIdentity("val_unseen", "oracle"), str(tmp_path)),
+        ExecutionConfig(workers=1, progress=False),
         episodes,
         partial(VLNCEEnv, world, preset("test").env),
         agent_factory("oracle"),
-        tmp_path,
-        workers=1,
-        progress=False,
-        agent="oracle",
     )
     assert summary.metrics["sr"] == 1.0
 

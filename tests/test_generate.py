@@ -16,7 +16,9 @@ from dreamwalker.data.generate import house_seeds, write_benchmark
 from dreamwalker.data.io import read_episodes, read_ground_truth
 from dreamwalker.data.layout import episodes_file, ground_truth_file, scoring_episodes_file
 from dreamwalker.evaluation.agents import agent_factory
-from dreamwalker.evaluation.runner import run_evaluation
+from dreamwalker.evaluation.run_identity import RunIdentity
+from dreamwalker.evaluation.runner import EvalConfig, run_evaluation
+from dreamwalker.execution import ExecutionConfig
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world.scene import house_seed
 
@@ -108,13 +110,11 @@ def test_ground_truth_replays_to_the_goal(tiny_benchmark, test_config):
 def test_oracle_succeeds_on_a_generated_split(tiny_benchmark, test_config, tmp_path):
     episodes = list(_split(tiny_benchmark, "val_unseen")) + list(_scoring(tiny_benchmark, "test"))
     summary = run_evaluation(
+        EvalConfig(RunIdentity("val_unseen", "oracle"), str(tmp_path)),
+        ExecutionConfig(workers=1, progress=False),
         episodes,
         partial(VLNCEEnv, test_config.world, test_config.env),
         agent_factory("oracle"),
-        tmp_path,
-        workers=1,
-        progress=False,
-        agent="oracle",
     )
     assert summary.count == len(episodes)
     assert summary.metrics["sr"] >= 0.99
@@ -128,13 +128,11 @@ def test_oracle_succeeds_on_cpu_preset_val_unseen(tmp_path):
     write_benchmark(tmp_path / "b", config.benchmark, config.world, workers=2)
     episodes = list(_split(tmp_path / "b", "val_unseen"))
     summary = run_evaluation(
+        EvalConfig(RunIdentity("val_unseen", "oracle"), str(tmp_path / "run")),
+        ExecutionConfig(workers=2, progress=False),
         episodes,
         partial(VLNCEEnv, config.world, config.env),
         agent_factory("oracle"),
-        tmp_path / "run",
-        workers=2,
-        progress=False,
-        agent="oracle",
     )
     assert summary.metrics["sr"] >= 0.99
 

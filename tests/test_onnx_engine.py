@@ -11,9 +11,9 @@ import torch
 import dreamwalker.onnx_engine as engine
 from data_helpers import agent_settings
 from dreamwalker.agent_config import AgentConfig
-from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.evaluation.episode_run import run_episode
+from dreamwalker.evaluation.session import split_episodes
 from dreamwalker.perception.waypoint_checkpoint import (
     load_waypoint_predictor,
     shipped_waypoint_weights,

@@ -11,7 +11,6 @@ import pytest
 from typer.testing import CliRunner
 
 from dreamwalker.cli import app
-from dreamwalker.commands.evaluate import load_run, split_episodes, spread_episodes
 from dreamwalker.commands.paper_comparisons import judged, plan_comparisons
 from dreamwalker.commands.paper_experiments import (
     PAPER_EXPERIMENTS,
@@ -24,6 +23,7 @@ from dreamwalker.commands.paper_findings import findings
 from dreamwalker.config import preset
 from dreamwalker.evaluation.errors import EvaluationError
 from dreamwalker.evaluation.paired import PairingError
+from dreamwalker.evaluation.session import load_run, split_episodes, spread_episodes
 from dreamwalker.planning.true_distance_mix import TrueDistanceMix
 
 TORCH_THREADS = 1
@@ -202,9 +202,9 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     # A finished folder made with another setting is refused, never reused for this one.
     recorded_path = runs / default.key / "config.json"
     recorded = json.loads(recorded_path.read_text())
-    recorded["agent_kwargs"]["agent"]["search"]["horizon"] = 7
+    recorded["identity"]["setting"]["search"]["horizon"] = 7
     recorded_path.write_text(json.dumps(recorded))
-    with pytest.raises(EvaluationError, match=r"agent_kwargs\.agent\.search\.horizon is 7 there"):
+    with pytest.raises(EvaluationError, match=r"identity\.setting\.search\.horizon is 7 there"):
         run_paper_experiments(**kwargs)
 
 

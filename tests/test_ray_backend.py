@@ -24,9 +24,10 @@ import pytest
 from typer.testing import CliRunner
 
 from dreamwalker.cli import app
-from dreamwalker.commands.evaluate import run_eval_summary, split_episodes
 from dreamwalker.evaluation.agents import agent_factory, make_eval_env
 from dreamwalker.evaluation.runner import load_results, run_evaluation
+from dreamwalker.evaluation.session import EvalRequest, evaluate, split_episodes
+from dreamwalker.execution import ExecutionConfig
 from dreamwalker.parallel import run_jobs
 from dreamwalker.ray_backend import (
     INSTALL_HINT,
@@ -146,10 +147,8 @@ def test_ray_backend_gives_the_records_of_the_local_pool(
 ):
     runs = {}
     for backend in ("local", "ray"):
-        summary = run_eval_summary(
-            data=tiny_benchmark, split="val_unseen", agent=agent, out=tmp_path / backend,
-            config=test_config, workers=2, backend=backend,
-        )  # fmt: skip
+        request = EvalRequest(tiny_benchmark, "val_unseen", agent, tmp_path / backend, test_config)
+        summary = evaluate(request, ExecutionConfig(workers=2, backend=backend))
         runs[backend] = (summary, keyed(load_results(tmp_path / backend)))
     (local, local_records), (ray_run, ray_records) = runs["local"], runs["ray"]
     episodes = split_episodes(tiny_benchmark, "val_unseen")
@@ -163,11 +162,13 @@ def test_eval_command_runs_on_ray_and_resumes_with_the_local_backend(
 ):
     out = tmp_path / "run"
     args = ["eval", "--data", str(tiny_benchmark), "--agent", "forward", "--preset", "test",
-            "--out", str(out), "--max-episodes", "2"]  # fmt: skip
+            "--out", str(out), "--max-episodes", "3"]  # fmt: skip
     result = CliRunner().invoke(app, [*args, "--backend", "ray", "--workers", "1"])
     assert result.exit_code == 0, result.output
-    assert len(load_results(out)) == 2
-    more = CliRunner().invoke(app, [*args[:-1], "3", "--workers", "1"])  # the third, locally
+    assert len(load_results(out)) == 3
+    lines = (out / "episodes.jsonl").read_text().splitlines(keepends=True)
+    (out / "episodes.jsonl").write_text(lines[0])  # as if killed after the first episode
+    more = CliRunner().invoke(app, [*args, "--workers", "1"])  # the other two, locally
     assert more.exit_code == 0, more.output
     assert sorted(r["episode_id"] for r in load_results(out)) == sorted(
         e.episode_id for e in split_episodes(tiny_benchmark, "val_unseen")[:3]
@@ -192,8 +193,8 @@ def _test_settings():
 
 
 def _env_args(data: Path) -> tuple:
-    """``make_eval_env``'s arguments for the benchmark in ``data`` (as ``run_eval_summary``)."""
-    from dreamwalker.commands.evaluate import benchmark_config
+    """``make_eval_env``'s arguments for the benchmark in ``data`` (as ``session.evaluate``)."""
+    from dreamwalker.evaluation.session import benchmark_config
 
     config = benchmark_config(data, "test")
     settings = config.agent

@@ -17,9 +17,9 @@ from typer.testing import CliRunner
 
 from data_helpers import generate_two_houses_then_stop
 from dreamwalker.cli import app
-from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.digest import digest_benchmark, split_files
 from dreamwalker.data.generate import write_benchmark
+from dreamwalker.evaluation.session import split_episodes
 from dreamwalker.training.distance_data import build_distance_samples
 
 RAY_CPUS = 2

@@ -15,10 +15,12 @@ from xml.etree import ElementTree
 
 import pytest
 
-from dreamwalker.commands.evaluate import eval_config, load_run, run_eval_summary
 from dreamwalker.commands.report import report_trees, write_episode_report
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.evaluation.results_file import load_results
+from dreamwalker.evaluation.run_identity import EpisodeSelection
+from dreamwalker.evaluation.session import EvalRequest, eval_config, evaluate, load_run
+from dreamwalker.execution import ExecutionConfig
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -28,10 +30,8 @@ CHROMIUM = Path("/usr/bin/chromium")
 
 def make_run(data: Path, out: Path, agent: str) -> Path:
     config = eval_config("test", {"agent.search.iterations": 4, "agent.search.horizon": 2})
-    run_eval_summary(
-        data=data, split="val_unseen", agent=agent, out=out, config=config, workers=1,
-        max_episodes=1,
-    )  # fmt: skip
+    request = EvalRequest(data, "val_unseen", agent, out, config, EpisodeSelection(count=1))
+    evaluate(request, ExecutionConfig(progress=False))
     return out
 
 

@@ -22,6 +22,7 @@ import pytest
 
 from dreamwalker.data.schema import GroundTruth
 from dreamwalker.evaluation.baselines import oracle_agent_factory, random_agent_factory
+from dreamwalker.evaluation.run_identity import RunIdentity
 from dreamwalker.evaluation.runner import (
     EvalConfig,
     EvaluationError,
@@ -30,6 +31,7 @@ from dreamwalker.evaluation.runner import (
     run_from_config,
 )
 from dreamwalker.evaluation.tables import Column, results_table_markdown
+from dreamwalker.execution import ExecutionConfig
 from dreamwalker.protocols import NavigationEnv
 from plane_world import PlaneEnv, make_plane_follower, plane_episodes
 
@@ -38,6 +40,24 @@ TESTS_DIR = Path(__file__).resolve().parent
 EPISODES = plane_episodes(12)
 RANDOM = random_agent_factory(seed=3, max_actions=200)
 ORACLE = oracle_agent_factory(make_plane_follower)
+
+
+def plane_run(
+    episodes,
+    make_agent,
+    out,
+    *,
+    make_env=PlaneEnv,
+    workers: int = 1,
+    resume: bool = True,
+    progress: bool = False,
+    agent: str = "random",
+    ground_truth=None,
+):
+    """``run_evaluation`` of ``episodes`` on the plane world into ``out``."""
+    config = EvalConfig(RunIdentity(split="plane", agent=agent), str(out), resume)
+    execution = ExecutionConfig(workers=workers, progress=progress)
+    return run_evaluation(config, execution, episodes, make_env, make_agent, ground_truth)
 
 
 def without_seconds(records: list[dict]) -> dict:
@@ -53,7 +73,7 @@ def subprocess_main(argv: list[str]) -> None:
     """Entry point of the child process in the kill tests."""
     output_dir, workers, delay, pid_dir = argv[0], int(argv[1]), float(argv[2]), argv[3]
     make_env = functools.partial(PlaneEnv, step_delay_s=delay, pid_dir=pid_dir or None)
-    run_evaluation(EPISODES, make_env, RANDOM, output_dir, workers=workers, progress=False)
+    plane_run(EPISODES, RANDOM, output_dir, make_env=make_env, workers=workers)
 
 
 def start_child(
@@ -105,7 +125,7 @@ def kill_group(process: subprocess.Popen) -> None:
 @pytest.fixture(scope="module")
 def serial_random(tmp_path_factory) -> dict:
     out = tmp_path_factory.mktemp("serial_random")
-    run_evaluation(EPISODES, PlaneEnv, RANDOM, out, progress=False, agent="random")
+    plane_run(EPISODES, RANDOM, out, agent="random")
     return without_seconds(load_results(out))
 
 
@@ -114,9 +134,7 @@ def test_plane_env_satisfies_protocol():
 
 
 def test_serial_run_writes_every_file(tmp_path, serial_random):
-    summary = run_evaluation(
-        EPISODES, PlaneEnv, RANDOM, tmp_path, progress=True, split="plane", agent="random"
-    )
+    summary = plane_run(EPISODES, RANDOM, tmp_path, progress=True, agent="random")
     assert summary.count == len(EPISODES) and summary.run == len(EPISODES)
     assert without_seconds(load_results(tmp_path)) == serial_random
     stored = json.loads((tmp_path / "summary.json").read_text())
@@ -124,8 +142,10 @@ def test_serial_run_writes_every_file(tmp_path, serial_random):
     assert stored["count"] == len(EPISODES)
     assert stored["metrics"]["sr"] == pytest.approx(summary.metrics["sr"])
     config = json.loads((tmp_path / "config.json").read_text())
-    assert config["workers"] == 1 and config["resume"] is True
+    assert config["identity"] == {**RunIdentity("plane", "random").as_dict()}
     record = load_results(tmp_path)[0]
+    assert record["run_id"] == config["run_id"] == RunIdentity("plane", "random").run_id
+    assert len(stored["actions_digest"]) == 16
     assert set(record) >= {"episode_id", "scene_id", "metrics", "trajectory", "actions", "seconds"}
     assert len(record["trajectory"]) == len(record["actions"]) + 1
     assert record["metrics"]["steps"] == len(record["actions"])
@@ -133,12 +153,12 @@ def test_serial_run_writes_every_file(tmp_path, serial_random):
 
 
 def test_two_workers_match_serial(tmp_path, serial_random):
-    run_evaluation(EPISODES, PlaneEnv, RANDOM, tmp_path, workers=2, progress=False)
+    plane_run(EPISODES, RANDOM, tmp_path, workers=2)
     assert without_seconds(load_results(tmp_path)) == serial_random
 
 
 def test_summary_markdown_columns_in_paper_order(tmp_path):
-    run_evaluation(EPISODES[:3], PlaneEnv, ORACLE, tmp_path, progress=False, agent="oracle")
+    plane_run(EPISODES[:3], ORACLE, tmp_path, agent="oracle")
     text = (tmp_path / "summary.md").read_text()
     header = next(line for line in text.splitlines() if line.startswith("| Agent"))
     cells = [c.strip().rstrip("↑↓") for c in header.strip("|").split("|")]
@@ -149,7 +169,7 @@ def test_summary_markdown_columns_in_paper_order(tmp_path):
 
 
 def test_oracle_succeeds_everywhere_and_random_does_not(tmp_path, serial_random):
-    summary = run_evaluation(EPISODES, PlaneEnv, ORACLE, tmp_path, progress=False)
+    summary = plane_run(EPISODES, ORACLE, tmp_path)
     assert summary.metrics["sr"] == 1.0 and summary.metrics["osr"] == 1.0
     assert summary.metrics["ne"] < 0.5
     assert 0.8 < summary.metrics["spl"] <= 1.0
@@ -159,36 +179,36 @@ def test_oracle_succeeds_everywhere_and_random_does_not(tmp_path, serial_random)
 
 
 def test_truncated_last_line_is_dropped_and_redone(tmp_path, serial_random):
-    run_evaluation(EPISODES, PlaneEnv, RANDOM, tmp_path, progress=False)
+    plane_run(EPISODES, RANDOM, tmp_path)
     path = tmp_path / "episodes.jsonl"
     lines = path.read_text().splitlines(keepends=True)
     path.write_text("".join(lines[:-2]) + lines[-1][: len(lines[-1]) // 2])
     assert len(load_results(tmp_path)) == len(EPISODES) - 2
-    summary = run_evaluation(EPISODES, PlaneEnv, RANDOM, tmp_path, progress=False)
+    summary = plane_run(EPISODES, RANDOM, tmp_path)
     assert summary.run == 2 and summary.resumed == len(EPISODES) - 2
     assert count_lines(path) == len(EPISODES)
     assert without_seconds(load_results(tmp_path)) == serial_random
 
 
 def test_resume_false_starts_afresh_and_resume_true_skips(tmp_path):
-    run_evaluation(EPISODES[:4], PlaneEnv, RANDOM, tmp_path, progress=False)
-    again = run_evaluation(EPISODES[:4], PlaneEnv, RANDOM, tmp_path, progress=False)
+    plane_run(EPISODES[:4], RANDOM, tmp_path)
+    again = plane_run(EPISODES[:4], RANDOM, tmp_path)
     assert again.run == 0 and again.resumed == 4 and again.count == 4
-    fresh = run_evaluation(EPISODES[:2], PlaneEnv, RANDOM, tmp_path, resume=False, progress=False)
+    fresh = plane_run(EPISODES[:2], RANDOM, tmp_path, resume=False)
     assert fresh.run == 2 and len(load_results(tmp_path)) == 2
 
 
-def test_max_episodes_and_config_entry_point(tmp_path):
-    config = EvalConfig(split="plane", agent="random", output_dir=str(tmp_path), max_episodes=3)
-    summary = run_from_config(config, EPISODES, PlaneEnv, RANDOM, progress=False)
+def test_config_entry_point(tmp_path):
+    config = EvalConfig(RunIdentity("plane", "random"), output_dir=str(tmp_path))
+    summary = run_from_config(config, EPISODES[:3], PlaneEnv, RANDOM)
     assert summary.count == 3
     assert [r["episode_id"] for r in load_results(tmp_path)] == [100, 101, 102]
 
 
 def test_resuming_a_folder_of_another_agent_is_refused(tmp_path):
-    run_evaluation(EPISODES[:2], PlaneEnv, RANDOM, tmp_path, progress=False, agent="random")
+    plane_run(EPISODES[:2], RANDOM, tmp_path, agent="random")
     with pytest.raises(EvaluationError, match="agent"):
-        run_evaluation(EPISODES[:2], PlaneEnv, ORACLE, tmp_path, progress=False, agent="oracle")
+        plane_run(EPISODES[:2], ORACLE, tmp_path, agent="oracle")
 
 
 def process_ended(pid: int) -> bool:
@@ -213,7 +233,7 @@ def test_killed_run_resumes_without_loss_or_repeat(tmp_path, serial_random):
     finally:
         kill_group(child)
     assert 3 <= count_lines(path) < len(EPISODES), "the kill came too late to test anything"
-    summary = run_evaluation(EPISODES, PlaneEnv, RANDOM, out, workers=2, progress=False)
+    summary = plane_run(EPISODES, RANDOM, out, workers=2)
     assert summary.resumed + summary.run == len(EPISODES)
     assert without_seconds(load_results(out)) == serial_random
 
@@ -230,7 +250,7 @@ def test_killed_worker_fails_the_run_and_resume_completes_it(tmp_path, serial_ra
         kill_group(child)
     assert child.returncode != 0 and "died" in error
     assert count_lines(path) < len(EPISODES)
-    run_evaluation(EPISODES, PlaneEnv, RANDOM, out, workers=2, progress=False)
+    plane_run(EPISODES, RANDOM, out, workers=2)
     assert without_seconds(load_results(out)) == serial_random
 
 
@@ -238,17 +258,15 @@ def test_ground_truth_locations_are_the_ndtw_reference(tmp_path):
     episode = EPISODES[0]
     far = tuple((x + 50.0, y, z) for x, y, z in episode.reference_path)
     truth = {str(episode.episode_id): GroundTruth(locations=far, actions=(1, 0), forward_steps=1)}
-    plain = run_evaluation([episode], PlaneEnv, ORACLE, tmp_path / "a", progress=False)
-    with_gt = run_evaluation(
-        [episode], PlaneEnv, ORACLE, tmp_path / "b", progress=False, ground_truth=truth
-    )
+    plain = plane_run([episode], ORACLE, tmp_path / "a")
+    with_gt = plane_run([episode], ORACLE, tmp_path / "b", ground_truth=truth)
     assert plain.metrics["ndtw"] > 0.8 and with_gt.metrics["ndtw"] < 0.01
     assert plain.metrics["sr"] == with_gt.metrics["sr"] == 1.0
 
 
 def test_episodes_without_goals_are_run_but_not_scored(tmp_path):
     goalless = [dataclasses.replace(e, goals=None, reference_path=None) for e in EPISODES[:3]]
-    summary = run_evaluation(goalless, PlaneEnv, RANDOM, tmp_path, progress=False)
+    summary = plane_run(goalless, RANDOM, tmp_path)
     records = load_results(tmp_path)
     assert len(records) == 3 and all(r["metrics"] is None for r in records)
     assert summary.count == 0 and math.isnan(summary.metrics["sr"])
@@ -274,7 +292,10 @@ def test_multi_agent_table_keeps_row_order_and_marks_missing_values():
 
 
 def test_a_field_added_since_a_run_counts_as_the_same_only_at_its_default():
-    from dreamwalker.evaluation.results_file import same_settings
+    from dreamwalker.evaluation.run_identity import settings_difference
+
+    def same_settings(previous, current, defaults):
+        return settings_difference(previous, current, defaults, "settings") is None
 
     defaults = {"agent": {"engine": "auto", "search": {"step_cost_per_m": 0.0, "horizon": 4}}}
     old = {"preset": "cpu", "agent": {"search": {"horizon": 4}}}
@@ -290,13 +311,22 @@ def test_a_field_added_since_a_run_counts_as_the_same_only_at_its_default():
     assert not same_settings({"a": 1}, {"a": 1, "unknown": 3}, {})
 
 
+def greedy_request(data, out, config, **fields):
+    from dreamwalker.evaluation.run_identity import EpisodeSelection
+    from dreamwalker.evaluation.session import EvalRequest
+
+    return EvalRequest(
+        data, "val_unseen", "greedy", out, config, selection=EpisodeSelection(count=1), **fields
+    )
+
+
 def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_benchmark, tmp_path):
     import shutil
 
     from safetensors.torch import load_file, save_file
 
-    from dreamwalker.commands.evaluate import eval_config, run_eval_summary
     from dreamwalker.evaluation.errors import EvaluationError
+    from dreamwalker.evaluation.session import eval_config, evaluate
     from dreamwalker.planning.distance_checkpoint import shipped_distance_weights
 
     weights = tmp_path / "distance_test.safetensors"
@@ -305,37 +335,34 @@ def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_b
     config = eval_config("test", {"agent.checkpoints.distance": str(weights)})
 
     def run():
-        return run_eval_summary(data=tiny_benchmark, split="val_unseen", agent="greedy",
-                                out=tmp_path / "run", config=config, workers=1, max_episodes=1)  # fmt: skip
+        return evaluate(greedy_request(tiny_benchmark, tmp_path / "run", config))
 
     run()
     recorded = json.loads((tmp_path / "run" / "config.json").read_text())
-    assert set(recorded["agent_kwargs"]["checkpoint_digests"]) == {"waypoints", "segmenter",
-                                                                   "distance"}  # fmt: skip
+    assert set(recorded["identity"]["checkpoints"]) == {"waypoints", "segmenter", "distance"}
     run()  # the same weights: resumed
     tensors = load_file(weights)
     name = sorted(tensors)[0]
     tensors[name] = tensors[name] + 1e-3  # retrained in place
     save_file(tensors, weights)
-    wrong = r"another run \(agent_kwargs\.checkpoint_digests\.distance is"
+    wrong = r"another run \(identity\.checkpoints\.distance is"
     with pytest.raises(EvaluationError, match=wrong):
         run()
 
 
 def test_only_the_fields_an_agent_reads_make_its_folder_another_run(tiny_benchmark, tmp_path):
-    from dreamwalker.agent_config import fields_read_by
-    from dreamwalker.commands.evaluate import check_finished_run, eval_config, run_eval_summary
+    from dreamwalker.evaluation.agent_registry import fields_read_by
     from dreamwalker.evaluation.errors import EvaluationError
+    from dreamwalker.evaluation.session import check_finished_run, eval_config, evaluate
 
-    config = eval_config("test", {})
-    run_eval_summary(data=tiny_benchmark, split="val_unseen", agent="greedy",
-                     out=tmp_path / "greedy", config=config, workers=1, max_episodes=1)  # fmt: skip
+    out = tmp_path / "greedy"
+    evaluate(greedy_request(tiny_benchmark, out, eval_config("test", {})))
     assert "search" not in fields_read_by("greedy") and "greedy" in fields_read_by("greedy")
     # Dreamwalker's search is not greedy's: the folder is the same run after it changes ...
     searched = eval_config("test", {"agent.search.horizon": 7, "agent.patience": 3})
-    check_finished_run(tmp_path / "greedy", split="val_unseen", agent="greedy", config=searched)
+    check_finished_run(greedy_request(tiny_benchmark, out, searched))
     # ... but not after a change to greedy's own stop rule. Dreamwalker reads every field.
     patient = eval_config("test", {"agent.greedy.patience": 5})
-    with pytest.raises(EvaluationError, match=r"agent_kwargs\.agent\.greedy\.patience is 2"):
-        check_finished_run(tmp_path / "greedy", split="val_unseen", agent="greedy", config=patient)
+    with pytest.raises(EvaluationError, match=r"identity\.setting\.greedy\.patience is 2"):
+        check_finished_run(greedy_request(tiny_benchmark, out, patient))
     assert fields_read_by("dreamwalker") >= {"search", "greedy", "loop", "imagination"}

@@ -3,14 +3,15 @@
 ``AgentConfig`` sits inside the preset's ``Config`` (``config.agent``), so ``--preset paper`` is
 the paper's setting; ``dreamwalker eval`` overrides its fields from flags (``--iterations``,
 ``--semantics``, or any field with ``--set agent.search.horizon=2``), and a results folder
-records the resolved config whole. ``evaluation.agents.build_agent`` builds an agent from it.
+records the resolved config whole. ``evaluation.agent_registry`` builds each agent from it and
+says which of its fields each agent reads.
 
 This module imports no training code and no network: it is configuration only.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from .planning.mcts import SearchConfig
 from .planning.waypoint_agent import WaypointAgentConfig
@@ -97,23 +98,3 @@ class AgentConfig:
             )
         if self.engine not in ENGINES:
             raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")
-
-
-_WAYPOINT_LOOP = frozenset({"seed", "semantics", "checkpoints", "loop", "engine"})
-FIELDS_READ: dict[str, frozenset[str]] = {
-    "random": frozenset({"seed"}),
-    "forward": frozenset({"forward_steps"}),
-    "oracle": frozenset(),
-    "perfect-distance": _WAYPOINT_LOOP,
-    "greedy": _WAYPOINT_LOOP | {"greedy"},
-}
-"""The ``AgentConfig`` fields each agent's behaviour depends on (``evaluation.agents.
-build_agent`` reads no others for it); an agent not named here (Dreamwalker) reads them all.
-A results folder records the whole setting, but a folder is the same run as another setting
-when these fields agree: so a change to Dreamwalker's search does not make a greedy folder
-stale."""
-
-
-def fields_read_by(agent: str) -> frozenset[str]:
-    """The ``AgentConfig`` fields the named agent reads (``FIELDS_READ``; all by default)."""
-    return FIELDS_READ.get(agent, frozenset(f.name for f in fields(AgentConfig)))

@@ -16,6 +16,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from .errors import DreamwalkerError
+from .evaluation.agent_registry import agents_help
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 data_app = typer.Typer(no_args_is_help=True, help="Inspect and validate episode files.")
@@ -117,10 +118,7 @@ def data_check(
 def evaluate(
     data: Path = typer.Option(..., help="Benchmark folder (with {split}/{split}.json.gz)."),
     split: str = typer.Option("val_unseen", help="Split to evaluate."),
-    agent: str = typer.Option(
-        "oracle",
-        help="Agent: random, forward, oracle, perfect-distance (privileged), greedy (F_d) or dreamwalker (MCTS in imagination).",
-    ),
+    agent: str = typer.Option("oracle", help="Agent: " + agents_help() + "."),
     out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
     workers: int = typer.Option(2, help="Worker processes (with --backend ray: Ray workers)."),
     backend: str = typer.Option(
@@ -130,7 +128,9 @@ def evaluate(
         None, help="Ray cluster address, e.g. HEAD:6379 (default: a local Ray instance)."
     ),
     resume: bool = typer.Option(True, help="Skip episodes already in the results folder."),
-    max_episodes: int | None = typer.Option(None, help="Evaluate only the first N episodes."),
+    max_episodes: int | None = typer.Option(
+        None, help="Evaluate only the first N episodes (N >= 1)."
+    ),
     seed: int | None = typer.Option(None, help="Agent seed (default: the config's, 0)."),
     scene_dir: Path | None = typer.Option(None, help="Folder that mesh scene ids are under."),
     preset: str = typer.Option("cpu", help=PRESET_HELP),
@@ -185,9 +185,15 @@ def evaluate(
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table. The agent's
     whole setting is the preset's config (``agent``), with the flags' fields overridden; the
-    results folder records the resolved config."""
-    from .commands.evaluate import eval_config, run_eval
+    results folder records the resolved config and the run's identity, and a folder of another
+    run is refused before any episode runs."""
+    from .commands.evaluate import run_eval
+    from .evaluation.run_identity import EpisodeSelection
+    from .evaluation.session import EvalRequest, eval_config
+    from .execution import ExecutionConfig
 
+    execution = ExecutionConfig(workers=workers, backend=backend, address=address)
+    selection = EpisodeSelection(count=max_episodes, spread=spread)
     config = eval_config(
         preset,
         {
@@ -207,22 +213,18 @@ def evaluate(
         },
         set_fields,
     )
-    summary = run_eval(
+    request = EvalRequest(
         data=data,
         split=split,
         agent=agent,
         out=out or Path("runs") / f"{agent}_{split}",
         config=config,
-        workers=workers,
-        resume=resume,
-        max_episodes=max_episodes,
-        spread=spread,
-        scene_dir=scene_dir,
+        selection=selection,
         swap_instructions=swap_instructions,
-        backend=backend,
-        address=address,
+        scene_dir=scene_dir,
+        resume=resume,
     )
-    console.print(summary, highlight=False)
+    console.print(run_eval(request, execution), highlight=False)
 
 
 @train_app.command("waypoints")
@@ -719,6 +721,28 @@ def compare(
     _, line = run_compare(run_a=run_a, run_b=run_b, metric=metric, claim=claim, out=out)
     console.print(line, highlight=False, soft_wrap=True)
     console.print(f"wrote {out}")
+
+
+@app.command()
+@friendly_errors
+def verify(
+    run: Path = typer.Argument(..., help="Results folder of `dreamwalker eval`."),
+    episodes: int | None = typer.Option(
+        None, help="Recompute only the first N episodes (N >= 1; default: all)."
+    ),
+    workers: int = typer.Option(2, help="Worker processes."),
+):
+    """Golden actions: rerun a finished run (or its first N episodes) and say whether every
+    episode took the same actions as recorded (exit code 1 when any moved)."""
+    from .evaluation.golden import verify_run
+    from .execution import ExecutionConfig
+
+    if episodes is not None and episodes < 1:
+        raise ValueError(f"--episodes must be at least 1, got {episodes}")
+    check = verify_run(run, episodes, ExecutionConfig(workers=workers))
+    console.print(check.describe(), highlight=False, soft_wrap=True)
+    if not check.matches:
+        raise typer.Exit(1)
 
 
 @app.command()

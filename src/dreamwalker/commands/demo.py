@@ -23,14 +23,16 @@ from rich.console import Console
 from ..config import preset as get_preset
 from ..data.generate import house_jobs, write_benchmark
 from ..data.io import read_episodes
+from ..evaluation.run_identity import EpisodeSelection
 from ..evaluation.runner import load_results
+from ..evaluation.session import EvalRequest, evaluate
 from ..evaluation.tables import results_table_markdown
+from ..execution import ExecutionConfig
 from ..geometry import quaternion_to_heading
 from ..paths import ensure_output_dir
 from ..world.render import save_panorama_png
 from ..world.scene import load_scene
 from ..world.topdown import save_png, topdown_map
-from .evaluate import run_eval_summary
 from .progress import progress_bar
 from .report import report_trees, write_episode_report
 
@@ -52,16 +54,16 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
     rows = {}
     for agent in DEMO_AGENTS:
         console.print(f"[bold]{agent}[/]")
-        summary = run_eval_summary(
+        request = EvalRequest(
             data=data,
             split="val_unseen",
             agent=agent,
             out=folder / "runs" / agent,
             config=config,
-            workers=workers,
+            selection=EpisodeSelection(count=num_episodes),
             resume=False,
-            max_episodes=num_episodes,
         )
+        summary = evaluate(request, ExecutionConfig(workers=workers))
         rows[agent] = summary.metrics
     table = results_table_markdown(rows)
     (folder / "results.md").write_text(table)

@@ -13,6 +13,7 @@ from pathlib import Path
 from rich.console import Console
 
 from ..checkpoint_io import portable_name
+from ..evaluation.session import benchmark_config, split_episodes
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes
 from ..perception.waypoint_checkpoint import shipped_waypoint_weights
@@ -21,7 +22,6 @@ from ..training.checkpoint import read_card
 from ..training.distance import KIND, evaluate_distance_function
 from ..training.distance_data import build_distance_samples
 from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
-from .evaluate import benchmark_config, split_episodes
 from .progress import progress_bar
 from .train import check_data_folder
 

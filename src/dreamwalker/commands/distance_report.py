@@ -25,7 +25,15 @@ from pathlib import Path
 import numpy as np
 from rich.console import Console
 
+from ..evaluation.session import (
+    EvalRequest,
+    benchmark_config,
+    eval_config,
+    evaluate,
+    split_episodes,
+)
 from ..evaluation.tables import results_table_markdown
+from ..execution import ExecutionConfig
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes
 from ..perception.waypoint_checkpoint import shipped_waypoint_weights
@@ -38,7 +46,6 @@ from ..training.distance import (
     score_predictions,
 )
 from ..training.distance_data import build_distance_samples
-from .evaluate import benchmark_config, eval_config, run_eval_summary, split_episodes
 from .paired_section import ClaimedPair, paired_section
 from .progress import progress_bar
 from .train import check_data_folder
@@ -155,7 +162,7 @@ def run_distance_report(
         for label, agent, swap in runs_for:
             console.print(f"[bold]{label}[/] on {split}")
             folder = runs / (f"{agent}_swapped_{split}" if swap else f"{agent}_{split}")
-            summary = run_eval_summary(
+            request = EvalRequest(
                 data=data,
                 split=split,
                 agent=agent,
@@ -165,9 +172,9 @@ def run_distance_report(
                     preset,
                     {"agent.checkpoints.distance": str(distance) if distance else weights.stem},
                 ),
-                workers=workers,
                 swap_instructions=swap,
             )
+            summary = evaluate(request, ExecutionConfig(workers=workers))
             rows[label] = summary.metrics
             folders[label] = folder
         tables[split] = (summary.count, rows)

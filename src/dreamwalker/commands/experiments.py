@@ -11,8 +11,10 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..config import preset as preset_config
+from ..evaluation.session import EvalRequest, evaluate
 from ..evaluation.tables import results_table_markdown
-from .evaluate import run_eval_summary
+from ..execution import ExecutionConfig
 
 BASELINE_SPLITS = ("val_seen", "val_unseen", "test")
 BASELINE_AGENTS = ("random", "forward", "oracle", "perfect-distance")
@@ -40,14 +42,10 @@ def run_baselines(*, data: Path, out: Path, runs: Path, workers: int, preset: st
         rows = {}
         for agent in BASELINE_AGENTS:
             console.print(f"[bold]{agent}[/] on {split}")
-            summary = run_eval_summary(
-                data=data,
-                split=split,
-                agent=agent,
-                out=runs / f"{agent}_{split}",
-                preset=preset,
-                workers=workers,
+            request = EvalRequest(
+                data, split, agent, runs / f"{agent}_{split}", preset_config(preset)
             )
+            summary = evaluate(request, ExecutionConfig(workers=workers))
             rows[agent] = summary.metrics
         sections.append(f"## {split} ({summary.count} episodes)\n\n{results_table_markdown(rows)}")
     markdown = "\n".join(sections)

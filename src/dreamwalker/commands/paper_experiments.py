@@ -53,9 +53,12 @@ from ..checkpoint_io import checkpoint_path
 from ..config import Config
 from ..config import preset as preset_config
 from ..evaluation.results_file import SUMMARY_JSON
+from ..evaluation.run_identity import EpisodeSelection
 from ..evaluation.runner import load_results
+from ..evaluation.session import EvalRequest, eval_config, split_episodes
+from ..evaluation.sweep import FinishedRuns, SweepRun, run_sweep
+from ..execution import ExecutionConfig
 from ..planning.mcts import SearchConfig
-from .evaluate import check_finished_run, eval_config, run_eval_summary
 from .paper_comparisons import judged, plan_comparisons
 from .paper_tables import comparison_records, paper_markdown, save_paper_plots
 
@@ -300,8 +303,6 @@ def run_paper_experiments(
     """Run what is not done yet (all tables, or the ``only`` ones), rewriting the page after
     every run; return the markdown. With ``write_only``, run nothing: write the page from the
     runs already finished (the others show as not run)."""
-    from .evaluate import split_episodes
-
     console = Console()
     experiments = experiments or PAPER_EXPERIMENTS[preset]
     ablation_size = len(split_episodes(data, experiments.ablation_split))
@@ -320,21 +321,33 @@ def run_paper_experiments(
         for split in {s.split for specs in plan.values() for s in specs}
     }
     order = run_order(plan)
-
-    checked: set[str] = set()  # folders already found to be their spec's run, in this call
-
-    def finished(spec: RunSpec) -> dict | None:
-        # A finished folder made with another setting or other weights is refused, not reused.
-        summary = finished_summary(runs / spec.key, spec, sizes[spec.split])
-        if summary is not None and spec.key not in checked:
-            checked.add(spec.key)
-            check_finished_run(
-                runs / spec.key,
+    sweep = [
+        SweepRun(
+            spec.key,
+            EvalRequest(
+                data=data,
                 split=spec.split,
                 agent=spec.agent,
+                out=runs / spec.key,
                 config=spec_config(preset, spec),
-            )
-        return summary
+                selection=EpisodeSelection(count=spec.episodes, spread=True),
+            ),
+        )
+        for spec in order
+    ]
+    specs = {spec.key: spec for spec in order}
+    by_key = {run.key: run for run in sweep}
+    # A finished folder made with another setting or other weights is refused, not reused.
+    is_finished = FinishedRuns(
+        lambda run: (
+            finished_summary(run.request.out, specs[run.key], sizes[run.request.split]) is not None
+        )
+    )
+
+    def finished(spec: RunSpec) -> dict | None:
+        if not is_finished(by_key[spec.key]):
+            return None
+        return finished_summary(runs / spec.key, spec, sizes[spec.split])
 
     def rewrite() -> str:
         done = {spec.key: summary for spec in order if (summary := finished(spec)) is not None}
@@ -354,26 +367,13 @@ def run_paper_experiments(
         save_paper_plots(plan, done, episodes, images)
         return markdown
 
-    markdown = rewrite()
     if write_only:
+        rewrite()
         console.print(f"wrote {out} from the finished runs (ran nothing)")
-        return markdown
-    for number, spec in enumerate(order, 1):
-        folder = runs / spec.key
-        if finished(spec) is not None:
-            continue
-        console.print(f"[bold]run {number}/{len(order)}[/]: {spec.key}")
-        run_eval_summary(
-            data=data,
-            split=spec.split,
-            agent=spec.agent,
-            out=folder,
-            config=spec_config(preset, spec),
-            workers=workers,
-            max_episodes=spec.episodes,
-            spread=True,
-        )
-        markdown = rewrite()
+        return out.read_text(encoding="utf-8")
+    markdown = run_sweep(
+        sweep, ExecutionConfig(workers=workers), is_finished, rewrite, say=console.print
+    )
     console.print(f"wrote {out}, {out.with_suffix('.json')} and the plots in {images}")
     return markdown
 

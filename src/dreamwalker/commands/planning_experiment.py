@@ -47,15 +47,12 @@ from ..data.digest import recorded_digest
 from ..evaluation.distance_probe import probe_metrics
 from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
+from ..evaluation.run_identity import EpisodeSelection
+from ..evaluation.session import EvalRequest, eval_config, split_episodes, spread_episodes
+from ..evaluation.sweep import FinishedRuns, SweepRun, run_sweep
 from ..evaluation.tables import Column, results_table_markdown
+from ..execution import ExecutionConfig
 from ..planning.mcts import SearchConfig
-from .evaluate import (
-    check_finished_run,
-    eval_config,
-    run_eval_summary,
-    split_episodes,
-    spread_episodes,
-)
 from .paired_section import ClaimedPair, paired_section
 from .paper_experiments import PAPER_EXPERIMENTS, RunSpec, finished_summary
 
@@ -417,15 +414,33 @@ def run_planning_experiment(
     def spec(row: PlanningRow) -> RunSpec:
         return RunSpec(row.agent, split, count)
 
+    sweep = {
+        row.key: SweepRun(
+            row.key,
+            EvalRequest(
+                data=data,
+                split=split,
+                agent=row.agent,
+                out=runs / row.key,
+                config=configs[row.key],
+                selection=EpisodeSelection(count=count, spread=True),
+            ),
+        )
+        for row in rows
+    }
+    by_key = {row.key: row for row in rows}
+    is_finished = FinishedRuns(
+        lambda run: (
+            finished_summary(run.request.out, spec(by_key[run.key]), len(split_all)) is not None
+        )
+    )
+
     def rewrite() -> str:
         done, probes = {}, {}
         for row in rows:
-            metrics = finished_summary(runs / row.key, spec(row), len(split_all))
-            if metrics is None:
+            if not is_finished(sweep[row.key]):
                 continue
-            check_finished_run(runs / row.key, split=split, agent=row.agent,
-                               config=configs[row.key])  # fmt: skip
-            done[row.key] = metrics
+            done[row.key] = finished_summary(runs / row.key, spec(row), len(split_all))
             probes[row.key] = _probe(runs / row.key)
         folders = {row.label: runs / row.key for row in rows if row.key in done}
         findings, records = paired_section(pairs, folders)
@@ -441,22 +456,13 @@ def run_planning_experiment(
         out.with_suffix(".json").write_text(json.dumps(stored, indent=1) + "\n", "utf-8")
         return markdown
 
-    markdown = rewrite()
-    for number, row in enumerate(todo, 1):
-        if finished_summary(runs / row.key, spec(row), len(split_all)) is not None:
-            continue
-        console.print(f"[bold]run {number}/{len(todo)}[/]: {row.key} ({row.label})")
-        run_eval_summary(
-            data=data,
-            split=split,
-            agent=row.agent,
-            out=runs / row.key,
-            config=configs[row.key],
-            workers=workers,
-            max_episodes=count,
-            spread=True,
-        )
-        markdown = rewrite()
+    markdown = run_sweep(
+        [sweep[row.key] for row in todo],
+        ExecutionConfig(workers=workers),
+        is_finished,
+        rewrite,
+        say=console.print,
+    )
     console.print(f"wrote {out} and {out.with_suffix('.json')}")
     return markdown
 

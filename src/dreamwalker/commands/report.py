@@ -24,10 +24,10 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from ..actions import MAX_EPISODE_ACTIONS
 from ..evaluation.episode_run import reference_path, run_episode
 from ..evaluation.results_file import load_results
+from ..evaluation.session import RunSetup, load_run, split_ground_truth
 from ..parallel import torch_threads
 from ..planning.mcts import Edge, Node, SearchResult
 from ..world_model.imagination import DreamState
-from .evaluate import RunSetup, load_run, split_ground_truth
 from .report_drawing import (
     IMAGE_LOAD_CHECK,
     PAGE_STYLE,

@@ -32,14 +32,11 @@ from ..config import Config
 from ..data.digest import recorded_digest
 from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
+from ..evaluation.run_identity import EpisodeSelection
+from ..evaluation.session import EvalRequest, eval_config, split_episodes, spread_episodes
+from ..evaluation.sweep import FinishedRuns, SweepRun, run_sweep
 from ..evaluation.tables import Column, results_table_markdown
-from .evaluate import (
-    check_finished_run,
-    eval_config,
-    run_eval_summary,
-    split_episodes,
-    spread_episodes,
-)
+from ..execution import ExecutionConfig
 from .paired_section import ClaimedPair, paired_section
 from .paper_experiments import PAPER_EXPERIMENTS, RunSpec, finished_summary
 
@@ -239,13 +236,34 @@ def run_semantics_experiment(
         "assignments": list(assignments),
     }
     setting = configs[plan[-1].key]
+    sweep = [
+        SweepRun(
+            run.key,
+            EvalRequest(
+                data=data,
+                split=split,
+                agent=run.agent,
+                out=runs / run.key,
+                config=configs[run.key],
+                selection=EpisodeSelection(count=count, spread=True),
+            ),
+        )
+        for run in plan
+    ]
+    by_key = {run.key: run for run in plan}
+    is_finished = FinishedRuns(
+        lambda run: (
+            finished_summary(run.request.out, by_key[run.key].spec, len(split_all)) is not None
+        )
+    )
 
     def rewrite() -> str:
-        done = finished_runs(plan, runs, len(split_all))
-        for run in plan:
-            if run.key in done:
-                check_finished_run(runs / run.key, split=split, agent=run.agent,
-                                   config=configs[run.key])  # fmt: skip
+        checked = [run.key for run in sweep if is_finished(run)]
+        done = {
+            key: value
+            for key, value in finished_runs(plan, runs, len(split_all)).items()
+            if key in checked
+        }
         folders = {run.label: runs / run.key for run in plan if run.key in done}
         findings, records = paired_section(pairs, folders)
         markdown = semantics_markdown(plan, done, findings, setting, facts)
@@ -265,22 +283,9 @@ def run_semantics_experiment(
         out.with_suffix(".json").write_text(json.dumps(stored, indent=1) + "\n", "utf-8")
         return markdown
 
-    markdown = rewrite()
-    for number, run in enumerate(plan, 1):
-        if finished_summary(runs / run.key, run.spec, len(split_all)) is not None:
-            continue
-        console.print(f"[bold]run {number}/{len(plan)}[/]: {run.key}")
-        run_eval_summary(
-            data=data,
-            split=split,
-            agent=run.agent,
-            out=runs / run.key,
-            config=configs[run.key],
-            workers=workers,
-            max_episodes=count,
-            spread=True,
-        )
-        markdown = rewrite()
+    markdown = run_sweep(
+        sweep, ExecutionConfig(workers=workers), is_finished, rewrite, say=console.print
+    )
     console.print(f"wrote {out} and {out.with_suffix('.json')}")
     return markdown
 

@@ -23,6 +23,7 @@ from ..data.digest import recorded_digest
 from ..data.generate import house_jobs, write_benchmark
 from ..data.io import read_episodes
 from ..errors import EpisodeFormatError
+from ..evaluation.session import benchmark_config, split_episodes
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
 from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
@@ -36,7 +37,6 @@ from ..training.distance import (
 )
 from ..training.distance_data import build_distance_samples
 from ..world_model.synthesizer_checkpoint import load_synthesizer, shipped_synthesizer_weights
-from .evaluate import benchmark_config, split_episodes
 from .progress import progress_bar, training_bar
 from .train import check_data_folder, format_value
 

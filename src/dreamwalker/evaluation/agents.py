@@ -2,106 +2,21 @@
 
 ``agent_factory(name, agent_config, preset)`` returns a top-level callable ``env -> Agent``
 that the runner sends to its workers, and ``make_eval_env`` the environment they run in (with
-predicted or true semantics). Privileged agents (the oracle, perfect-distance, perfect
-imagination, the true-distance probe) read the environment's scene or geodesics; all others see
-only observations and the instruction.
+predicted or true semantics). What each agent is, reads and needs is in ``agent_registry``;
+privileged agents (the oracle, perfect-distance, perfect imagination, the true-distance probe)
+read the environment's scene or geodesics, all others only observations and the instruction.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
 from ..agent_config import AgentConfig
 from ..protocols import Agent
 from ..world.env import EnvConfig, VLNCEEnv
-from ..world.follower import ShortestPathFollower
 from ..world.scene import WorldConfig
-from .baselines import ForwardAgent, OracleAgent, RandomAgent
-
-AGENT_NAMES = ("random", "forward", "oracle", "perfect-distance", "greedy", "dreamwalker")
-WAYPOINT_AGENTS = ("perfect-distance", "greedy", "dreamwalker")
-"""Agents that need the waypoint predictor (``waypoints=`` a checkpoint path; default the
-shipped one)."""
-DISTANCE_AGENTS = ("greedy", "dreamwalker")
-"""Agents that need the distance function (``distance=`` a checkpoint path; default the shipped
-one)."""
-
-
-class SceneFollower:
-    """A shortest-path follower for whatever scene the environment is in now.
-
-    A follower is built for a scene's navigator on the first step in that scene.
-    """
-
-    def __init__(self, env: VLNCEEnv, goal_radius_m: float = 0.5):
-        self.env = env
-        self.goal_radius_m = goal_radius_m
-        self._scene_id: str | None = None
-        self._follower: ShortestPathFollower | None = None
-
-    def next_action(self, position, heading_rad: float, target) -> int:
-        scene = self.env.scene
-        if scene.scene_id != self._scene_id:
-            self._scene_id = scene.scene_id
-            self._follower = ShortestPathFollower(scene.navigator, goal_radius_m=self.goal_radius_m)
-        return int(self._follower.next_action(position, heading_rad, target))
-
-
-class SceneRenderer:
-    """``render(position, heading)`` of whatever scene the environment is in now, for the
-    perfect-imagination oracle; ``snap(position)`` puts a point on its navigable area."""
-
-    def __init__(self, env: VLNCEEnv):
-        self.env = env
-
-    def __call__(self, position, heading_rad: float):
-        return self.env.scene.renderer.render(position, heading_rad)
-
-    def snap(self, position):
-        from ..errors import OffNavigableError
-
-        try:
-            return self.env.scene.navigator.require_navigable(position, "waypoint", snap=True)
-        except OffNavigableError:
-            return position
-
-
-def build_imagination(
-    variant: str,
-    env: VLNCEEnv,
-    predictor,
-    preset: str,
-    synthesizer: str | None = None,
-    engine: str = "torch",
-):
-    """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``);
-    ``engine`` runs the learned synthesizer's networks (``onnx_engine.ENGINES``)."""
-    from ..checkpoint_io import checkpoint_path
-    from ..world_model.imagination import (
-        CopyMemoryImagination,
-        LearnedImagination,
-        PerfectImagination,
-    )
-    from ..world_model.synthesizer_checkpoint import load_synthesizer
-
-    view = env.world.render.view_size_px
-    model = load_synthesizer(synthesizer, preset)
-    if variant == "learned":
-        from ..onnx_engine import accelerate_synthesizer
-        from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
-
-        weights = (
-            checkpoint_path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
-        )
-        return LearnedImagination(accelerate_synthesizer(model, weights, engine), predictor, view)
-    if variant == "copy_memory":
-        return CopyMemoryImagination(predictor, view, model.config.height_px)
-    if variant == "perfect":
-        render = SceneRenderer(env)
-        return PerfectImagination(render, predictor, view, model.config.height_px, render.snap)
-    raise ValueError(f"unknown imagination {variant!r}; choose learned, copy_memory or perfect")
+from .agent_registry import AGENT_NAMES, agent_spec
 
 
 def build_agent(
@@ -109,77 +24,13 @@ def build_agent(
 ) -> Agent:
     """Build the named agent for ``env`` from its whole setting ``agent`` (default: the
     ``AgentConfig`` defaults); checkpoints left ``None`` there are the shipped ones of
-    ``preset``. Only privileged agents (oracle, perfect-distance, perfect imagination, the
-    true-distance probe) are handed ``env``'s scene or geodesics."""
-    agent = agent or AgentConfig()
-    checkpoints = agent.checkpoints
-    if name == "random":
-        return RandomAgent(seed=agent.seed)
-    if name == "forward":
-        return ForwardAgent(num_forward=agent.forward_steps)
-    if name == "oracle":
-        return OracleAgent(env, SceneFollower(env))
-    if name not in WAYPOINT_AGENTS:
-        raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
-    from ..checkpoint_io import checkpoint_path
-    from ..onnx_engine import accelerate_waypoint_predictor
-    from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
-
-    predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
-    waypoint_weights = (
-        checkpoint_path(checkpoints.waypoints)
-        if checkpoints.waypoints
-        else shipped_waypoint_weights(preset)
-    )
-    predictor = accelerate_waypoint_predictor(predictor, waypoint_weights, agent.engine)
-    if name == "perfect-distance":
-        from ..planning.agents import PerfectDistanceAgent
-
-        return PerfectDistanceAgent(env, predictor, agent.loop)
-    from ..onnx_engine import accelerate_distance
-    from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
-
-    distance = load_distance_function(checkpoints.distance, preset)
-    distance_weights = (
-        checkpoint_path(checkpoints.distance)
-        if checkpoints.distance
-        else shipped_distance_weights(preset)
-    )
-    distance = accelerate_distance(distance, distance_weights, agent.engine)
-    if name == "greedy":
-        from ..planning.agents import GreedyAgent
-
-        return GreedyAgent(
-            distance,
-            predictor,
-            agent.loop,
-            stop_radius_m=agent.greedy.stop_radius_m,
-            patience=agent.greedy.patience,
-            stop_probability=agent.greedy.stop_probability,
-        )
-    from ..planning.dreamwalker_agent import DreamwalkerAgent
-
-    probe = agent.true_distance_fraction > 0
-    return DreamwalkerAgent(
-        distance,
-        predictor,
-        build_imagination(
-            agent.imagination, env, predictor, preset, checkpoints.synthesizer, agent.engine
-        ),
-        replace(agent.search, seed=agent.seed),
-        agent.loop,
-        true_distance_fraction=agent.true_distance_fraction,
-        env=env if probe else None,  # the probe alone reads the simulator
-        patience=agent.patience,
-        stop_probability=agent.stop_probability,
-        arrival_reuse_m=agent.arrival_reuse_m,
-    )
+    ``preset``. Only privileged agents are handed ``env``'s scene or geodesics."""
+    return agent_spec(name).build(env, agent or AgentConfig(), preset)
 
 
 def agent_factory(name: str, agent: AgentConfig | None = None, preset: str = "cpu"):
-    """A picklable ``env -> Agent`` for the runner's workers."""
-    if name not in AGENT_NAMES:
-        raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
+    """A picklable ``env -> Agent`` for the runner's workers (an unknown name fails here)."""
+    agent_spec(name)
     return partial(build_agent, name, agent=agent or AgentConfig(), preset=preset)
 
 
@@ -200,3 +51,6 @@ def make_eval_env(
     from ..perception.predicted_semantics import predicted_semantics_env
 
     return predicted_semantics_env(env, segmenter, preset)
+
+
+__all__ = ["AGENT_NAMES", "agent_factory", "build_agent", "make_eval_env"]

@@ -3,20 +3,24 @@
 ``episodes.jsonl`` holds one JSON object per finished episode, appended and flushed as it
 finishes; the parent process is its only writer. On resume the lines already there are kept
 and a last line without its newline (a process killed mid-write) is cut off. ``config.json``
-holds the resolved ``EvalConfig``; ``summary.json`` and ``summary.md`` the aggregate metrics.
+holds the resolved ``EvalConfig``, the run's identity (``run_identity``) and its ``run_id``,
+which every record carries: ``load_results`` refuses a folder with a record of another run.
+``summary.json`` and ``summary.md`` hold the aggregate metrics and the digest of the
+episodes' actions (``actions_digest``), so a rerun shows at once whether any decision moved.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..agent_config import fields_read_by
 from ..errors import OutputFolderError
 from .errors import EvaluationError
+from .run_identity import RunIdentity, identity_difference
 from .tables import results_table_markdown
 
 if TYPE_CHECKING:
@@ -56,17 +60,57 @@ def _read_records(path: Path) -> list[dict[str, Any]]:
 
 def load_results(output_dir: str | Path) -> list[dict[str, Any]]:
     """The episode records of a results folder, in file order (an unfinished last line is
-    skipped)."""
-    return _read_records(Path(output_dir) / EPISODES_FILE)
+    skipped). Where the folder has a ``config.json``, every record must carry its ``run_id``:
+    an ``EvaluationError`` names the first line that does not (records of another run mixed
+    in, or a folder written before runs had identities)."""
+    folder = Path(output_dir)
+    records = _read_records(folder / EPISODES_FILE)
+    config_path = folder / CONFIG_JSON
+    if config_path.is_file():
+        _check_records_belong(folder, _read_config(config_path).get("run_id"), records)
+    return records
 
 
-def _prepare_results_file(path: Path, resume: bool) -> list[dict[str, Any]]:
-    """Make ``path`` ready to append to; return the records kept from an earlier run."""
+def _read_config(path: Path) -> dict[str, Any]:
+    try:
+        recorded = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise EvaluationError(f"{path}: not valid JSON ({error})") from None
+    if not isinstance(recorded, dict):
+        raise EvaluationError(f"{path}: expected a JSON object")
+    return recorded
+
+
+def _check_records_belong(
+    folder: Path, run_id: str | None, records: Iterable[Mapping[str, Any]]
+) -> None:
+    """Raise unless every record carries ``run_id`` (the folder's ``config.json``'s)."""
+    if run_id is None:
+        raise EvaluationError(
+            f"{folder / CONFIG_JSON}: field 'run_id' is missing (the folder predates run "
+            "identities, so its records cannot be told from another run's): rerun into a new "
+            "folder"
+        )
+    for number, record in enumerate(records, start=1):
+        if record.get("run_id") != run_id:
+            raise EvaluationError(
+                f"{folder / EPISODES_FILE}, line {number} (episode "
+                f"{record.get('episode_id')!r}): field 'run_id' is {record.get('run_id')!r}, "
+                f"but {CONFIG_JSON} is run {run_id!r}: the folder mixes runs; rerun into a new "
+                "folder"
+            )
+
+
+def _prepare_results_file(path: Path, resume: bool, run_id: str) -> list[dict[str, Any]]:
+    """Make ``path`` ready to append to; return the records kept from an earlier run, each of
+    which must carry ``run_id``."""
     if not resume or not path.exists():
         path.write_text("")
         return []
     _cut_truncated_tail(path)
-    return _read_records(path)
+    records = _read_records(path)
+    _check_records_belong(path.parent, run_id, records)
+    return records
 
 
 class _JsonlWriter:
@@ -95,93 +139,79 @@ def _to_json(value: Any, indent: int | None = None) -> str:
     return json.dumps(value, indent=indent, default=repr)
 
 
-def _write_summary(output_dir: Path, config: EvalConfig, metrics: dict[str, float]) -> None:
+def actions_digest(records: Iterable[Mapping[str, Any]]) -> str:
+    """The golden-action digest of episode records: SHA-256 (16 hex digits) of every
+    episode's id and low-level actions, in episode-id order. Two runs of the same episodes
+    have the same digest exactly when every episode took the same actions."""
+    pairs = sorted((str(r["episode_id"]), [int(a) for a in r["actions"]]) for r in records)
+    text = json.dumps(pairs, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def recorded_config(config: EvalConfig, run_id: str) -> dict[str, Any]:
+    """What ``config.json`` holds: the split, agent, run id, identity, source and config."""
+    return {
+        "split": config.split,
+        "agent": config.agent,
+        "run_id": run_id,
+        "identity": config.identity.as_dict(),
+        "source": dict(config.source),
+        "config": dict(config.config),
+    }
+
+
+def _write_summary(
+    output_dir: Path, config: EvalConfig, metrics: dict[str, float], digest: str
+) -> None:
     """``summary.json`` and ``summary.md``."""
     summary = {
         "split": config.split,
         "agent": config.agent,
         "count": metrics["count"],
         "metrics": metrics,
-        "config": asdict(config),
+        "actions_digest": digest,
+        "identity": config.identity.as_dict(),
     }
     _write_json(output_dir / SUMMARY_JSON, summary)
     title = f"# {config.agent} on {config.split} ({metrics['count']} episodes)\n\n"
     table = results_table_markdown({config.agent: metrics})
-    (output_dir / SUMMARY_MD).write_text(title + table, encoding="utf-8")
+    note = f"\nActions digest `{digest}` (`dreamwalker verify {output_dir}` recomputes it).\n"
+    (output_dir / SUMMARY_MD).write_text(title + table + note, encoding="utf-8")
 
 
-def _agent_defaults() -> dict[str, Any]:
-    """The ``AgentConfig`` defaults as plain JSON (what a field added later stood for)."""
+def _setting_defaults(agent: str) -> dict[str, Any]:
+    """The defaults of the ``AgentConfig`` fields ``agent`` reads, as plain JSON (what a field
+    added since a folder was written stood for)."""
     from ..agent_config import AgentConfig
+    from .agent_registry import AGENTS
 
-    return json.loads(_to_json(asdict(AgentConfig())))
-
-
-def settings_difference(previous: Any, current: Any, defaults: Any, path: str) -> str | None:
-    """The first field (dotted ``path``) where recorded settings ``previous`` are not
-    ``current``, with both values; ``None`` when they are the same. A key that ``current`` has
-    and ``previous`` lacks (a field added to the code after the run was written) counts as the
-    same only when its current value is its default in ``defaults`` (new fields default to the
-    behaviour from before they existed). Keys only in ``previous`` are differences."""
-    if isinstance(previous, dict) and isinstance(current, dict):
-        defaults = defaults if isinstance(defaults, dict) else {}
-        for key in sorted(set(previous) - set(current)):
-            return f"{path}.{key} is {previous[key]!r} there and gone here"
-        for key, value in current.items():
-            if key in previous:
-                found = settings_difference(
-                    previous[key], value, defaults.get(key), f"{path}.{key}"
-                )
-                if found is not None:
-                    return found
-            elif key not in defaults or value != defaults[key]:
-                return f"{path}.{key} is missing there, {value!r} here"
-        return None
-    return None if previous == current else f"{path} is {previous!r} there, {current!r} here"
+    defaults = json.loads(_to_json(asdict(AgentConfig())))
+    spec = AGENTS.get(agent)
+    read = spec.fields_read if spec is not None else frozenset(defaults)
+    return {k: v for k, v in defaults.items() if k in read}
 
 
-def same_settings(previous: Any, current: Any, defaults: Any) -> bool:
-    """Whether recorded settings ``previous`` are ``current`` (``settings_difference``)."""
-    return settings_difference(previous, current, defaults, "settings") is None
-
-
-def check_same_run(
-    output_dir: Path, *, split: str, agent: str, agent_kwargs: Mapping[str, Any]
-) -> None:
-    """Refuse a folder written for another split, agent or agent arguments (checkpoint digests
-    included; see ``settings_difference`` for fields added since), naming the first field that
-    differs. Of the agent's setting only the fields the agent reads count
-    (``agent_config.fields_read_by``). A folder without ``config.json`` passes."""
+def resumed_run_id(output_dir: Path, identity: RunIdentity) -> str | None:
+    """The ``run_id`` of the run in ``output_dir`` when it is this ``identity``'s (None for a
+    folder without ``config.json``); an ``EvaluationError`` naming the first field that
+    differs when it holds another run's results."""
     path = Path(output_dir) / CONFIG_JSON
     if not path.exists():
-        return
-    previous = json.loads(path.read_text(encoding="utf-8"))
-    read = fields_read_by(agent)
-    defaults = {"agent": _read_only(_agent_defaults(), read)}
-    current = {"split": split, "agent": agent, "agent_kwargs": dict(agent_kwargs)}
-    for key, value in current.items():
-        if key not in previous:
-            continue
-        before, now = previous[key], json.loads(_to_json(value))
-        if key == "agent_kwargs":
-            before, now = _with_read_fields(before, read), _with_read_fields(now, read)
-        found = settings_difference(before, now, defaults, key)
-        if found is not None:
-            raise EvaluationError(
-                f"{output_dir} holds results for another run ({found}): use another output "
-                "folder or delete that one"
-            )
-
-
-def _read_only(setting: Any, read: frozenset[str]) -> Any:
-    return {k: v for k, v in setting.items() if k in read} if isinstance(setting, dict) else setting
-
-
-def _with_read_fields(agent_kwargs: Any, read: frozenset[str]) -> Any:
-    """``agent_kwargs`` with its ``agent`` setting cut to the fields in ``read``."""
-    if not isinstance(agent_kwargs, dict) or "agent" not in agent_kwargs:
-        return agent_kwargs
-    return {**agent_kwargs, "agent": _read_only(agent_kwargs["agent"], read)}
+        return None
+    previous = _read_config(path)
+    if "identity" not in previous or "run_id" not in previous:
+        raise EvaluationError(
+            f"{path}: field 'identity' is missing (the folder predates run identities): use "
+            "another output folder or delete that one"
+        )
+    current = identity.as_dict()
+    found = identity_difference(previous["identity"], current, _setting_defaults(identity.agent))
+    if found is not None:
+        raise EvaluationError(
+            f"{output_dir} holds results for another run ({found}): use another output "
+            "folder or delete that one"
+        )
+    return str(previous["run_id"])
 
 
 def _make_output_dir(output_dir: Path) -> None:

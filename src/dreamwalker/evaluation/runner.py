@@ -31,13 +31,16 @@ one episode is driven in ``episode_run``, the folder's files are read and writte
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..data.schema import Episode, GroundTruth
+from ..execution import ExecutionConfig
 from ..metrics import EpisodeMetrics, aggregate
 from ..parallel import torch_threads
 from ..ray_backend import check_backend
@@ -51,43 +54,44 @@ from .results_file import (
     _prepare_results_file,
     _write_json,
     _write_summary,
-    check_same_run,
+    actions_digest,
     load_results,
+    recorded_config,
+    resumed_run_id,
 )
+from .run_identity import RunIdentity
 from .workers import MakeAgent, MakeEnv, Task, _run_parallel, _run_serial
+
+PLAIN_PROGRESS_S = 30.0
+"""Seconds between plain progress lines when the output is not a terminal."""
 
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """One evaluation run.
+    """One evaluation run: what it is and where it goes (how it runs is ``ExecutionConfig``).
 
-    split: name of the episode split (recorded, e.g. "val_unseen"). agent: agent name and
-    agent_kwargs: its keyword arguments (recorded; the caller builds ``make_agent`` from them).
-    output_dir: results folder. workers: worker processes (1 = run in this process).
-    resume: keep and skip the episodes already in ``episodes.jsonl`` (False starts afresh).
-    max_episodes: evaluate only the first this many episodes (``None``: all).
-    benchmark: where the episodes came from (recorded, e.g. ``{"data": folder, "digest": ...,
-    "preset": "cpu", "scene_dir": None, "swap_instructions": False}`` from ``dreamwalker
-    eval``), so a run can be rebuilt (``commands.evaluate.load_run``).
-    config: the whole resolved ``Config`` of the run as a dict (recorded; ``dreamwalker eval``
-    gives it), so a results folder says every setting it was made with.
+    identity: everything that decides the records (``run_identity.RunIdentity``; its split
+    and agent name the run). output_dir: results folder. resume: keep and skip the episodes
+    already in ``episodes.jsonl`` (False starts afresh). source: where the episodes came from
+    (recorded, e.g. ``{"data": folder, "scene_dir": None}`` from ``dreamwalker eval``), so a
+    run can be rebuilt (``evaluation.session.load_run``). config: the whole resolved
+    ``Config`` of the run as a dict (recorded), so a results folder says every setting it was
+    made with.
     """
 
-    split: str = "val_unseen"
-    agent: str = "random"
-    agent_kwargs: dict[str, Any] = field(default_factory=dict)
+    identity: RunIdentity
     output_dir: str = "runs/eval"
-    workers: int = 1
     resume: bool = True
-    max_episodes: int | None = None
-    benchmark: dict[str, Any] = field(default_factory=dict)
+    source: dict[str, Any] = field(default_factory=dict)
     config: dict[str, Any] = field(default_factory=dict)
 
-    def __post_init__(self) -> None:
-        if self.workers < 1:
-            raise ValueError(f"workers must be >= 1, got {self.workers}")
-        if self.max_episodes is not None and self.max_episodes < 0:
-            raise ValueError(f"max_episodes must be >= 0, got {self.max_episodes}")
+    @property
+    def split(self) -> str:
+        return self.identity.split
+
+    @property
+    def agent(self) -> str:
+        return self.identity.agent
 
 
 @dataclass(frozen=True)
@@ -179,73 +183,53 @@ def _check_unique(episodes: Sequence[Episode]) -> None:
 
 
 def run_evaluation(
+    config: EvalConfig,
+    execution: ExecutionConfig,
     episodes: Sequence[Episode],
     make_env: MakeEnv,
     make_agent: MakeAgent,
-    output_dir: str | Path,
-    *,
-    workers: int = 1,
-    resume: bool = True,
-    progress: bool = True,
-    max_episodes: int | None = None,
-    split: str = "unknown",
-    agent: str = "agent",
-    agent_kwargs: Mapping[str, Any] | None = None,
-    benchmark: Mapping[str, Any] | None = None,
     ground_truth: Mapping[str, GroundTruth] | None = None,
-    resolved_config: Mapping[str, Any] | None = None,
-    backend: str = "local",
-    address: str | None = None,
 ) -> EvalSummary:
     """Evaluate an agent on ``episodes`` and write the results folder (see the module doc).
 
     Args:
-        episodes: the split's episodes (ids unique); with ``max_episodes`` only the first ones.
+        config: what the run is (its identity) and where its folder is.
+        execution: workers, backend, threads and progress display.
+        episodes: the selected episodes of the split (ids unique), in the order to run them.
         make_env: builds an environment (once per worker); picklable when ``workers > 1``.
         make_agent: builds the agent for an environment (once per worker); picklable likewise.
-        output_dir: results folder, created if needed.
-        workers: worker processes; 1 runs everything in this process.
-        resume: keep the episodes already in ``episodes.jsonl`` and run only the others.
-        progress: show a rich progress bar.
-        split, agent, agent_kwargs, benchmark: recorded in ``config.json`` and the summaries.
         ground_truth: ``{str(episode_id): GroundTruth}``; its dense ``locations`` are then the
             nDTW reference (as VLN-CE), else the episode's ``reference_path`` is.
-        resolved_config: the run's whole ``Config`` as a dict, recorded in ``config.json``.
-        backend: ``local`` (this process or a local process pool) or ``ray`` (``workers`` Ray
-            workers; see ``ray_backend``).
-        address: the Ray cluster to run on (``ray`` only; ``None``: a local Ray instance).
+
+    Raises ``EvaluationError`` naming the field when the folder holds another run's results
+    (or records that do not belong to its ``config.json``), before any episode runs.
     """
-    check_backend(backend, address)
-    config = EvalConfig(
-        split=split,
-        agent=agent,
-        agent_kwargs=dict(agent_kwargs or {}),
-        output_dir=str(output_dir),
-        workers=workers,
-        resume=resume,
-        max_episodes=max_episodes,
-        benchmark=dict(benchmark or {}),
-        config=dict(resolved_config or {}),
-    )
-    wanted = list(episodes if max_episodes is None else episodes[:max_episodes])
+    if execution.backend == "ray":
+        check_backend(execution.backend, execution.address)
+    wanted = list(episodes)
     _check_unique(wanted)
-    folder = Path(output_dir)
+    folder = Path(config.output_dir)
     _make_output_dir(folder)
-    if resume:
-        check_same_run(folder, split=split, agent=agent, agent_kwargs=config.agent_kwargs)
-    _write_json(folder / CONFIG_JSON, asdict(config))
-    records = _prepare_results_file(folder / EPISODES_FILE, resume)
+    run_id = resumed_run_id(folder, config.identity) if config.resume else None
+    run_id = run_id or config.identity.run_id
+    records = _prepare_results_file(folder / EPISODES_FILE, config.resume, run_id)
+    _write_json(folder / CONFIG_JSON, recorded_config(config, run_id))
     wanted_ids = {str(e.episode_id) for e in wanted}
     kept = [r for r in records if str(r["episode_id"]) in wanted_ids]
     tasks = _pending_tasks(wanted, {str(r["episode_id"]) for r in records}, ground_truth)
     start = time.perf_counter()
-    source = _source(tasks, make_env, make_agent, workers, backend, address)
-    records += _execute(source, len(tasks), folder, progress, len(wanted), kept)
+    source = _source(tasks, make_env, make_agent, execution)
+    records += _execute(source, folder, run_id, execution, (len(tasks), len(wanted), kept))
     metrics = _summarise(records, wanted)
-    _write_summary(folder, config, metrics)
+    _write_summary(
+        folder,
+        config,
+        metrics,
+        actions_digest(r for r in records if str(r["episode_id"]) in wanted_ids),
+    )
     return EvalSummary(
-        split=split,
-        agent=agent,
+        split=config.split,
+        agent=config.agent,
         count=int(metrics["count"]),
         metrics=metrics,
         output_dir=folder,
@@ -256,56 +240,48 @@ def run_evaluation(
 
 
 def _source(
-    tasks: Sequence[Task],
-    make_env: MakeEnv,
-    make_agent: MakeAgent,
-    workers: int,
-    backend: str,
-    address: str | None,
+    tasks: Sequence[Task], make_env: MakeEnv, make_agent: MakeAgent, execution: ExecutionConfig
 ) -> Iterator[dict[str, Any]]:
     """The records of ``tasks`` as they finish: serial, a local process pool or Ray workers.
     Nothing starts before the first record is asked for."""
-    if backend == "ray":
+    if execution.backend == "ray":
         from ..ray_backend import run_episode_tasks
 
-        return run_episode_tasks(tasks, make_env, make_agent, workers, address)
-    if workers == 1:
+        return run_episode_tasks(tasks, make_env, make_agent, execution.workers, execution.address)
+    if execution.workers == 1:
         return _run_serial(tasks, make_env, make_agent)
-    return _run_parallel(tasks, make_env, make_agent, workers)
+    return _run_parallel(tasks, make_env, make_agent, execution.workers, execution.threads)
 
 
 def _execute(
     source: Iterator[dict[str, Any]],
-    count: int,
     folder: Path,
-    progress: bool,
-    total: int,
-    previous: Sequence[Mapping[str, Any]],
+    run_id: str,
+    execution: ExecutionConfig,
+    counts: tuple[int, int, Sequence[Mapping[str, Any]]],
 ) -> list[dict[str, Any]]:
-    """Take the ``count`` records of ``source``, appending each to the JSONL as it arrives;
+    """Take the records of ``source`` (``counts``: how many, the run's total, the records kept
+    from before), stamping each with ``run_id`` and appending it to the JSONL as it arrives;
     return the new ones."""
+    count, total, previous = counts
     if not count:
         return []
     tally = _Tally(previous)
     writer = _JsonlWriter(folder / EPISODES_FILE)
     new: list[dict[str, Any]] = []
     start = time.perf_counter()
-    # One torch thread, as in every worker: the same numbers whatever ``workers`` is, and no
-    # oversubscription when other work shares the cores (two threads on a shared core ran a
-    # Dreamwalker decision about five times slower here).
+    # One torch thread by default, as in every worker: the same numbers whatever ``workers``
+    # is, and no oversubscription when other work shares the cores (two threads on a shared
+    # core ran a Dreamwalker decision about five times slower here).
     try:
-        with torch_threads(1), _progress_bar(progress) as bar:
-            job = bar.add_task("eval", total=total, completed=total - count, sr="–", rate="–")
+        with torch_threads(execution.threads), _progress(execution.progress, total) as show:
+            show(total - count, tally, new, start)
             for record in source:
+                record = {**record, "run_id": run_id}
                 writer.write(record)
                 new.append(record)
                 tally.add(record)
-                bar.update(
-                    job,
-                    advance=1,
-                    sr=f"{100.0 * tally.success_rate:.1f}%",
-                    rate=_format_rate(len(new), time.perf_counter() - start),
-                )
+                show(total - count + len(new), tally, new, start)
     finally:
         writer.close()
         if hasattr(source, "close"):
@@ -313,31 +289,48 @@ def _execute(
     return new
 
 
+@contextmanager
+def _progress(enabled: bool, total: int):
+    """Yield ``show(done, tally, new, start)``: a rich bar on a terminal, else a plain line
+    every ``PLAIN_PROGRESS_S`` seconds and at the end (for log files)."""
+    if not enabled:
+        yield lambda *args: None
+        return
+    if sys.stderr.isatty():
+        with _progress_bar(True) as bar:
+            job = bar.add_task("eval", total=total, completed=0, sr="–", rate="–")
+
+            def update(done, tally, new, start):
+                rate = _format_rate(len(new), time.perf_counter() - start)
+                sr = f"{100.0 * tally.success_rate:.1f}%" if tally.done else "–"
+                bar.update(job, completed=done, sr=sr, rate=rate)
+
+            yield update
+        return
+    last = [-math.inf]
+
+    def line(done, tally, new, start):
+        now = time.perf_counter()
+        if done < total and now - last[0] < PLAIN_PROGRESS_S:
+            return
+        last[0] = now
+        sr = f"{100.0 * tally.success_rate:.1f}%" if tally.done else "-"
+        rate = _format_rate(len(new), now - start)
+        print(f"eval {done}/{total} episodes, SR {sr}, {rate} ep/s", file=sys.stderr, flush=True)
+
+    yield line
+
+
 def run_from_config(
     config: EvalConfig,
     episodes: Sequence[Episode],
     make_env: MakeEnv,
     make_agent: MakeAgent,
-    *,
-    progress: bool = True,
     ground_truth: Mapping[str, GroundTruth] | None = None,
-    resolved_config: Mapping[str, Any] | None = None,
 ) -> EvalSummary:
-    """``run_evaluation`` with the settings of ``config``."""
+    """``run_evaluation`` in this process, without a progress bar."""
     return run_evaluation(
-        episodes,
-        make_env,
-        make_agent,
-        config.output_dir,
-        workers=config.workers,
-        resume=config.resume,
-        progress=progress,
-        max_episodes=config.max_episodes,
-        split=config.split,
-        agent=config.agent,
-        agent_kwargs=config.agent_kwargs,
-        benchmark=config.benchmark,
-        ground_truth=ground_truth,
+        config, ExecutionConfig(progress=False), episodes, make_env, make_agent, ground_truth
     )
 
 
@@ -345,6 +338,8 @@ __all__ = [
     "EvalConfig",
     "EvalSummary",
     "EvaluationError",
+    "ExecutionConfig",
+    "actions_digest",
     "load_results",
     "run_episode",
     "run_evaluation",

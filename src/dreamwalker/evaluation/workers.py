@@ -39,7 +39,9 @@ def _run_serial(tasks: Sequence[Task], make_env: MakeEnv, make_agent: MakeAgent)
         yield run_episode(env, agent, episode, reference)
 
 
-def _worker_main(make_env: MakeEnv, make_agent: MakeAgent, tasks: Any, results: Any) -> None:
+def _worker_main(
+    make_env: MakeEnv, make_agent: MakeAgent, tasks: Any, results: Any, threads: int = 1
+) -> None:
     """Worker process: build env and agent once, then run tasks until the ``None`` sentinel.
 
     Sends ``("ok", record)``, ``("error", message)`` per task, or ``("fatal", message)`` if the
@@ -50,9 +52,9 @@ def _worker_main(make_env: MakeEnv, make_agent: MakeAgent, tasks: Any, results: 
     try:
         import torch
 
-        # One thread per worker: the workers already fill the cores, and torch's small ops slow
-        # down many times over when its threads compete with other processes for them.
-        torch.set_num_threads(1)
+        # One thread per worker by default: the workers already fill the cores, and torch's
+        # small ops slow down many times over when its threads compete for them.
+        torch.set_num_threads(threads)
     except ImportError:  # pragma: no cover - torch is a dependency
         pass
     try:
@@ -99,16 +101,17 @@ def _stop_workers(processes: Sequence[Any]) -> None:
 
 
 def _run_parallel(
-    tasks: Sequence[Task], make_env: MakeEnv, make_agent: MakeAgent, workers: int
+    tasks: Sequence[Task], make_env: MakeEnv, make_agent: MakeAgent, workers: int, threads: int = 1
 ) -> Iterator[dict]:
-    """Records of ``tasks`` from ``workers`` spawned processes, in completion order."""
+    """Records of ``tasks`` from ``workers`` spawned processes of ``threads`` torch threads
+    each, in completion order."""
     context = multiprocessing.get_context("spawn")
     task_queue, result_queue = context.Queue(), context.Queue()
     count = min(workers, len(tasks))
     processes = [
         context.Process(
             target=_worker_main,
-            args=(make_env, make_agent, task_queue, result_queue),
+            args=(make_env, make_agent, task_queue, result_queue, threads),
             daemon=True,
         )
         for _ in range(count)
