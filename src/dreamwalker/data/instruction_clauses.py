@@ -7,10 +7,9 @@ description holds.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
+from .instruction_config import InstructionConfig
 from .instruction_names import (
     Detail,
     Namer,
@@ -80,9 +79,6 @@ from .path_events import (
     StopEvent,
     WalkEvent,
 )
-
-if TYPE_CHECKING:
-    from .instructions import InstructionConfig
 
 
 def turn_clause(

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .color_names import color_words
+from .instruction_config import InstructionConfig
 from .instruction_phrases import (
     CLASS_SIZE_WORDS,
     CORNER_SUFFIXES,
@@ -31,9 +31,6 @@ from .instruction_phrases import (
     WINDOW_SUFFIXES,
 )
 from .path_events import METAL, LandmarkDetail, RoomDetail
-
-if TYPE_CHECKING:
-    from .instructions import InstructionConfig
 
 # Size words that sit right before the noun, after colours and materials ("white table lamp").
 NOUN_ADJUNCTS: tuple[str, ...] = ("table", "floor", "single", "double")

@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..world.layout import Box, Door, Furniture, HouseLayout, Room
 from ..world.semantics import SEMANTIC_CLASSES, FloorKind, Material
 from .color_names import color_name
+from .path_description_config import PathDescriptionConfig
 from .path_events import (
     CARPET_FLOOR,
     LARGE,
@@ -41,9 +41,6 @@ from .path_events import (
     LandmarkDetail,
     RoomDetail,
 )
-
-if TYPE_CHECKING:
-    from .path_description import PathDescriptionConfig
 
 # Classes whose largest part is not the colour one sees: a bed's frame under its linen, a
 # picture's frame behind the art, a shower's tray beside its glass, a sink's cabinet under it.

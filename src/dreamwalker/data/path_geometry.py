@@ -9,15 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..geometry import relative_heading, wrap_angle
+from .path_description_config import PathDescriptionConfig
 from .path_events import AHEAD, AROUND, BEHIND, LEFT, RIGHT, STRAIGHT
-
-if TYPE_CHECKING:
-    from .path_description import PathDescriptionConfig
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,6 @@ The navigable area is a planar grid built in five steps:
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
@@ -36,10 +35,8 @@ from ..actions import FORWARD_STEP_M
 from ..errors import SceneFloorError
 from .grid import NavGrid
 from .mesh import SceneMesh
+from .navigation_config import NavigationConfig
 from .raycast import RayCaster
-
-if TYPE_CHECKING:
-    from .navigation import NavigationConfig
 
 _PEEL_EPS_M = 1e-4  # how far past a hit a peeling ray restarts
 _HIT_MARGIN_M = 1e-4

@@ -2,7 +2,8 @@
 
 The navigable area is a planar grid (``NavGrid``) built by ray casting the mesh in
 ``navgrid_build`` (floor detection, obstacles in the body's height band, erosion by the agent
-radius, largest component); its public builders stay importable from here.
+radius, largest component); its public builders, and ``NavigationConfig`` (``navigation_config``),
+stay importable from here.
 
 Motion (``step_forward``) checks the exact set of grid cells the agent's centre sweeps, so a thin
 wall (0.1 m + 2 x 0.1 m radius = a 0.3 m non-navigable band) can never be tunnelled through; it
@@ -13,7 +14,6 @@ second order) over the grid, cached per goal cell (``geodesic``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -25,37 +25,12 @@ from .grid import NavGrid
 from .mesh import SceneMesh
 from .navgrid_build import build_nav_grid, erode, largest_component
 from .navgrid_build import detect_floor_height as detect_floor_height
+from .navigation_config import NavigationConfig as NavigationConfig
 from .raycast import RayCaster
 
 _CONTACT_BACKOFF_M = 5e-3  # how far before an obstacle's cell boundary a blocked move stops
 _CELL_MARGIN = 0.1  # slide ends keep this fraction of a cell from their cell's border
 _MAX_SLIDE_CHECKS = 48  # candidate slide ends checked for a straight navigable segment
-
-
-@dataclass(frozen=True)
-class NavigationConfig:
-    """How the agent's body and the navigable grid are sized."""
-
-    agent_radius_m: float = 0.10
-    """Radius of the agent's cylinder; obstacles are dilated by it."""
-    agent_height_m: float = 1.5
-    """Height of the agent's cylinder; anything lower than this above the floor blocks."""
-    cell_m: float = 0.05
-    """Side of a grid cell in metres."""
-    max_step_height_m: float = 0.05
-    """Things lower than this above the floor (rugs, thresholds) are walked over."""
-    floor_y: float | None = None
-    """Floor height in metres; ``None`` detects it from the mesh."""
-    samples_per_cell: int = 2
-    """Obstacle rays per cell side (2 -> a 2.5 cm sampling lattice at 5 cm cells)."""
-    keep_largest_component: bool = True
-    """Keep only the largest 4-connected navigable region (drops islands and the outside)."""
-    snap_radius_m: float = 0.5
-    """How far off the navigable area a point may be for ``snap=True`` queries to accept it."""
-    field_cache_size: int = 64
-    """Geodesic fields kept per navigator (one per goal cell, ``[Nz, Nx]`` float64 each)."""
-    ray_threads: int | None = None
-    """Ray casting threads (``None``: one per core)."""
 
 
 def _xz(position: np.ndarray | list[float]) -> np.ndarray:
