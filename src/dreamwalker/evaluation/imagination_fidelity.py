@@ -20,8 +20,8 @@ import numpy as np
 
 from ..data.schema import Episode
 from ..geometry import quaternion_to_heading
-from ..training.synthesizer_data import PanoramaStore
 from ..world_model.imagination import facing
+from ..world_model.panorama_store import PanoramaStore
 from ..world_model.projection import ViewEquirectMap
 
 
