@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -44,6 +45,23 @@ def test_reset_places_agent_at_start_with_lazy_observations(env, episodes):
     assert observations["semantic"].shape == (12, size, size)
     observations["depth"]
     assert env.renders == 1, "the panorama is rendered once per observation"
+
+
+def test_reset_needs_only_the_task_fields_of_an_episode(env, episodes):
+    """The world takes an episode by its ``TaskEpisode`` fields, not as ``data.schema.Episode``."""
+    episode = episodes[0]
+    stand_in = SimpleNamespace(
+        episode_id="stand-in",
+        scene_id=episode.scene_id,
+        start_position=list(episode.start_position),
+        start_rotation=list(episode.start_rotation),
+        goal_position=list(episode.goal_position),
+        instruction=SimpleNamespace(instruction_text="go", instruction_tokens=[5, 6, 0]),
+    )
+    observations = env.reset(stand_in)
+    np.testing.assert_allclose(env.position, episode.start_position, atol=1e-9)
+    assert observations["instruction"]["tokens"].tolist() == [5, 6, 0]
+    assert env.measures()["distance_to_goal"] == pytest.approx(episode.geodesic_distance, abs=0.3)
 
 
 def test_walking_without_looking_renders_nothing(env, episodes):

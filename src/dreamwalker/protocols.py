@@ -18,23 +18,12 @@ Images are rendered only when read, so a caller that never looks costs no ray ca
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from .data.schema import Episode
-
-
-@dataclass(frozen=True)
-class StepResult:
-    """What ``step`` returns: the new ``observations``, whether the episode is ``done``, and the
-    live ``measures`` (``distance_to_goal``, ``path_length``, ``success``, ``oracle_success``,
-    ``steps``, ...) as plain floats."""
-
-    observations: Mapping[str, Any]
-    done: bool
-    measures: dict[str, float] = field(default_factory=dict)
+from .world.task import StepResult as StepResult
 
 
 @runtime_checkable

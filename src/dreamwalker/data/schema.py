@@ -2,17 +2,20 @@
 
 Field names follow ``R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz`` exactly. Test splits
 carry no ``goals``, ``reference_path`` or ``info``: those fields are ``None`` here and absent in the
-file. Reading, writing and validation live in ``data/io.py``.
+file. Reading, writing and validation live in ``data/io.py``. ``Episode`` satisfies
+``world.task.TaskEpisode``, the fields the environment reads; ``INSTRUCTION_TOKENS_LENGTH`` comes
+from there.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from ..world.task import INSTRUCTION_TOKENS_LENGTH as INSTRUCTION_TOKENS_LENGTH
+
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
-INSTRUCTION_TOKENS_LENGTH = 200
 PAD_INDEX = 0
 UNK_INDEX = 1
 

@@ -23,11 +23,10 @@ from ..actions import (
     TURN_ANGLE_RAD,
     Action,
 )
-from ..data.schema import Episode
 from ..geometry import quaternion_to_heading, wrap_angle
-from ..protocols import StepResult
 from .render import Panorama
 from .scene import Scene, SceneCache, WorldConfig
+from .task import StepResult, TaskEpisode
 
 IMAGE_KEYS = ("rgb", "depth", "semantic")
 OBSERVATION_KEYS = (*IMAGE_KEYS, "instruction", "pose")
@@ -100,7 +99,7 @@ class VLNCEEnv:
         self.config = config or EnvConfig()
         self._scenes = SceneCache(self.world, scene_dir, scene_cache_size)
         self.scene: Scene | None = None
-        self.episode: Episode | None = None
+        self.episode: TaskEpisode | None = None
         self.renders = 0
         self._goal: np.ndarray | None = None
         self._positions: list[np.ndarray] = [np.zeros(3)]
@@ -113,7 +112,7 @@ class VLNCEEnv:
         self._path_length = 0.0
 
     # --- protocol -------------------------------------------------------------------------
-    def reset(self, episode: Episode) -> LazyObservations:
+    def reset(self, episode: TaskEpisode) -> LazyObservations:
         scene = self._scenes.get(episode.scene_id)
         start = self._on_navigable(scene, episode, "start_position", episode.start_position)
         goal = episode.goal_position
@@ -204,7 +203,7 @@ class VLNCEEnv:
         return self.geodesic_distance(self._positions[-1], self._goal)
 
     # --- helpers --------------------------------------------------------------------------
-    def _on_navigable(self, scene: Scene, episode: Episode, field: str, point) -> np.ndarray:
+    def _on_navigable(self, scene: Scene, episode: TaskEpisode, field: str, point) -> np.ndarray:
         """``point`` on the navigable area, snapped there when it is a little off (Matterport
         annotations often are; ``NavigationConfig.snap_radius_m``); farther off is an error
         naming the episode and the field."""

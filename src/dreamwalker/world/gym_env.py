@@ -16,11 +16,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..data.schema import INSTRUCTION_TOKENS_LENGTH, Episode
 from ..geometry import NUM_VIEWS
 from .env import EnvConfig, VLNCEEnv
 from .scene import WorldConfig
 from .semantics import NUM_SEMANTIC_CLASSES
+from .task import INSTRUCTION_TOKENS_LENGTH, TaskEpisode
 
 
 class VLNCEGymEnv(gym.Env):
@@ -34,7 +34,7 @@ class VLNCEGymEnv(gym.Env):
 
     def __init__(
         self,
-        episodes: Sequence[Episode],
+        episodes: Sequence[TaskEpisode],
         world: WorldConfig | None = None,
         config: EnvConfig | None = None,
         *,
