@@ -26,14 +26,10 @@ from typer.testing import CliRunner
 from dreamwalker.cli import app
 from dreamwalker.commands.evaluate import run_eval_summary, split_episodes
 from dreamwalker.evaluation.agents import agent_factory, make_eval_env
+from dreamwalker.evaluation.ray_workers import run_episode_tasks
 from dreamwalker.evaluation.runner import load_results, run_evaluation
 from dreamwalker.parallel import run_jobs
-from dreamwalker.ray_backend import (
-    INSTALL_HINT,
-    RayNotInstalledError,
-    check_backend,
-    run_episode_tasks,
-)
+from dreamwalker.ray_backend import INSTALL_HINT, RayNotInstalledError, check_backend
 
 RAY_CPUS = 2
 RUNNING_WORKER = "ray::DreamwalkerWorker.run"

@@ -1,7 +1,8 @@
-"""Run episode tasks and generic jobs as Ray actors, on a cluster or a local Ray instance.
+"""Run jobs as Ray actors, on a cluster or a local Ray instance.
 
-``backend="ray"`` in ``evaluation.runner.run_evaluation`` and ``parallel.run_jobs`` ends up
-here. ``address`` names a running cluster (``ray.init(address=...)``, e.g. ``"HEAD:6379"`` or
+``backend="ray"`` in ``parallel.run_jobs`` ends up here, and in ``evaluation.runner.run_evaluation``
+through ``evaluation.ray_workers`` (which gives this module the episode jobs: nothing here
+knows of episodes or imports evaluation). ``address`` names a running cluster (``ray.init(address=...)``, e.g. ``"HEAD:6379"`` or
 ``"auto"``); without it a local instance with ``workers`` CPUs is started for the run and shut
 down after it. When Ray is already initialised in this process, that instance is used as it is
 and left running.
@@ -24,17 +25,13 @@ from __future__ import annotations
 
 import logging
 import socket
-import traceback
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import closing, contextmanager
 from functools import partial
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 from .errors import DreamwalkerError
-
-if TYPE_CHECKING:  # the evaluation package imports this module: its names come in lazily
-    from .evaluation.workers import MakeAgent, MakeEnv, Task
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -280,60 +277,6 @@ def run_jobs_on_ray(
             on_result(jobs[index], result)
 
 
-# --- episode tasks (evaluation.runner) ------------------------------------------------------
-
-
-def _episode_runner(make_env: MakeEnv, make_agent: MakeAgent) -> Callable[[Task], tuple]:
-    """Worker setup for episodes: one torch thread, then the environment and agent, built
-    once; returns the function that runs one task."""
-    try:
-        import torch
-
-        torch.set_num_threads(1)  # as the local workers: one CPU per worker
-    except ImportError:  # pragma: no cover - torch is a dependency
-        pass
-    env = make_env()
-    agent = make_agent(env)
-    return partial(_run_task, env, agent)
-
-
-def _run_task(env: Any, agent: Any, task: Task) -> tuple[str, Any]:
-    """``("ok", record)`` of one episode, or ``("error", message with the traceback)``: an
-    episode that raises fails the run, it is not re-run as a dead worker's would be."""
-    from .evaluation.episode_run import run_episode
-
-    episode, reference = task
-    try:
-        return "ok", run_episode(env, agent, episode, reference)
-    except Exception:
-        return "error", f"episode {episode.episode_id}:\n{traceback.format_exc()}"
-
-
-def run_episode_tasks(
-    tasks: Sequence[Task],
-    make_env: MakeEnv,
-    make_agent: MakeAgent,
-    workers: int,
-    address: str | None = None,
-) -> Iterator[dict]:
-    """Records of ``tasks`` from ``workers`` Ray workers, in completion order, each exactly
-    once even when workers die; ``EvaluationError`` when an episode raises or the workers
-    cannot be kept running (the records already handed on stay written)."""
-    from .evaluation.errors import EvaluationError
-
-    setup = partial(_episode_runner, make_env, make_agent)
-    try:
-        with closing(map_unordered(setup, tasks, workers, address)) as results:
-            for _, (kind, payload) in results:
-                if kind != "ok":
-                    raise EvaluationError(f"worker failed: {payload}")
-                yield payload
-    except RayWorkerError as error:
-        raise EvaluationError(
-            f"{error}; the finished episodes are saved: run again with resume to complete"
-        ) from None
-
-
 __all__ = [
     "BACKENDS",
     "DEATHS_PER_WORKER",
@@ -345,6 +288,5 @@ __all__ = [
     "import_ray",
     "map_unordered",
     "ray_session",
-    "run_episode_tasks",
     "run_jobs_on_ray",
 ]

@@ -266,7 +266,7 @@ def _source(
     """The records of ``tasks`` as they finish: serial, a local process pool or Ray workers.
     Nothing starts before the first record is asked for."""
     if backend == "ray":
-        from ..ray_backend import run_episode_tasks
+        from .ray_workers import run_episode_tasks
 
         return run_episode_tasks(tasks, make_env, make_agent, workers, address)
     if workers == 1:
