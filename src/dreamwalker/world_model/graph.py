@@ -3,12 +3,8 @@
 
 Frames and units
 ----------------
-Positions are planar ``(x, z)`` metres in the **start frame** (``StartFrame``): origin at the
-episode's start position, rotated so the start heading is local heading 0. Apart from that the
-local frame is the world's (DESIGN.md): local ``-z`` is "ahead at the start", headings are
-counter-clockwise seen from above, so local ``-x`` is "to the left at the start". The paper sets
-the start point's coordinate to ``(0, 0)``; this frame also removes the start heading, so a
-learned ``F_d`` sees the same graph whatever way the episode started.
+Positions are planar ``(x, z)`` metres in the **start frame** (``start_frame.StartFrame``):
+origin at the episode's start position, rotated so the start heading is local heading 0.
 
 Nodes and edges
 ---------------
@@ -62,6 +58,13 @@ node's feature array is stored once (read-only) and shared by every descendant g
 arrays ``F_d`` needs (``positions``, ``features``, ``edge_index``, ``edge_features``, ...) are
 built on first use and cached per graph, read-only, so one parent's arrays serve all the
 children that look at it and no child can alter them.
+
+Modules
+-------
+This module is the graph's interface. ``start_frame`` holds the frame, ``graph_edit`` how a
+visit changes the stored parts (the merge rule and the spatial hash, and ``GraphConfig``),
+``graph_arrays`` the arrays ``F_d`` reads (``GraphArrays``). ``StartFrame``, ``GraphConfig`` and
+``GraphArrays`` are importable from here.
 """
 
 from __future__ import annotations
@@ -70,128 +73,23 @@ import heapq
 import math
 import operator
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
-from ..geometry import wrap_angle
-from ..perception.heatmap import Waypoint, waypoint_position
+from ..perception.heatmap import Waypoint
+from . import graph_arrays
+from .graph_arrays import GraphArrays as GraphArrays
+from .graph_edit import (
+    GraphConfig,
+    GraphEdit,
+    GraphParts,
+    NodeRecord,
+    as_candidate_features,
+    as_feature,
+    as_xz,
+)
 from .persistent_vector import PersistentVector
-
-# --------------------------------------------------------------------------------------------
-# Frame and configuration.
-
-
-@dataclass(frozen=True)
-class StartFrame:
-    """The start-relative planar frame: ``origin_xz`` (world ``(x, z)`` metres) maps to local
-    ``(0, 0)`` and world heading ``heading_rad`` maps to local heading 0.
-
-    ``to_local``/``to_world`` take ``[..., 2]`` arrays (or a pair) and return float64 arrays of
-    the same shape; heading conversions take floats or arrays (radians) and wrap to
-    ``[-pi, pi)``. The two directions are exact inverses up to float rounding."""
-
-    origin_xz: tuple[float, float]
-    heading_rad: float
-    _cos: float = field(init=False, repr=False, compare=False)
-    _sin: float = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        origin = np.asarray(self.origin_xz, dtype=np.float64).reshape(-1)
-        if origin.shape != (2,):
-            raise ValueError(f"origin_xz must have 2 entries (x, z), got shape {origin.shape}")
-        object.__setattr__(self, "origin_xz", (float(origin[0]), float(origin[1])))
-        object.__setattr__(self, "heading_rad", float(self.heading_rad))
-        object.__setattr__(self, "_cos", math.cos(self.heading_rad))
-        object.__setattr__(self, "_sin", math.sin(self.heading_rad))
-
-    def to_local(self, world_xz) -> np.ndarray:
-        """World ``(x, z)`` ``[..., 2]`` -> local ``[..., 2]`` (rotation by ``-heading_rad``)."""
-        p = np.asarray(world_xz, dtype=np.float64)
-        dx = p[..., 0] - self.origin_xz[0]
-        dz = p[..., 1] - self.origin_xz[1]
-        c, s = self._cos, self._sin
-        return np.stack([c * dx - s * dz, s * dx + c * dz], axis=-1)
-
-    def _point_to_local(self, x: float, z: float) -> tuple[float, float]:
-        """``to_local`` of one point, in plain floats (the graph's hot path)."""
-        dx, dz = x - self.origin_xz[0], z - self.origin_xz[1]
-        return self._cos * dx - self._sin * dz, self._sin * dx + self._cos * dz
-
-    def to_world(self, local_xz) -> np.ndarray:
-        """Local ``(x, z)`` ``[..., 2]`` -> world ``[..., 2]`` (rotation by ``+heading_rad``)."""
-        p = np.asarray(local_xz, dtype=np.float64)
-        x, z = p[..., 0], p[..., 1]
-        c, s = self._cos, self._sin
-        return np.stack([c * x + s * z + self.origin_xz[0], -s * x + c * z + self.origin_xz[1]], -1)
-
-    def heading_to_local(self, heading_rad):
-        """World heading (rad) -> local heading in ``[-pi, pi)``."""
-        return wrap_angle(np.asarray(heading_rad, dtype=np.float64) - self.heading_rad)
-
-    def _heading_to_local_float(self, heading_rad: float) -> float:
-        """``heading_to_local`` of one float, without numpy (the graph's hot path)."""
-        return (float(heading_rad) - self.heading_rad + math.pi) % (2.0 * math.pi) - math.pi
-
-    def heading_to_world(self, heading_rad):
-        """Local heading (rad) -> world heading in ``[-pi, pi)``."""
-        return wrap_angle(np.asarray(heading_rad, dtype=np.float64) + self.heading_rad)
-
-
-@dataclass(frozen=True)
-class GraphConfig:
-    """Environment graph settings.
-
-    merge_radius_m: a predicted waypoint within this planar distance (inclusive) of an existing
-        node merges into it (0 disables merging).
-    spatial_buckets: size of the spatial hash used for the merge test (a fixed table of buckets
-        over a grid of ``2 * merge_radius_m`` cells). More buckets than nodes keeps it O(1).
-    """
-
-    merge_radius_m: float = 0.5
-    spatial_buckets: int = 256
-
-    def __post_init__(self) -> None:
-        if not self.merge_radius_m >= 0.0:
-            raise ValueError(f"merge_radius_m must be >= 0, got {self.merge_radius_m}")
-        if self.spatial_buckets < 1:
-            raise ValueError(f"spatial_buckets must be >= 1, got {self.spatial_buckets}")
-
-
-class GraphArrays(NamedTuple):
-    """The arrays a graph network (``F_d``) reads, all read-only; N nodes, E directed edges."""
-
-    positions: np.ndarray
-    """[N, 2] float64 local (x, z) metres."""
-    visited_mask: np.ndarray
-    """[N] bool: visited (True) or candidate (False)."""
-    features: np.ndarray
-    """[N, D] float32: visited nodes' panorama features; candidates' directional features where
-    they were given, else zero rows."""
-    edge_index: np.ndarray
-    """[2, E] int64 (source, target), both directions of every undirected edge."""
-    edge_features: np.ndarray
-    """[E, 3] float32 (cos theta, sin theta, distance_m)."""
-
-
-class _Node(NamedTuple):
-    x: float
-    z: float
-    heading: float  # local rad; nan for candidates
-    feature: np.ndarray | None  # read-only float32 [D]; None for a candidate without one
-    visited: bool
-    imagined: bool
-    predictors: tuple[int, ...]
-
-
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
-
-
-# --------------------------------------------------------------------------------------------
-# The graph.
+from .start_frame import StartFrame
 
 
 class EnvironmentGraph:
@@ -252,31 +150,19 @@ class EnvironmentGraph:
         candidates ``Waypoint`` s predicted there (with ``candidate_features`` ``[K, D]``, one
         row per candidate, if given)."""
         config = config or GraphConfig()
-        feat = _as_feature(feature, None)
+        feat = as_feature(feature, None)
         heading = float(frame.heading_to_local(heading_world))
-        root = _Node(0.0, 0.0, heading, feat, True, False, ())
-        buckets = PersistentVector().updated(dict.fromkeys(range(config.spatial_buckets), ()))
-        base = cls(
-            frame,
-            config,
-            PersistentVector(),
-            PersistentVector(),
-            PersistentVector(),
-            buckets,
-            0,
-            feat.shape[0],
-            0,
-        )
-        txn = _Transaction(base)
-        txn.add_node(root)
-        txn.add_candidates(
+        root = NodeRecord(0.0, 0.0, heading, feat, True, False, ())
+        edit = GraphEdit(GraphParts.empty(config), frame, config)
+        edit.add_node(root)
+        edit.add_candidates(
             0,
             np.array(frame.origin_xz),
             heading_world,
             candidates,
-            _as_candidate_features(candidate_features, len(candidates), feat.shape[0]),
+            as_candidate_features(candidate_features, len(candidates), feat.shape[0]),
         )
-        return txn.commit(num_visited=1, current=0)
+        return cls(frame, config, *edit.commit(), 1, feat.shape[0], 0)
 
     def visit(
         self,
@@ -310,8 +196,8 @@ class EnvironmentGraph:
         merged by the rules in the module docstring, with the reached node as their predictor;
         ``candidate_features`` ``[K, D]`` (optional) gives new candidate nodes their features.
         """
-        feat = _as_feature(feature, self._feature_dim)
-        world_xz = _as_xz(world_xz)
+        feat = as_feature(feature, self._feature_dim)
+        world_xz = as_xz(world_xz)
         node = None if node is None else operator.index(node)
         came_from = None if came_from is None else operator.index(came_from)
         imagined = bool(imagined)
@@ -321,20 +207,20 @@ class EnvironmentGraph:
             self._check_id(node)
         if came_from is not None:
             self._check_id(came_from)
-        txn = _Transaction(self)
+        edit = GraphEdit(self._parts(), self._frame, self._config)
         num_visited = self._num_visited
         if node is None:
-            node = txn.nearest(px, pz)
+            node = edit.nearest(px, pz)
         if node is None:
             link = came_from if came_from is not None else self._nearest_visited(px, pz)
-            reached = txn.add_node(_Node(px, pz, heading, feat, True, imagined, ()))
-            txn.add_edge(link, reached)
+            reached = edit.add_node(NodeRecord(px, pz, heading, feat, True, imagined, ()))
+            edit.add_edge(link, reached)
             num_visited += 1
         else:
-            record = txn.get(node)
+            record = edit.get(node)
             if not record.visited:
-                txn.move(node, px, pz)
-                txn.set(
+                edit.move(node, px, pz)
+                edit.set(
                     node,
                     record._replace(
                         x=px, z=pz, heading=heading, feature=feat, visited=True, imagined=imagined
@@ -342,18 +228,21 @@ class EnvironmentGraph:
                 )
                 num_visited += 1
             elif record.imagined and not imagined:
-                txn.set(node, record._replace(heading=heading, feature=feat, imagined=False))
+                edit.set(node, record._replace(heading=heading, feature=feat, imagined=False))
             reached = node
         if came_from is not None and came_from != reached:
-            txn.add_edge(came_from, reached)
-        txn.add_candidates(
+            edit.add_edge(came_from, reached)
+        edit.add_candidates(
             reached,
             world_xz,
             heading_world,
             candidates,
-            _as_candidate_features(candidate_features, len(candidates), self._feature_dim),
+            as_candidate_features(candidate_features, len(candidates), self._feature_dim),
         )
-        return txn.commit(num_visited=num_visited, current=reached), reached
+        graph = EnvironmentGraph(
+            self._frame, self._config, *edit.commit(), num_visited, self._feature_dim, reached
+        )
+        return graph, reached
 
     # ---- scalar views -----------------------------------------------------------------------
 
@@ -464,7 +353,7 @@ class EnvironmentGraph:
         """``[N]`` float64 local headings (rad) of the visits; nan for candidates."""
         return self._cached(
             "headings",
-            lambda: _readonly(np.array([r.heading for r in self._records()], dtype=np.float64)),
+            lambda: graph_arrays.node_headings(self._records()),
         )
 
     @property
@@ -573,9 +462,12 @@ class EnvironmentGraph:
         if not 0 <= i < len(self._nodes):
             raise IndexError(f"node {i} is not in a graph of {len(self._nodes)} nodes")
 
-    def _node(self, i: int) -> _Node:
+    def _node(self, i: int) -> NodeRecord:
         self._check_id(i)
         return self._nodes[i]
+
+    def _parts(self) -> GraphParts:
+        return GraphParts(self._nodes, self._adjacency, self._edges, self._buckets)
 
     def _cached(self, key: str, build):
         value = self._cache.get(key)
@@ -584,238 +476,36 @@ class EnvironmentGraph:
             self._cache[key] = value
         return value
 
-    def _records(self) -> list[_Node]:
+    def _records(self) -> list[NodeRecord]:
         return self._cached("records", self._nodes.to_list)
 
     def _build_ids(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
-        records = self._records()
-        visited = tuple(i for i, r in enumerate(records) if r.visited)
-        candidates = tuple(i for i, r in enumerate(records) if not r.visited)
-        return visited, candidates
+        return graph_arrays.node_ids(self._records())
 
     def _build_positions(self) -> np.ndarray:
-        records = self._records()
-        xz = np.array([(r.x, r.z) for r in records], dtype=np.float64)
-        return _readonly(xz.reshape(len(records), 2))
+        return graph_arrays.node_positions(self._records())
 
     def _build_flags(self, name: str) -> np.ndarray:
-        records = self._records()
-        return _readonly(
-            np.fromiter((getattr(r, name) for r in records), dtype=bool, count=len(records))
-        )
+        return graph_arrays.node_flags(self._records(), name)
 
     def _build_features(self) -> np.ndarray:
-        records = self._records()
-        out = np.zeros((len(records), self._feature_dim), dtype=np.float32)
-        rows = [i for i, r in enumerate(records) if r.feature is not None]
-        if rows and self._feature_dim:
-            out[list(rows)] = np.stack([records[i].feature for i in rows])
-        return _readonly(out)
+        return graph_arrays.node_features(self._records(), self._feature_dim)
 
     def _edge_pairs(self) -> np.ndarray:
         """``[num_edges, 2]`` int64 undirected edges (u, v) in creation order."""
-        return self._cached(
-            "edge_pairs",
-            lambda: np.array(self._edges.to_list(), dtype=np.int64).reshape(len(self._edges), 2),
-        )
+        return self._cached("edge_pairs", lambda: graph_arrays.edge_pairs(self._edges.to_list()))
 
     def _build_edge_index(self) -> np.ndarray:
-        pairs = self._edge_pairs()
-        out = np.empty((2, 2 * len(pairs)), dtype=np.int64)
-        out[:, 0::2] = pairs.T
-        out[:, 1::2] = pairs[:, ::-1].T
-        return _readonly(out)
+        return graph_arrays.edge_index(self._edge_pairs())
 
     def _build_edge_features(self) -> np.ndarray:
-        pairs, positions = self._edge_pairs(), self.positions
-        delta = positions[pairs[:, 1]] - positions[pairs[:, 0]]
-        distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-        inverse = np.divide(1.0, distance, out=np.zeros_like(distance), where=distance > 0.0)
-        out = np.empty((2 * len(pairs), 3), dtype=np.float32)
-        out[0::2, 0] = -delta[:, 1] * inverse  # cos theta of u -> v
-        out[0::2, 1] = -delta[:, 0] * inverse  # sin theta of u -> v
-        out[1::2, :2] = -out[0::2, :2]  # v -> u faces the other way
-        out[0::2, 2] = out[1::2, 2] = distance
-        coincident = np.repeat(distance == 0.0, 2)
-        if coincident.any():
-            out[coincident, 0], out[coincident, 1] = 1.0, 0.0
-        return _readonly(out)
+        return graph_arrays.edge_features(self._edge_pairs(), self.positions)
 
     def _nearest_visited(self, x: float, z: float) -> int:
         positions = self.positions
         d2 = (positions[:, 0] - x) ** 2 + (positions[:, 1] - z) ** 2
         d2 = np.where(self.visited_mask, d2, np.inf)
         return int(np.argmin(d2))
-
-
-def _as_xz(world_xz) -> np.ndarray:
-    """``world_xz`` as a float64 ``[2]`` array ``(x, z)``."""
-    array = np.asarray(world_xz, dtype=np.float64)
-    if array.shape != (2,):
-        raise ValueError(f"world_xz must be a planar (x, z) [2], got shape {array.shape}")
-    return array
-
-
-def _as_feature(feature, dim: int | None) -> np.ndarray:
-    """``feature`` as a read-only float32 ``[D]`` array. A read-only, C-contiguous float32 array
-    is kept as it is (so one imagined feature can be shared by many graphs without copies; its
-    owner must not change it); anything else is copied."""
-    array = np.asarray(feature)
-    if array.ndim != 1:
-        raise ValueError(f"a node feature must be 1-D [D], got shape {array.shape}")
-    if dim is not None and array.shape[0] != dim:
-        raise ValueError(f"this graph's features have D={dim}, got {array.shape[0]}")
-    if array.dtype != np.float32 or array.flags.writeable or not array.flags.c_contiguous:
-        array = np.array(array, dtype=np.float32, order="C")
-        array.setflags(write=False)
-    return array
-
-
-def _as_candidate_features(features, count: int, dim: int) -> list[np.ndarray] | None:
-    """``[K, D]`` candidate features as ``K`` read-only ``[D]`` rows (or None when not given)."""
-    if features is None:
-        return None
-    array = np.asarray(features, dtype=np.float32)
-    if array.shape != (count, dim):
-        raise ValueError(
-            f"candidate_features must be [{count}, {dim}] (one row per candidate), got "
-            f"shape {array.shape}"
-        )
-    rows = np.array(array, dtype=np.float32, order="C")
-    rows.setflags(write=False)
-    return list(rows)
-
-
-class _Transaction:
-    """The changes of one ``visit`` gathered over a base graph, committed as one new graph.
-
-    The spatial hash maps a bucket (of a ``2 * merge_radius_m`` grid cell) to a tuple of
-    ``(id, x, z)`` entries, so the merge test reads no node records."""
-
-    __slots__ = ("base", "nodes", "adjacency", "edges", "buckets", "size", "radius", "cell", "m")
-
-    def __init__(self, base: EnvironmentGraph) -> None:
-        self.base = base
-        self.nodes: dict[int, _Node] = {}
-        self.adjacency: dict[int, tuple[int, ...]] = {}
-        self.edges: list[tuple[int, int]] = []
-        self.buckets: dict[int, tuple[tuple[int, float, float], ...]] = {}
-        self.size = len(base._nodes)
-        self.radius = base._config.merge_radius_m
-        self.cell = 2.0 * self.radius if self.radius > 0.0 else 1.0
-        self.m = base._config.spatial_buckets
-
-    def get(self, i: int) -> _Node:
-        record = self.nodes.get(i)
-        return record if record is not None else self.base._nodes[i]
-
-    def set(self, i: int, record: _Node) -> None:
-        self.nodes[i] = record
-
-    def neighbours(self, i: int) -> tuple[int, ...]:
-        adjacent = self.adjacency.get(i)
-        if adjacent is not None:
-            return adjacent
-        return self.base._adjacency[i]
-
-    def _bucket(self, x: float, z: float) -> int:
-        ix, iz = math.floor(x / self.cell), math.floor(z / self.cell)
-        return ((ix * 73856093) ^ (iz * 19349663)) % self.m
-
-    def _entries(self, b: int) -> tuple[tuple[int, float, float], ...]:
-        entries = self.buckets.get(b)
-        return entries if entries is not None else self.base._buckets[b]
-
-    def add_node(self, record: _Node) -> int:
-        i = self.size
-        self.size += 1
-        self.nodes[i] = record
-        self.adjacency[i] = ()
-        b = self._bucket(record.x, record.z)
-        self.buckets[b] = self._entries(b) + ((i, record.x, record.z),)
-        return i
-
-    def move(self, i: int, x: float, z: float) -> None:
-        """Re-file node ``i`` in the spatial hash at ``(x, z)`` (its record is set separately)."""
-        old = self.get(i)
-        b_old = self._bucket(old.x, old.z)
-        self.buckets[b_old] = tuple(e for e in self._entries(b_old) if e[0] != i)
-        b_new = self._bucket(x, z)
-        self.buckets[b_new] = self._entries(b_new) + ((i, x, z),)
-
-    def add_edge(self, u: int, v: int) -> None:
-        if u == v or v in self.neighbours(u):
-            return
-        self.adjacency[u] = self.neighbours(u) + (v,)
-        self.adjacency[v] = self.neighbours(v) + (u,)
-        self.edges.append((u, v))
-
-    def nearest(self, x: float, z: float) -> int | None:
-        """The node nearest ``(x, z)`` within the merge radius (lowest id on ties), or None."""
-        if self.radius <= 0.0:
-            return None
-        fx, fz = x / self.cell, z / self.cell
-        ix, iz = math.floor(fx), math.floor(fz)
-        # A disc of radius cell / 2 overlaps at most two columns and two rows of cells.
-        ox = ix - 1 if fx - ix < 0.5 else ix + 1
-        oz = iz - 1 if fz - iz < 0.5 else iz + 1
-        hx, hox = ix * 73856093, ox * 73856093
-        hz, hoz = iz * 19349663, oz * 19349663
-        m, changed, stored = self.m, self.buckets, self.base._buckets
-        buckets = {(hx ^ hz) % m, (hox ^ hz) % m, (hx ^ hoz) % m, (hox ^ hoz) % m}
-        best, best_d2 = None, self.radius * self.radius
-        for b in buckets:
-            entries = changed.get(b)
-            if entries is None:
-                entries = stored[b]
-            for i, ex, ez in entries:
-                d2 = (ex - x) * (ex - x) + (ez - z) * (ez - z)
-                if d2 < best_d2 or (d2 == best_d2 and (best is None or i < best)):
-                    best, best_d2 = i, d2
-        return best
-
-    def add_candidates(
-        self,
-        reached: int,
-        world_xz,
-        heading_world: float,
-        candidates: Sequence[Waypoint],
-        features: list[np.ndarray] | None = None,
-    ) -> None:
-        if not candidates:
-            return
-        frame = self.base._frame
-        for k, w in enumerate(candidates):
-            # One predicted waypoint: merge it into a node near it, or add it as a candidate.
-            wx, wz = waypoint_position(world_xz, heading_world, w.angle_rad, w.distance_m).tolist()
-            cx, cz = frame._point_to_local(wx, wz)
-            v = self.nearest(cx, cz)
-            if v == reached:
-                continue
-            if v is None:
-                feature = None if features is None else features[k]
-                c = self.add_node(_Node(cx, cz, math.nan, feature, False, False, (reached,)))
-                self.add_edge(reached, c)
-                continue
-            self.add_edge(reached, v)
-            record = self.get(v)
-            if not record.visited and reached not in record.predictors:
-                self.set(v, record._replace(predictors=record.predictors + (reached,)))
-
-    def commit(self, num_visited: int, current: int) -> EnvironmentGraph:
-        base = self.base
-        start = len(base._edges)
-        return EnvironmentGraph(
-            base._frame,
-            base._config,
-            base._nodes.updated(self.nodes),
-            base._adjacency.updated(self.adjacency),
-            base._edges.updated({start + k: e for k, e in enumerate(self.edges)}),
-            base._buckets.updated(self.buckets),
-            num_visited,
-            base._feature_dim,
-            current,
-        )
 
 
 __all__ = ["EnvironmentGraph", "GraphArrays", "GraphConfig", "StartFrame"]
