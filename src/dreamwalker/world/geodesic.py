@@ -35,14 +35,6 @@ class GeodesicFields:
         self._fields: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self._gradients: OrderedDict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = OrderedDict()
 
-    def _cell(self, xz: np.ndarray) -> tuple[int, int]:
-        i, j = self.grid.to_cell(xz)
-        return int(i), int(j)
-
-    def _cell_ok(self, i: int, j: int) -> bool:
-        nz, nx = self.grid.shape
-        return 0 <= i < nz and 0 <= j < nx and bool(self.grid.navigable[i, j])
-
     def field_for_cell(self, cell: tuple[int, int]) -> np.ndarray:
         """The (read-only) field of goal ``cell``, from the LRU cache or computed."""
         cached = self._fields.get(cell)
@@ -91,8 +83,8 @@ class GeodesicFields:
                 total += w * float(field[i, j])
                 weight += w
         if weight <= 0.0:
-            i, j = self._cell(xz)
-            return float(field[i, j]) if self._cell_ok(i, j) else math.inf
+            i, j = self.grid.cell_of(xz)
+            return float(field[i, j]) if self.grid.is_navigable_cell(i, j) else math.inf
         return total / weight
 
     def _discrete_step(self, field: np.ndarray, i: int, j: int) -> tuple[int, int] | None:
@@ -163,7 +155,7 @@ class GeodesicFields:
         gradient = self._gradient(goal_cell)
         h = self.grid.cell_m
         x, z = float(start_xz[0]), float(start_xz[1])
-        i, j = self._cell(start_xz)
+        i, j = self.grid.cell_of(start_xz)
         points = [(x, z)]
         length = 0.0
         limit = 4 * int(field[i, j] / h) + 16
@@ -220,8 +212,8 @@ class GeodesicFields:
     def _step_ok(self, i: int, j: int, ni: int, nj: int) -> bool:
         """Whether a move of at most one cell from cell ``(i, j)`` into ``(ni, nj)`` surely stays
         on navigable cells (a diagonal move needs both side cells)."""
-        if not self._cell_ok(ni, nj):
+        if not self.grid.is_navigable_cell(ni, nj):
             return False
         if ni != i and nj != j:
-            return self._cell_ok(ni, j) and self._cell_ok(i, nj)
+            return self.grid.is_navigable_cell(ni, j) and self.grid.is_navigable_cell(i, nj)
         return True

@@ -33,6 +33,16 @@ class NavGrid:
         i = np.floor((xz[..., 1] - self.origin_xz[1]) / self.cell_m)
         return np.stack([i, j], axis=-1).astype(np.int64)
 
+    def cell_of(self, xz: np.ndarray) -> tuple[int, int]:
+        """The cell ``(i, j)`` of one planar point ``[2]`` (x, z) metres, as ints; may be outside."""
+        i, j = self.to_cell(xz)
+        return int(i), int(j)
+
+    def is_navigable_cell(self, i: int, j: int) -> bool:
+        """Whether cell ``(i, j)`` lies inside the grid and is navigable."""
+        nz, nx = self.navigable.shape
+        return 0 <= i < nz and 0 <= j < nx and bool(self.navigable[i, j])
+
     def to_xz(self, cells: np.ndarray) -> np.ndarray:
         """Cells ``[..., 2]`` (i, j) -> planar cell centres ``[..., 2]`` (x, z)."""
         cells = np.asarray(cells, dtype=np.float64)

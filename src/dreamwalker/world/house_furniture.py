@@ -95,20 +95,33 @@ def _against_wall(name: str, corner: bool = False) -> Proposer:
     return propose
 
 
+def _free_spot(
+    rng: np.random.Generator, state: _RoomState, w: float, d: float, reach_m: float = 0.0
+) -> _Frame | None:
+    """The frame of a ``w`` x ``d`` metre footprint at a random spot of the room, turned a
+    random quarter or not, with ``reach_m`` kept free around it; None if the room is too small."""
+    x0, z0, x1, z1 = state.inner
+    quarter = int(rng.integers(2))
+    if quarter == 0:
+        half_x, half_z = 0.5 * w + reach_m, 0.5 * d + reach_m
+    else:
+        half_x, half_z = 0.5 * d + reach_m, 0.5 * w + reach_m
+    if x1 - x0 < 2 * half_x or z1 - z0 < 2 * half_z:
+        return None
+    cx, cz = rng.uniform(x0 + half_x, x1 - half_x), rng.uniform(z0 + half_z, z1 - half_z)
+    return _turned(_Frame(cx, cz, 1.0, 0.0, 0.0, 1.0), 0.0, 0.0, quarter).shifted(
+        -0.5 * w, -0.5 * d
+    )
+
+
 def _on_floor(name: str) -> Proposer:
     """A free-standing piece at a random spot and orientation (rugs, mats)."""
 
     def propose(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
         w, d, h = _sample_dims(rng, _SPECS[name])
-        x0, z0, x1, z1 = state.inner
-        quarter = int(rng.integers(2))
-        half_x, half_z = (0.5 * w, 0.5 * d) if quarter == 0 else (0.5 * d, 0.5 * w)
-        if x1 - x0 < 2 * half_x or z1 - z0 < 2 * half_z:
+        frame = _free_spot(rng, state, w, d)
+        if frame is None:
             return None
-        cx, cz = rng.uniform(x0 + half_x, x1 - half_x), rng.uniform(z0 + half_z, z1 - half_z)
-        frame = _turned(_Frame(cx, cz, 1.0, 0.0, 0.0, 1.0), 0.0, 0.0, quarter).shifted(
-            -0.5 * w, -0.5 * d
-        )
         return [_piece(state, pal, name, frame, (w, d, h))], []
 
     return propose
@@ -222,20 +235,9 @@ def _dining_group(name: str) -> Proposer:
 
     def propose(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
         w, d, h = _sample_dims(rng, _SPECS[name])
-        x0, z0, x1, z1 = state.inner
-        quarter = int(rng.integers(2))
-        reach = 0.6
-        half_x, half_z = (
-            (0.5 * w + reach, 0.5 * d + reach)
-            if quarter == 0
-            else (0.5 * d + reach, 0.5 * w + reach)
-        )
-        if x1 - x0 < 2 * half_x or z1 - z0 < 2 * half_z:
+        table = _free_spot(rng, state, w, d, reach_m=0.6)
+        if table is None:
             return None
-        cx, cz = rng.uniform(x0 + half_x, x1 - half_x), rng.uniform(z0 + half_z, z1 - half_z)
-        table = _turned(_Frame(cx, cz, 1.0, 0.0, 0.0, 1.0), 0.0, 0.0, quarter).shifted(
-            -0.5 * w, -0.5 * d
-        )
         chairs = _chairs_around(state, pal, table, w, d, bool(rng.random() < 0.5) and w >= 1.4, rng)
         return [_piece(state, pal, name, table, (w, d, h))], chairs
 

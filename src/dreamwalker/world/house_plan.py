@@ -172,21 +172,40 @@ def _attach(
 ) -> Rect | None:
     """A rectangle of ``size`` against a random side of ``parent``, sharing >= ``overlap`` units."""
     w, d = size
-    px0, pz0, px1, pz1 = parent
     side = int(rng.integers(4))
     if side < 2:  # west / east: share a wall running along z
-        edges = sorted({r[1] for r in rects} | {r[3] for r in rects})
-        z0 = _offset(rng, pz0 - d + overlap, pz1 - overlap, d, edges)
-        if z0 is None:
-            return None
-        x0 = px1 if side == 1 else px0 - w
-        return (x0, z0, x0 + w, z0 + d)
-    edges = sorted({r[0] for r in rects} | {r[2] for r in rects})
-    x0 = _offset(rng, px0 - w + overlap, px1 - overlap, w, edges)
-    if x0 is None:
+        return _attach_beside(rng, parent, (w, d), overlap, rects, east=side == 1)
+    # north / south: the same with x and z swapped
+    swapped = _attach_beside(
+        rng, _swap_xz(parent), (d, w), overlap, [_swap_xz(r) for r in rects], east=side == 3
+    )
+    return None if swapped is None else _swap_xz(swapped)
+
+
+def _attach_beside(
+    rng: np.random.Generator,
+    parent: Rect,
+    size: tuple[int, int],
+    overlap: int,
+    rects: list[Rect],
+    east: bool,
+) -> Rect | None:
+    """A rectangle of ``size`` west (or ``east``) of ``parent``, sharing >= ``overlap`` units of
+    its wall along z, at an offset drawn by ``_offset`` against the other rooms' z edges."""
+    w, d = size
+    px0, pz0, px1, pz1 = parent
+    edges = sorted({r[1] for r in rects} | {r[3] for r in rects})
+    z0 = _offset(rng, pz0 - d + overlap, pz1 - overlap, d, edges)
+    if z0 is None:
         return None
-    z0 = pz1 if side == 3 else pz0 - d
+    x0 = px1 if east else px0 - w
     return (x0, z0, x0 + w, z0 + d)
+
+
+def _swap_xz(rect: Rect) -> Rect:
+    """``rect`` mirrored across the x = z diagonal."""
+    x0, z0, x1, z1 = rect
+    return (z0, x0, z1, x1)
 
 
 def _compatible(rect: Rect, others: list[Rect], min_gap: int) -> bool:

@@ -111,14 +111,6 @@ class Navigator:
     def _position(self, xz: np.ndarray) -> np.ndarray:
         return np.array([xz[0], self.grid.floor_y, xz[1]])
 
-    def _cell(self, xz: np.ndarray) -> tuple[int, int]:
-        i, j = self.grid.to_cell(xz)
-        return int(i), int(j)
-
-    def _cell_ok(self, i: int, j: int) -> bool:
-        nz, nx = self.grid.shape
-        return 0 <= i < nz and 0 <= j < nx and bool(self.grid.navigable[i, j])
-
     # --- membership, snapping, sampling -----------------------------------------------------
     def is_navigable(self, position: np.ndarray | list[float]) -> bool:
         """Whether the planar position of ``position [3]`` lies on a navigable cell."""
@@ -132,7 +124,7 @@ class Navigator:
         i, j = self.grid.to_cell(xz)
         i, j = int(np.clip(i, 0, nz - 1)), int(np.clip(j, 0, nx - 1))
         ni, nj = self._nearest[0, i, j], self._nearest[1, i, j]
-        if not self._cell_ok(int(ni), int(nj)):
+        if not self.grid.is_navigable_cell(int(ni), int(nj)):
             raise OffNavigableError(f"scene {self.name!r} has no navigable area")
         # The nearest to the cell may differ from the nearest to the point by a cell: refine.
         ci = np.clip(np.arange(ni - 2, ni + 3), 0, nz - 1)
@@ -236,7 +228,7 @@ class Navigator:
     def _boundary_normal(self, xz: np.ndarray) -> np.ndarray | None:
         """Unit planar normal ``[2]`` pointing out of the navigable area near ``xz``, estimated
         from the gradient of the distance to its border; ``None`` where flat."""
-        i, j = self._cell(xz)
+        i, j = self.grid.cell_of(xz)
         nz, nx = self.grid.shape
         if not (1 <= i < nz - 1 and 1 <= j < nx - 1):
             return None
@@ -289,7 +281,7 @@ class Navigator:
         ``target``, kept when it is itself within ``reach_m`` of ``start``."""
         cell = self.grid.cell_m
         r = int(math.ceil(reach_m / cell)) + 1
-        i0, j0 = self._cell(start)
+        i0, j0 = self.grid.cell_of(start)
         di, dj = np.mgrid[-r : r + 1, -r : r + 1]
         i, j = (i0 + di).ravel(), (j0 + dj).ravel()
         nz, nx = self.grid.shape
@@ -318,7 +310,7 @@ class Navigator:
         cell (LRU of ``config.field_cache_size``). Raises ``OffNavigableError`` for a goal off the
         navigable area (unless ``snap`` and it is within ``config.snap_radius_m``)."""
         goal_xz = _xz(self.require_navigable(goal, "goal", snap=snap))
-        return self._geodesics.field_for_cell(self._cell(goal_xz))
+        return self._geodesics.field_for_cell(self.grid.cell_of(goal_xz))
 
     def geodesic_distance(
         self, a: np.ndarray | list[float], b: np.ndarray | list[float], snap: bool = False
@@ -338,7 +330,7 @@ class Navigator:
         euclid = float(np.linalg.norm(a_xz - b_xz))
         if self._segment_clear_xz(a_xz, b_xz):
             return euclid
-        field = self._geodesics.field_for_cell(self._cell(b_xz))
+        field = self._geodesics.field_for_cell(self.grid.cell_of(b_xz))
         return max(euclid, self._geodesics.interpolate(field, a_xz))
 
     def _simplify(self, points: np.ndarray) -> np.ndarray:
@@ -368,9 +360,9 @@ class Navigator:
         b_xz = _xz(self.require_navigable(b, "goal", snap=snap))
         if self._segment_clear_xz(a_xz, b_xz):
             return np.stack([self._position(a_xz), self._position(b_xz)])
-        goal_cell = self._cell(b_xz)
+        goal_cell = self.grid.cell_of(b_xz)
         field = self._geodesics.field_for_cell(goal_cell)
-        if not math.isfinite(field[self._cell(a_xz)]):
+        if not math.isfinite(field[self.grid.cell_of(a_xz)]):
             return np.zeros((0, 3))
         points = self._simplify(self._geodesics.trace(goal_cell, a_xz, b_xz))
         return np.stack([self._position(p) for p in points])
@@ -394,7 +386,7 @@ class Navigator:
         g_xz = _xz(goal)
         if np.linalg.norm(g_xz - p_xz) <= distance_m and self._segment_clear_xz(p_xz, g_xz):
             return self._position(g_xz)
-        goal_cell = self._cell(g_xz)
+        goal_cell = self.grid.cell_of(g_xz)
         points = self._geodesics.trace(
             goal_cell, p_xz, g_xz, max_length_m=distance_m + self.grid.cell_m
         )
