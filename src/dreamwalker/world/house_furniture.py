@@ -64,6 +64,23 @@ def _pick_wall(rng: np.random.Generator, state: _RoomState, min_length: float) -
     return walls[int(rng.choice(len(walls), p=lengths / lengths.sum()))]
 
 
+def _wall_spot(
+    rng: np.random.Generator, state: _RoomState, name: str, corner: bool = False
+) -> tuple[tuple[float, float, float], _Frame, float] | None:
+    """``(dims, wall, u)``: sizes of a ``name`` piece (w, d, h metres), a random wall it fits
+    along, and where along it its back goes (``u`` metres: a random cm, or a wall end when
+    ``corner``); None if no wall is long enough."""
+    dims = _sample_dims(rng, _SPECS[name])
+    wall = _pick_wall(rng, state, dims[0])
+    if wall is None:
+        return None
+    if corner:
+        u = 0.0 if rng.random() < 0.5 else wall.length - dims[0]
+    else:
+        u = round(float(rng.uniform(0.0, wall.length - dims[0])), 2)
+    return dims, wall, u
+
+
 def _turned(frame: _Frame, du: float, dv: float, quarter: int) -> _Frame:
     """The frame moved to local (du, dv) and turned by ``quarter`` x 90 degrees."""
     o = frame.shifted(du, dv)
@@ -82,14 +99,10 @@ def _against_wall(name: str, corner: bool = False) -> Proposer:
     """A piece with its back to a random wall (at a wall end when ``corner``)."""
 
     def propose(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
-        dims = _sample_dims(rng, _SPECS[name])
-        wall = _pick_wall(rng, state, dims[0])
-        if wall is None:
+        spot = _wall_spot(rng, state, name, corner)
+        if spot is None:
             return None
-        if corner:
-            u = 0.0 if rng.random() < 0.5 else wall.length - dims[0]
-        else:
-            u = round(float(rng.uniform(0.0, wall.length - dims[0])), 2)
+        dims, wall, u = spot
         return [_piece(state, pal, name, wall.shifted(u, 0.01), dims)], []
 
     return propose
@@ -142,12 +155,11 @@ def _bed_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Pr
     x0, z0, x1, z1 = state.inner
     roomy = min(x1 - x0, z1 - z0) >= 3.2 and rng.random() < 0.8
     name = "double bed" if roomy else "single bed"
-    dims = _sample_dims(rng, _SPECS[name])
-    w, h = dims[0], dims[2]
-    wall = _pick_wall(rng, state, w)
-    if wall is None:
+    spot = _wall_spot(rng, state, name)
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - w)), 2)
+    dims, wall, u = spot
+    w, h = dims[0], dims[2]
     bed = _piece(state, pal, name, wall.shifted(u, 0.01), dims)
     optional = []
     lamp_side = int(rng.integers(2))
@@ -170,11 +182,10 @@ def _bed_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Pr
 
 def _sofa_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
     """Sofa to a wall; a coffee table in front and a rug under it optional."""
-    sofa = _sample_dims(rng, _SPECS["sofa"])
-    wall = _pick_wall(rng, state, sofa[0])
-    if wall is None:
+    spot = _wall_spot(rng, state, "sofa")
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - sofa[0])), 2)
+    sofa, wall, u = spot
     table = _sample_dims(rng, _SPECS["coffee table"])
     tu, tv = u + 0.5 * (sofa[0] - table[0]), 0.01 + sofa[1] + 0.4
     rug_w, rug_d = min(sofa[0] + 0.6, 3.0), table[1] + 1.1
@@ -193,11 +204,10 @@ def _sofa_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> P
 
 def _tv_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
     """A tv standing on a low cabinet against a wall."""
-    stand = _sample_dims(rng, _SPECS["tv stand"])
-    wall = _pick_wall(rng, state, stand[0])
-    if wall is None:
+    spot = _wall_spot(rng, state, "tv stand")
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - stand[0])), 2)
+    stand, wall, u = spot
     tv = _sample_dims(rng, _SPECS["tv"])
     tv = (min(tv[0], stand[0] - 0.1), tv[1], tv[2])
     screen = wall.shifted(u + 0.5 * (stand[0] - tv[0]), 0.1)
@@ -246,11 +256,10 @@ def _dining_group(name: str) -> Proposer:
 
 def _desk_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
     """A desk against a wall with a chair in front of it (the chair optional)."""
-    desk = _sample_dims(rng, _SPECS["desk"])
-    wall = _pick_wall(rng, state, desk[0])
-    if wall is None:
+    spot = _wall_spot(rng, state, "desk")
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - desk[0])), 2)
+    desk, wall, u = spot
     chair = _sample_dims(rng, _SPECS["chair"])
     frame = _turned(wall, u + 0.5 * (desk[0] + chair[0]), 0.01 + desk[1] + 0.1 + chair[1], 2)
     return [_piece(state, pal, "desk", wall.shifted(u, 0.01), desk)], [
