@@ -64,6 +64,23 @@ def _pick_wall(rng: np.random.Generator, state: _RoomState, min_length: float) -
     return walls[int(rng.choice(len(walls), p=lengths / lengths.sum()))]
 
 
+def _wall_spot(
+    rng: np.random.Generator, state: _RoomState, name: str, corner: bool = False
+) -> tuple[tuple[float, float, float], _Frame, float] | None:
+    """``(dims, wall, u)``: sizes of a ``name`` piece (w, d, h metres), a random wall it fits
+    along, and where along it its back goes (``u`` metres: a random cm, or a wall end when
+    ``corner``); None if no wall is long enough."""
+    dims = _sample_dims(rng, _SPECS[name])
+    wall = _pick_wall(rng, state, dims[0])
+    if wall is None:
+        return None
+    if corner:
+        u = 0.0 if rng.random() < 0.5 else wall.length - dims[0]
+    else:
+        u = round(float(rng.uniform(0.0, wall.length - dims[0])), 2)
+    return dims, wall, u
+
+
 def _turned(frame: _Frame, du: float, dv: float, quarter: int) -> _Frame:
     """The frame moved to local (du, dv) and turned by ``quarter`` x 90 degrees."""
     o = frame.shifted(du, dv)
@@ -82,17 +99,32 @@ def _against_wall(name: str, corner: bool = False) -> Proposer:
     """A piece with its back to a random wall (at a wall end when ``corner``)."""
 
     def propose(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
-        dims = _sample_dims(rng, _SPECS[name])
-        wall = _pick_wall(rng, state, dims[0])
-        if wall is None:
+        spot = _wall_spot(rng, state, name, corner)
+        if spot is None:
             return None
-        if corner:
-            u = 0.0 if rng.random() < 0.5 else wall.length - dims[0]
-        else:
-            u = round(float(rng.uniform(0.0, wall.length - dims[0])), 2)
+        dims, wall, u = spot
         return [_piece(state, pal, name, wall.shifted(u, 0.01), dims)], []
 
     return propose
+
+
+def _free_spot(
+    rng: np.random.Generator, state: _RoomState, w: float, d: float, reach_m: float = 0.0
+) -> _Frame | None:
+    """The frame of a ``w`` x ``d`` metre footprint at a random spot of the room, turned a
+    random quarter or not, with ``reach_m`` kept free around it; None if the room is too small."""
+    x0, z0, x1, z1 = state.inner
+    quarter = int(rng.integers(2))
+    if quarter == 0:
+        half_x, half_z = 0.5 * w + reach_m, 0.5 * d + reach_m
+    else:
+        half_x, half_z = 0.5 * d + reach_m, 0.5 * w + reach_m
+    if x1 - x0 < 2 * half_x or z1 - z0 < 2 * half_z:
+        return None
+    cx, cz = rng.uniform(x0 + half_x, x1 - half_x), rng.uniform(z0 + half_z, z1 - half_z)
+    return _turned(_Frame(cx, cz, 1.0, 0.0, 0.0, 1.0), 0.0, 0.0, quarter).shifted(
+        -0.5 * w, -0.5 * d
+    )
 
 
 def _on_floor(name: str) -> Proposer:
@@ -100,15 +132,9 @@ def _on_floor(name: str) -> Proposer:
 
     def propose(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
         w, d, h = _sample_dims(rng, _SPECS[name])
-        x0, z0, x1, z1 = state.inner
-        quarter = int(rng.integers(2))
-        half_x, half_z = (0.5 * w, 0.5 * d) if quarter == 0 else (0.5 * d, 0.5 * w)
-        if x1 - x0 < 2 * half_x or z1 - z0 < 2 * half_z:
+        frame = _free_spot(rng, state, w, d)
+        if frame is None:
             return None
-        cx, cz = rng.uniform(x0 + half_x, x1 - half_x), rng.uniform(z0 + half_z, z1 - half_z)
-        frame = _turned(_Frame(cx, cz, 1.0, 0.0, 0.0, 1.0), 0.0, 0.0, quarter).shifted(
-            -0.5 * w, -0.5 * d
-        )
         return [_piece(state, pal, name, frame, (w, d, h))], []
 
     return propose
@@ -129,12 +155,11 @@ def _bed_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Pr
     x0, z0, x1, z1 = state.inner
     roomy = min(x1 - x0, z1 - z0) >= 3.2 and rng.random() < 0.8
     name = "double bed" if roomy else "single bed"
-    dims = _sample_dims(rng, _SPECS[name])
-    w, h = dims[0], dims[2]
-    wall = _pick_wall(rng, state, w)
-    if wall is None:
+    spot = _wall_spot(rng, state, name)
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - w)), 2)
+    dims, wall, u = spot
+    w, h = dims[0], dims[2]
     bed = _piece(state, pal, name, wall.shifted(u, 0.01), dims)
     optional = []
     lamp_side = int(rng.integers(2))
@@ -157,11 +182,10 @@ def _bed_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Pr
 
 def _sofa_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
     """Sofa to a wall; a coffee table in front and a rug under it optional."""
-    sofa = _sample_dims(rng, _SPECS["sofa"])
-    wall = _pick_wall(rng, state, sofa[0])
-    if wall is None:
+    spot = _wall_spot(rng, state, "sofa")
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - sofa[0])), 2)
+    sofa, wall, u = spot
     table = _sample_dims(rng, _SPECS["coffee table"])
     tu, tv = u + 0.5 * (sofa[0] - table[0]), 0.01 + sofa[1] + 0.4
     rug_w, rug_d = min(sofa[0] + 0.6, 3.0), table[1] + 1.1
@@ -180,11 +204,10 @@ def _sofa_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> P
 
 def _tv_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
     """A tv standing on a low cabinet against a wall."""
-    stand = _sample_dims(rng, _SPECS["tv stand"])
-    wall = _pick_wall(rng, state, stand[0])
-    if wall is None:
+    spot = _wall_spot(rng, state, "tv stand")
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - stand[0])), 2)
+    stand, wall, u = spot
     tv = _sample_dims(rng, _SPECS["tv"])
     tv = (min(tv[0], stand[0] - 0.1), tv[1], tv[2])
     screen = wall.shifted(u + 0.5 * (stand[0] - tv[0]), 0.1)
@@ -222,20 +245,9 @@ def _dining_group(name: str) -> Proposer:
 
     def propose(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
         w, d, h = _sample_dims(rng, _SPECS[name])
-        x0, z0, x1, z1 = state.inner
-        quarter = int(rng.integers(2))
-        reach = 0.6
-        half_x, half_z = (
-            (0.5 * w + reach, 0.5 * d + reach)
-            if quarter == 0
-            else (0.5 * d + reach, 0.5 * w + reach)
-        )
-        if x1 - x0 < 2 * half_x or z1 - z0 < 2 * half_z:
+        table = _free_spot(rng, state, w, d, reach_m=0.6)
+        if table is None:
             return None
-        cx, cz = rng.uniform(x0 + half_x, x1 - half_x), rng.uniform(z0 + half_z, z1 - half_z)
-        table = _turned(_Frame(cx, cz, 1.0, 0.0, 0.0, 1.0), 0.0, 0.0, quarter).shifted(
-            -0.5 * w, -0.5 * d
-        )
         chairs = _chairs_around(state, pal, table, w, d, bool(rng.random() < 0.5) and w >= 1.4, rng)
         return [_piece(state, pal, name, table, (w, d, h))], chairs
 
@@ -244,11 +256,10 @@ def _dining_group(name: str) -> Proposer:
 
 def _desk_group(rng: np.random.Generator, pal: _Palette, state: _RoomState) -> Proposal:
     """A desk against a wall with a chair in front of it (the chair optional)."""
-    desk = _sample_dims(rng, _SPECS["desk"])
-    wall = _pick_wall(rng, state, desk[0])
-    if wall is None:
+    spot = _wall_spot(rng, state, "desk")
+    if spot is None:
         return None
-    u = round(float(rng.uniform(0.0, wall.length - desk[0])), 2)
+    desk, wall, u = spot
     chair = _sample_dims(rng, _SPECS["chair"])
     frame = _turned(wall, u + 0.5 * (desk[0] + chair[0]), 0.01 + desk[1] + 0.1 + chair[1], 2)
     return [_piece(state, pal, "desk", wall.shifted(u, 0.01), desk)], [

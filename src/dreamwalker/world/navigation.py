@@ -2,7 +2,8 @@
 
 The navigable area is a planar grid (``NavGrid``) built by ray casting the mesh in
 ``navgrid_build`` (floor detection, obstacles in the body's height band, erosion by the agent
-radius, largest component); its public builders stay importable from here.
+radius, largest component); its public builders, and ``NavigationConfig`` (``navigation_config``),
+stay importable from here.
 
 Motion (``step_forward``) checks the exact set of grid cells the agent's centre sweeps, so a thin
 wall (0.1 m + 2 x 0.1 m radius = a 0.3 m non-navigable band) can never be tunnelled through; it
@@ -13,7 +14,6 @@ second order) over the grid, cached per goal cell (``geodesic``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -25,37 +25,12 @@ from .grid import NavGrid
 from .mesh import SceneMesh
 from .navgrid_build import build_nav_grid, erode, largest_component
 from .navgrid_build import detect_floor_height as detect_floor_height
+from .navigation_config import NavigationConfig as NavigationConfig
 from .raycast import RayCaster
 
 _CONTACT_BACKOFF_M = 5e-3  # how far before an obstacle's cell boundary a blocked move stops
 _CELL_MARGIN = 0.1  # slide ends keep this fraction of a cell from their cell's border
 _MAX_SLIDE_CHECKS = 48  # candidate slide ends checked for a straight navigable segment
-
-
-@dataclass(frozen=True)
-class NavigationConfig:
-    """How the agent's body and the navigable grid are sized."""
-
-    agent_radius_m: float = 0.10
-    """Radius of the agent's cylinder; obstacles are dilated by it."""
-    agent_height_m: float = 1.5
-    """Height of the agent's cylinder; anything lower than this above the floor blocks."""
-    cell_m: float = 0.05
-    """Side of a grid cell in metres."""
-    max_step_height_m: float = 0.05
-    """Things lower than this above the floor (rugs, thresholds) are walked over."""
-    floor_y: float | None = None
-    """Floor height in metres; ``None`` detects it from the mesh."""
-    samples_per_cell: int = 2
-    """Obstacle rays per cell side (2 -> a 2.5 cm sampling lattice at 5 cm cells)."""
-    keep_largest_component: bool = True
-    """Keep only the largest 4-connected navigable region (drops islands and the outside)."""
-    snap_radius_m: float = 0.5
-    """How far off the navigable area a point may be for ``snap=True`` queries to accept it."""
-    field_cache_size: int = 64
-    """Geodesic fields kept per navigator (one per goal cell, ``[Nz, Nx]`` float64 each)."""
-    ray_threads: int | None = None
-    """Ray casting threads (``None``: one per core)."""
 
 
 def _xz(position: np.ndarray | list[float]) -> np.ndarray:
@@ -136,14 +111,6 @@ class Navigator:
     def _position(self, xz: np.ndarray) -> np.ndarray:
         return np.array([xz[0], self.grid.floor_y, xz[1]])
 
-    def _cell(self, xz: np.ndarray) -> tuple[int, int]:
-        i, j = self.grid.to_cell(xz)
-        return int(i), int(j)
-
-    def _cell_ok(self, i: int, j: int) -> bool:
-        nz, nx = self.grid.shape
-        return 0 <= i < nz and 0 <= j < nx and bool(self.grid.navigable[i, j])
-
     # --- membership, snapping, sampling -----------------------------------------------------
     def is_navigable(self, position: np.ndarray | list[float]) -> bool:
         """Whether the planar position of ``position [3]`` lies on a navigable cell."""
@@ -157,7 +124,7 @@ class Navigator:
         i, j = self.grid.to_cell(xz)
         i, j = int(np.clip(i, 0, nz - 1)), int(np.clip(j, 0, nx - 1))
         ni, nj = self._nearest[0, i, j], self._nearest[1, i, j]
-        if not self._cell_ok(int(ni), int(nj)):
+        if not self.grid.is_navigable_cell(int(ni), int(nj)):
             raise OffNavigableError(f"scene {self.name!r} has no navigable area")
         # The nearest to the cell may differ from the nearest to the point by a cell: refine.
         ci = np.clip(np.arange(ni - 2, ni + 3), 0, nz - 1)
@@ -261,7 +228,7 @@ class Navigator:
     def _boundary_normal(self, xz: np.ndarray) -> np.ndarray | None:
         """Unit planar normal ``[2]`` pointing out of the navigable area near ``xz``, estimated
         from the gradient of the distance to its border; ``None`` where flat."""
-        i, j = self._cell(xz)
+        i, j = self.grid.cell_of(xz)
         nz, nx = self.grid.shape
         if not (1 <= i < nz - 1 and 1 <= j < nx - 1):
             return None
@@ -314,7 +281,7 @@ class Navigator:
         ``target``, kept when it is itself within ``reach_m`` of ``start``."""
         cell = self.grid.cell_m
         r = int(math.ceil(reach_m / cell)) + 1
-        i0, j0 = self._cell(start)
+        i0, j0 = self.grid.cell_of(start)
         di, dj = np.mgrid[-r : r + 1, -r : r + 1]
         i, j = (i0 + di).ravel(), (j0 + dj).ravel()
         nz, nx = self.grid.shape
@@ -343,7 +310,7 @@ class Navigator:
         cell (LRU of ``config.field_cache_size``). Raises ``OffNavigableError`` for a goal off the
         navigable area (unless ``snap`` and it is within ``config.snap_radius_m``)."""
         goal_xz = _xz(self.require_navigable(goal, "goal", snap=snap))
-        return self._geodesics.field_for_cell(self._cell(goal_xz))
+        return self._geodesics.field_for_cell(self.grid.cell_of(goal_xz))
 
     def geodesic_distance(
         self, a: np.ndarray | list[float], b: np.ndarray | list[float], snap: bool = False
@@ -363,7 +330,7 @@ class Navigator:
         euclid = float(np.linalg.norm(a_xz - b_xz))
         if self._segment_clear_xz(a_xz, b_xz):
             return euclid
-        field = self._geodesics.field_for_cell(self._cell(b_xz))
+        field = self._geodesics.field_for_cell(self.grid.cell_of(b_xz))
         return max(euclid, self._geodesics.interpolate(field, a_xz))
 
     def _simplify(self, points: np.ndarray) -> np.ndarray:
@@ -393,9 +360,9 @@ class Navigator:
         b_xz = _xz(self.require_navigable(b, "goal", snap=snap))
         if self._segment_clear_xz(a_xz, b_xz):
             return np.stack([self._position(a_xz), self._position(b_xz)])
-        goal_cell = self._cell(b_xz)
+        goal_cell = self.grid.cell_of(b_xz)
         field = self._geodesics.field_for_cell(goal_cell)
-        if not math.isfinite(field[self._cell(a_xz)]):
+        if not math.isfinite(field[self.grid.cell_of(a_xz)]):
             return np.zeros((0, 3))
         points = self._simplify(self._geodesics.trace(goal_cell, a_xz, b_xz))
         return np.stack([self._position(p) for p in points])
@@ -419,7 +386,7 @@ class Navigator:
         g_xz = _xz(goal)
         if np.linalg.norm(g_xz - p_xz) <= distance_m and self._segment_clear_xz(p_xz, g_xz):
             return self._position(g_xz)
-        goal_cell = self._cell(g_xz)
+        goal_cell = self.grid.cell_of(g_xz)
         points = self._geodesics.trace(
             goal_cell, p_xz, g_xz, max_length_m=distance_m + self.grid.cell_m
         )
