@@ -3,8 +3,15 @@
 A checkpoint is a ``.safetensors`` file of weights beside a ``.json`` card (written by
 ``training.checkpoint.save_checkpoint``). Loading never unpickles anything: safetensors holds
 plain tensors and the card is JSON. Every way a checkpoint can be bad (missing, truncated, not
-safetensors, tensors missing or of the wrong shape, a card of another kind) is a
-``CheckpointError`` naming the file. ``from_dict`` rebuilds a config dataclass from JSON.
+safetensors, tensors missing or of the wrong shape, a card of another kind, weights that are
+not the bytes their card records) is a ``CheckpointError`` naming the file. ``from_dict``
+rebuilds a config dataclass from JSON.
+
+Every card written since cards carried it has ``weights_sha256``, the SHA-256 of its weights
+file, which ``check_weights_digest`` compares with the file's bytes. A card without it (a
+checkpoint saved before then) still loads, with an ``UnverifiedCheckpointWarning`` saying how
+to add the digest (``python -m dreamwalker.training.checkpoint FILE.safetensors``): refusing
+it would break every older checkpoint a user holds, and such a card promised nothing.
 
 A checkpoint reader that imports from here (``perception.segmenter_checkpoint`` does) loads its
 model without importing training code; ``training.checkpoint`` re-exports these names.
@@ -15,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import typing
+import warnings
 from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import Any
@@ -24,10 +32,13 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file
 from torch import nn
 
-from .errors import CheckpointError
+from .errors import CheckpointError, UnverifiedCheckpointWarning
 
 SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
 """The package's folder of shipped checkpoints."""
+
+DIGEST_FIELD = "weights_sha256"
+"""The card field holding the SHA-256 (hex) of the weights file beside it."""
 
 
 def checkpoint_path(weights: str | Path) -> Path:
@@ -87,6 +98,32 @@ def read_card(weights: Path, kind: str) -> dict[str, Any]:
     if not isinstance(card.get("config"), dict):
         raise CheckpointError(f"{path}: field 'config': missing or not an object")
     return card
+
+
+def check_weights_digest(weights: Path, card: dict[str, Any]) -> str:
+    """The SHA-256 (hex) of ``weights``, checked against the ``weights_sha256`` its ``card``
+    records: a one-line ``CheckpointError`` naming the file when they differ (the file was
+    changed after it was saved), an ``UnverifiedCheckpointWarning`` when the card records
+    none."""
+    weights = Path(weights)
+    if not weights.is_file():
+        raise CheckpointError(f"{weights}: checkpoint not found")
+    actual = file_digest(weights)
+    expected = card.get(DIGEST_FIELD)
+    if expected is None:
+        warnings.warn(
+            f"{weights}: its card records no {DIGEST_FIELD}, so the weights are not checked "
+            f"(add it with `python -m dreamwalker.training.checkpoint {weights}`)",
+            UnverifiedCheckpointWarning,
+            stacklevel=2,
+        )
+    elif actual != expected:
+        raise CheckpointError(
+            f"{weights}: the weights do not match their card {card_path(weights).name} "
+            f"(SHA-256 {actual[:16]}, the card records {str(expected)[:16]}); the file changed "
+            "after it was saved: restore it or train it again"
+        )
+    return actual
 
 
 def resolve_checkpoint(
@@ -160,7 +197,13 @@ def from_dict(cls, data: dict):
 
 
 __all__ = [
+    "DIGEST_FIELD",
+    "SHIPPED_DIR",
     "card_config",
+    "check_weights_digest",
+    "checkpoint_path",
+    "file_digest",
+    "portable_name",
     "card_path",
     "from_dict",
     "load_weights",

@@ -53,6 +53,11 @@ class CheckpointError(DreamwalkerError):
     """A checkpoint file or its card is missing, corrupt or does not match the model."""
 
 
+class UnverifiedCheckpointWarning(UserWarning):
+    """A checkpoint's card records no digest of its weights (a card written before cards had
+    one), so the weights are loaded without being checked against it."""
+
+
 class OutputFolderError(DreamwalkerError):
     """An output folder cannot be created or written."""
 

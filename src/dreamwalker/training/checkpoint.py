@@ -2,12 +2,18 @@
 
 The card holds what is needed to rebuild and to trust the weights: ``kind`` (which model),
 ``config`` (the model's config as a dict), ``data`` (seeds and sizes of the training data),
-``metrics``, ``command`` (the command that made it), ``created``, ``git`` and ``machine`` (the
-floating-point code paths it was trained on, ``dreamwalker.machine``). Writing lives
-here; reading (``read_card``, ``load_weights``, ``resolve_checkpoint``, ``card_config``) lives in
-the neutral ``dreamwalker.checkpoint_io`` and is re-exported here, so that inference never has
-to import training code. Loading never unpickles anything; every way a checkpoint can be bad is
+``metrics``, ``command`` (the command that made it), ``created``, ``git``, ``machine`` (the
+floating-point code paths it was trained on, ``dreamwalker.machine``) and ``weights_sha256``
+(the SHA-256 of the weights file, checked at every load). Writing lives here; reading
+(``read_card``, ``load_weights``, ``card_config``) lives in the neutral
+``dreamwalker.checkpoint_io`` (finding and loading a kind's checkpoint in
+``dreamwalker.checkpoint_kinds``) and is re-exported here, so that inference never has to
+import training code. Loading never unpickles anything; every way a checkpoint can be bad is
 a ``CheckpointError`` naming the file.
+
+``python -m dreamwalker.training.checkpoint FILE.safetensors ...`` adds ``weights_sha256`` to
+cards written before cards had it (``add_weights_digest``), changing nothing else in them.
+The shipped cards got theirs that way.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import datetime
 import json
 import subprocess
+import sys
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -22,7 +29,15 @@ from typing import Any
 from safetensors.torch import save_file
 from torch import nn
 
-from ..checkpoint_io import card_config, card_path, load_weights, read_card, resolve_checkpoint
+from ..checkpoint_io import (
+    DIGEST_FIELD,
+    card_config,
+    card_path,
+    file_digest,
+    load_weights,
+    read_card,
+)
+from ..errors import CheckpointError
 from ..machine import machine_fingerprint
 from ..paths import atomic_write_bytes
 
@@ -46,15 +61,18 @@ def git_revision(folder: Path | None = None) -> str | None:
 
 def save_checkpoint(weights: Path, model: nn.Module, card: dict[str, Any]) -> Path:
     """Write ``model``'s state dict to ``weights`` (safetensors) and ``card`` beside it (adding
-    ``created`` and ``git``). Both files are written atomically. Returns ``weights``."""
+    ``created``, ``git``, ``machine`` and the weights' ``weights_sha256``, which replaces any
+    the given card holds). Both files are written atomically. Returns ``weights``."""
     weights = Path(weights)
     weights.parent.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
     temporary = weights.with_suffix(".safetensors.tmp")
     save_file(state, str(temporary))
     temporary.chmod(0o644)
+    digest = file_digest(temporary)
     temporary.replace(weights)
     full = dict(card)
+    full[DIGEST_FIELD] = digest
     full.setdefault(
         "created", datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     )
@@ -64,6 +82,33 @@ def save_checkpoint(weights: Path, model: nn.Module, card: dict[str, Any]) -> Pa
         card_path(weights), (json.dumps(full, indent=2, sort_keys=True) + "\n").encode()
     )
     return weights
+
+
+def add_weights_digest(weights: Path) -> str:
+    """Add ``weights_sha256`` (of ``weights`` as it is now) to the card beside ``weights`` when
+    the card has none, laying the card out as ``save_checkpoint`` does (so a card it wrote
+    changes by that one field); returns the digest. A card that records another digest is a
+    ``CheckpointError`` and is never overwritten; one that records this digest is left alone."""
+    weights = Path(weights)
+    path = card_path(weights)
+    try:
+        text = path.read_text()
+        card = json.loads(text)
+    except (OSError, ValueError) as error:
+        raise CheckpointError(f"{path}: not a readable checkpoint card ({error})") from None
+    if not isinstance(card, dict) or "kind" not in card:
+        raise CheckpointError(f"{path}: not a checkpoint card (no field 'kind')")
+    digest = file_digest(weights)
+    if card.get(DIGEST_FIELD) not in (None, digest):
+        raise CheckpointError(
+            f"{weights}: the weights do not match their card {path.name}; its {DIGEST_FIELD} "
+            "is left as it is"
+        )
+    if DIGEST_FIELD not in card:
+        card[DIGEST_FIELD] = digest
+        ending = "\n" if text.endswith("\n") else ""
+        atomic_write_bytes(path, (json.dumps(card, indent=2, sort_keys=True) + ending).encode())
+    return digest
 
 
 def save_trained(
@@ -98,8 +143,13 @@ __all__ = [
     "card_path",
     "git_revision",
     "load_weights",
+    "add_weights_digest",
     "read_card",
-    "resolve_checkpoint",
     "save_checkpoint",
     "save_trained",
 ]
+
+
+if __name__ == "__main__":  # pragma: no cover - exercised through add_weights_digest
+    for name in sys.argv[1:]:
+        print(f"{name}: weights_sha256 {add_weights_digest(Path(name))}")
