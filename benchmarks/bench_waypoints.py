@@ -16,10 +16,10 @@ import numpy as np
 import torch
 
 from dreamwalker.benchmarking import median_ms
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.config import preset
 from dreamwalker.errors import CheckpointError
 from dreamwalker.perception.nms import non_max_suppression
-from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.perception.waypoints import WaypointPredictor, predict_waypoints
 from dreamwalker.world.scene import house_scene_id, load_scene
 
@@ -28,7 +28,7 @@ def run(quick: bool = False) -> dict:
     repeats = 5 if quick else 20
     config = preset("cpu")
     try:
-        model = load_waypoint_predictor(None, "cpu")
+        model = load("waypoints", None, "cpu")
         source = "shipped checkpoint"
     except CheckpointError:
         model = WaypointPredictor(config.waypoints.model).eval()

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 
+import torch
+
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.language_check import swap_instructions
 from dreamwalker.evaluation.runner import load_results
@@ -64,6 +67,10 @@ def test_second_phase_goes_on_from_a_checkpoint_with_imagined_visits(tmp_path, t
     common = ("--preset", "test", "--data", tiny_benchmark, "--workers", "1")
     result = invoke("train", "distance", *common, "--run-dir", first, "--epochs", "1")
     assert result.exit_code == 0, result.output
+    # --init trains a model of its own: the first checkpoint, as loaded and shared in this
+    # process, is the same object with the same weights after the second phase trained.
+    shared = load("distance", first / "distance_test.safetensors")
+    before = {k: v.clone() for k, v in shared.state_dict().items()}
     second = tmp_path / "second"
     result = invoke(
         "train", "distance", *common, "--run-dir", second, "--epochs", "1",
@@ -72,6 +79,9 @@ def test_second_phase_goes_on_from_a_checkpoint_with_imagined_visits(tmp_path, t
     assert result.exit_code == 0, result.output
     card = json.loads((second / "distance_test.json").read_text())
     assert "--init" in card["command"] and "--imagined-fraction 0.5" in card["command"]
+    assert load("distance", first / "distance_test.safetensors") is shared
+    for name, tensor in shared.state_dict().items():
+        assert torch.equal(tensor, before[name]), name
     phase = card["data"]["phase_two"]
     for when in ("before", "after"):
         for kind in ("real", "imagined"):

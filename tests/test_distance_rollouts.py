@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.commands.evaluate import split_episodes
-from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
-from dreamwalker.planning.distance_checkpoint import load_distance_function
 from dreamwalker.training.distance_rollouts import (
     DaggerConfig,
     ExpertMixedGreedy,
@@ -48,8 +47,8 @@ def test_only_nodes_that_can_see_a_change_count():
 
 def test_walks_record_labelled_graphs_and_the_expert_gets_its_share(tiny_benchmark, test_config):
     env = VLNCEEnv(test_config.world, test_config.env)
-    distance = load_distance_function(None, "test")
-    predictor = load_waypoint_predictor(None, "test")
+    distance = load("distance", None, "test")
+    predictor = load("waypoints", None, "test")
     episodes = [e for e in split_episodes(tiny_benchmark, "train") if e.scene_id == "house/00001"]
     taken = {}
     for probability in (0.0, 1.0):

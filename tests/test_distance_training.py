@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.data.io import read_episodes
@@ -22,10 +23,8 @@ from dreamwalker.perception.node_features import (
     direction_descriptor,
     semantic_histograms,
 )
-from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.planning.agents import GreedyAgent
 from dreamwalker.planning.distance import GraphBatch
-from dreamwalker.planning.distance_checkpoint import load_distance_function
 from dreamwalker.planning.distance_model import DistanceFunctionConfig, distribution_targets
 from dreamwalker.planning.waypoint_agent import WaypointAgentConfig
 from dreamwalker.training.distance import (
@@ -202,7 +201,7 @@ def test_checkpoint_round_trip_and_errors(trained, grown, tmp_path):
     evaluation = evaluate_distance_function(model, grown["val_seen"], 0.0)
     weights = tmp_path / "distance.safetensors"
     write_distance_checkpoint(weights, model, config, evaluation, history, {}, "test")
-    back = load_distance_function(weights)
+    back = load("distance", weights)
     sentence = model.sentence(grown["val_seen"].instructions[0])
     graphs = [grown["val_seen"].graph(g) for g in range(3)]
     for a, b in zip(
@@ -212,12 +211,12 @@ def test_checkpoint_round_trip_and_errors(trained, grown, tmp_path):
     ):
         np.testing.assert_allclose(a, b, atol=1e-5)
     with pytest.raises(CheckpointError, match="not found"):
-        load_distance_function(tmp_path / "missing.safetensors")
+        load("distance", tmp_path / "missing.safetensors")
     bad = tmp_path / "bad.safetensors"
     bad.write_bytes(b"not a checkpoint")
     (tmp_path / "bad.json").write_text((tmp_path / "distance.json").read_text())
     with pytest.raises(CheckpointError, match="bad.safetensors"):
-        load_distance_function(bad)
+        load("distance", bad)
 
 
 # --- greedy agent ----------------------------------------------------------------------------
@@ -225,7 +224,7 @@ def test_checkpoint_round_trip_and_errors(trained, grown, tmp_path):
 
 def test_greedy_agent_follows_its_rule(trained, distance_benchmark, test_config):
     model, _, _ = trained
-    predictor = load_waypoint_predictor(None, "test")
+    predictor = load("waypoints", None, "test")
     agent = GreedyAgent(model, predictor)
     env = VLNCEEnv(test_config.world, test_config.env)
     checked = 0
@@ -293,7 +292,6 @@ def test_imagined_visits_change_the_graphs_but_not_the_start(
 
 
 def test_imagined_visits_need_an_imagination(distance_benchmark, test_config):
-    from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
     from dreamwalker.training.distance_data import house_distance_samples
     from dreamwalker.world.scene import load_scene
 
@@ -301,7 +299,7 @@ def test_imagined_visits_need_an_imagination(distance_benchmark, test_config):
     scene = load_scene(episodes[0].scene_id, test_config.world)
     data = replace(test_config.distance.data, imagined_fraction=0.5)
     with pytest.raises(ValueError, match="needs an imagination"):
-        house_distance_samples(scene, episodes, load_waypoint_predictor(None, "test"), data)
+        house_distance_samples(scene, episodes, load("waypoints", None, "test"), data)
 
 
 # --- the distribution output and its stop probability -------------------------------------------
@@ -378,7 +376,7 @@ def test_the_final_stop_ends_episodes_by_stop_before_the_action_limit(
     """A greedy agent that never stops by its own rule (patience 1000, no radius) is cut off by
     the action limit without the final stop, and stops at its best visited node with it."""
     model, _, _ = trained
-    predictor = load_waypoint_predictor(None, "test")
+    predictor = load("waypoints", None, "test")
     limit = 90
     env = VLNCEEnv(test_config.world, replace(test_config.env, max_actions=limit))
     episode = split_episodes(distance_benchmark, "val_seen")[0]

@@ -8,15 +8,13 @@ import numpy as np
 import pytest
 
 from data_helpers import agent_settings
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
-from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
-from dreamwalker.planning.distance_checkpoint import load_distance_function
 from dreamwalker.planning.dream_world import DreamWorld, WorldState
 from dreamwalker.planning.mcts import SearchConfig
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world_model.imagination import LearnedImagination
-from dreamwalker.world_model.synthesizer_checkpoint import load_synthesizer
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -59,9 +57,9 @@ def test_dreamwalker_plans_every_decision_and_follows_the_search(
 
 def test_dream_world_caches_transitions_and_marks_imagined_nodes(tiny_benchmark, test_config):
     env = VLNCEEnv(test_config.world, test_config.env)
-    predictor = load_waypoint_predictor(None, "test")
-    distance = load_distance_function(None, "test")
-    imagination = LearnedImagination(load_synthesizer(None, "test"), predictor, 16)
+    predictor = load("waypoints", None, "test")
+    distance = load("distance", None, "test")
+    imagination = LearnedImagination(load("synthesizer", None, "test"), predictor, 16)
     agent = build_agent("greedy", env, preset="test")  # builds the graph the same way
     episode = split_episodes(tiny_benchmark, "val_unseen")[0]
     observations = env.reset(episode)

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import torch
 
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.config import preset
 from dreamwalker.data.generate import house_seeds
-from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.perception.waypoints import predict_waypoints
 from dreamwalker.world.scene import house_scene_id, load_scene
 from dreamwalker.world_model.imagination import (
@@ -24,7 +24,6 @@ from dreamwalker.world_model.imagination import (
     facing,
 )
 from dreamwalker.world_model.projection import turn_equirect
-from dreamwalker.world_model.synthesizer_checkpoint import load_synthesizer
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -43,12 +42,12 @@ def scene(cfg):
 
 @pytest.fixture(scope="module")
 def predictor():
-    return load_waypoint_predictor(None, "test")
+    return load("waypoints", None, "test")
 
 
 @pytest.fixture(scope="module")
 def synthesizer():
-    return load_synthesizer(None, "test")
+    return load("synthesizer", None, "test")
 
 
 @pytest.fixture(scope="module")

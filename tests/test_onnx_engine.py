@@ -11,24 +11,13 @@ import torch
 import dreamwalker.onnx_engine as engine
 from data_helpers import agent_settings
 from dreamwalker.agent_config import AgentConfig
+from dreamwalker.checkpoint_kinds import KINDS, load
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.agents import build_agent
 from dreamwalker.evaluation.episode_run import run_episode
-from dreamwalker.perception.waypoint_checkpoint import (
-    load_waypoint_predictor,
-    shipped_waypoint_weights,
-)
-from dreamwalker.planning.distance_checkpoint import (
-    load_distance_function,
-    shipped_distance_weights,
-)
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world_model.graph import GraphArrays
 from dreamwalker.world_model.synthesizer import EquirectBatch
-from dreamwalker.world_model.synthesizer_checkpoint import (
-    load_synthesizer,
-    shipped_synthesizer_weights,
-)
 
 pytest.importorskip("onnxruntime")
 TORCH_THREADS = 1
@@ -48,9 +37,11 @@ def _source_panorama(height: int, seed: int) -> EquirectBatch:
 
 
 def test_the_accelerated_synthesizer_imagines_what_torch_imagines():
-    reference = load_synthesizer(None, "test")
+    reference = load("synthesizer", None, "test", fresh=True)
     fast = engine.accelerate_synthesizer(
-        load_synthesizer(None, "test"), shipped_synthesizer_weights("test"), "onnxruntime"
+        load("synthesizer", None, "test", fresh=True),
+        KINDS["synthesizer"].shipped_path("test"),
+        "onnxruntime",
     )
     assert isinstance(fast.structure, engine.OnnxSubmodule)
     assert isinstance(fast.image, engine.OnnxSubmodule)
@@ -69,9 +60,11 @@ def test_the_accelerated_synthesizer_imagines_what_torch_imagines():
 
 
 def test_the_accelerated_waypoint_predictor_finds_the_same_heatmap():
-    reference = load_waypoint_predictor(None, "test")
+    reference = load("waypoints", None, "test", fresh=True)
     fast = engine.accelerate_waypoint_predictor(
-        load_waypoint_predictor(None, "test"), shipped_waypoint_weights("test"), "onnxruntime"
+        load("waypoints", None, "test", fresh=True),
+        KINDS["waypoints"].shipped_path("test"),
+        "onnxruntime",
     )
     assert isinstance(fast.encoder.rgb, engine.OnnxSubmodule)
     g = torch.Generator().manual_seed(4)
@@ -101,9 +94,11 @@ def _graph(rng: np.random.Generator, nodes: int, edges: int, feature_dim: int) -
 def test_the_accelerated_distance_function_predicts_what_torch_predicts():
     """F_d through ONNX Runtime: graphs of any size (a lone node without edges included), one
     call or many graphs in one batch, distances and stop probabilities within the tolerance."""
-    weights = shipped_distance_weights("test")
-    reference = load_distance_function(None, "test")
-    fast = engine.accelerate_distance(load_distance_function(None, "test"), weights, "onnxruntime")
+    weights = KINDS["distance"].shipped_path("test")
+    reference = load("distance", None, "test", fresh=True)
+    fast = engine.accelerate_distance(
+        load("distance", None, "test", fresh=True), weights, "onnxruntime"
+    )
     assert isinstance(fast.network, engine.OnnxDistanceNetwork)
     # Waiting threads must not spin: they would take the cores from torch's between calls.
     options = fast.network.session.get_session_options()
@@ -122,7 +117,7 @@ def test_the_accelerated_distance_function_predicts_what_torch_predicts():
             np.testing.assert_allclose(got[0], expected[0], atol=engine.TOLERANCE)
             np.testing.assert_allclose(got[1], expected[1], atol=engine.TOLERANCE)
     # the torch engine leaves the network alone
-    same = engine.accelerate_distance(load_distance_function(None, "test"), weights, "torch")
+    same = engine.accelerate_distance(load("distance", None, "test", fresh=True), weights, "torch")
     assert not isinstance(same.network, engine.OnnxDistanceNetwork)
 
 
@@ -133,12 +128,12 @@ def test_a_distance_function_the_export_cannot_express_keeps_torch(tmp_path):
 
     from dreamwalker.planning.distance_model import DistanceFunction
 
-    reference = load_distance_function(None, "test")
+    reference = load("distance", None, "test", fresh=True)
     config = replace(
         reference.config, network=replace(reference.config.network, token_grounding=True)
     )
     grounded = DistanceFunction(config, reference.vocab, reference.feature_dim, glove=False)
-    weights = shipped_distance_weights("test")
+    weights = KINDS["distance"].shipped_path("test")
     with pytest.warns(UserWarning, match="torch does"):
         kept = engine.accelerate_distance(grounded, weights, "auto")
     assert not isinstance(kept.network, engine.OnnxDistanceNetwork)
@@ -147,23 +142,29 @@ def test_a_distance_function_the_export_cannot_express_keeps_torch(tmp_path):
 
 
 def test_exports_are_cached_by_the_weights_digest(tmp_path, engine_cache):
-    weights = shipped_synthesizer_weights("test")
-    first = engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "onnxruntime")
+    weights = KINDS["synthesizer"].shipped_path("test")
+    first = engine.accelerate_synthesizer(
+        load("synthesizer", None, "test", fresh=True), weights, "onnxruntime"
+    )
     path = first.structure.path
     assert path.parent.parent == engine_cache and path.exists()
     stamp = path.stat().st_mtime_ns
-    again = engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "onnxruntime")
+    again = engine.accelerate_synthesizer(
+        load("synthesizer", None, "test", fresh=True), weights, "onnxruntime"
+    )
     assert again.structure.path == path and path.stat().st_mtime_ns == stamp  # not re-exported
     copy = tmp_path / "synthesizer_test.safetensors"
     copy.write_bytes(weights.read_bytes() + b"")
-    same = engine.accelerate_synthesizer(load_synthesizer(None, "test"), copy, "onnxruntime")
+    same = engine.accelerate_synthesizer(
+        load("synthesizer", None, "test", fresh=True), copy, "onnxruntime"
+    )
     assert same.structure.path == path  # same bytes, same export
     changed = tmp_path / "other" / "synthesizer_test.safetensors"
     changed.parent.mkdir()
     changed.write_bytes(weights.read_bytes() + b"\0")  # other bytes: another key
     assert (
         engine.onnx_submodule(
-            load_synthesizer(None, "test").structure,
+            load("synthesizer", None, "test", fresh=True).structure,
             [torch.rand(1, 2 * 4 + 7, 16, 32)],
             changed,
             "structure",
@@ -174,19 +175,23 @@ def test_exports_are_cached_by_the_weights_digest(tmp_path, engine_cache):
 
 def test_a_failed_check_falls_back_to_torch_or_raises(monkeypatch):
     monkeypatch.setattr(engine, "TOLERANCE", -1.0)  # no output can pass
-    weights = shipped_synthesizer_weights("test")
+    weights = KINDS["synthesizer"].shipped_path("test")
     with pytest.warns(UserWarning, match="torch runs it"):
-        model = engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "auto")
+        model = engine.accelerate_synthesizer(
+            load("synthesizer", None, "test", fresh=True), weights, "auto"
+        )
     assert isinstance(model.structure, torch.nn.Module)
     assert not isinstance(model.structure, engine.OnnxSubmodule)
     with pytest.raises(engine.EngineError, match="differs from torch's"):
-        engine.accelerate_synthesizer(load_synthesizer(None, "test"), weights, "onnxruntime")
+        engine.accelerate_synthesizer(
+            load("synthesizer", None, "test", fresh=True), weights, "onnxruntime"
+        )
 
 
 def test_the_torch_engine_changes_nothing_and_bad_names_are_refused():
-    model = load_synthesizer(None, "test")
+    model = load("synthesizer", None, "test", fresh=True)
     structure = model.structure
-    engine.accelerate_synthesizer(model, shipped_synthesizer_weights("test"), "torch")
+    engine.accelerate_synthesizer(model, KINDS["synthesizer"].shipped_path("test"), "torch")
     assert model.structure is structure
     with pytest.raises(ValueError, match="engine must be one of"):
         engine.resolve_engine("tensorrt")

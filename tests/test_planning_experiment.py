@@ -9,13 +9,13 @@ from pathlib import Path
 
 import pytest
 
+from dreamwalker.checkpoint_kinds import KINDS
 from dreamwalker.commands.planning_experiment import (
     DistanceLever,
     checkpoint_paths,
     planning_rows,
     run_planning_experiment,
 )
-from dreamwalker.planning.distance_checkpoint import shipped_distance_weights
 
 
 def test_each_lever_is_paired_with_the_row_before():
@@ -93,9 +93,9 @@ def test_f_d_levers_follow_the_presets_agent_each_with_greedy_beside_it(tmp_path
 
 def test_missing_checkpoints_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="round_0"):
-        checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1)
+        checkpoint_paths(tmp_path, KINDS["distance"].shipped_path("test"), 1)
     # Only the checkpoints of the rows to run must exist.
-    paths = checkpoint_paths(tmp_path, shipped_distance_weights("test"), 1, ["regression"])
+    paths = checkpoint_paths(tmp_path, KINDS["distance"].shipped_path("test"), 1, ["regression"])
     assert paths["round_1"] == tmp_path / "round_1.safetensors"
 
 
@@ -104,7 +104,7 @@ def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_p
     distance_run.mkdir()
     for k in (0, 1):
         for suffix in (".safetensors", ".json"):
-            source = shipped_distance_weights("test").with_suffix(suffix)
+            source = KINDS["distance"].shipped_path("test").with_suffix(suffix)
             shutil.copy(source, distance_run / f"round_{k}{suffix}")
     out = tmp_path / "planning.md"
     markdown = run_planning_experiment(
@@ -113,7 +113,7 @@ def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_p
         runs=tmp_path / "runs",
         out=out,
         distance_run=distance_run,
-        regression=shipped_distance_weights("test"),
+        regression=KINDS["distance"].shipped_path("test"),
         rounds=1,
         workers=1,
         only=("greedy_regression", "greedy_round_1"),

@@ -295,13 +295,15 @@ def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_b
 
     from safetensors.torch import load_file, save_file
 
+    from dreamwalker.checkpoint_io import file_digest
+    from dreamwalker.checkpoint_kinds import KINDS
     from dreamwalker.commands.evaluate import eval_config, run_eval_summary
     from dreamwalker.evaluation.errors import EvaluationError
-    from dreamwalker.planning.distance_checkpoint import shipped_distance_weights
 
     weights = tmp_path / "distance_test.safetensors"
-    shutil.copy(shipped_distance_weights("test"), weights)
-    shutil.copy(shipped_distance_weights("test").with_suffix(".json"), weights.with_suffix(".json"))
+    shipped = KINDS["distance"].shipped_path("test")
+    shutil.copy(shipped, weights)
+    shutil.copy(shipped.with_suffix(".json"), weights.with_suffix(".json"))
     config = eval_config("test", {"agent.checkpoints.distance": str(weights)})
 
     def run():
@@ -315,8 +317,11 @@ def test_a_folder_made_with_other_weights_at_the_same_path_is_not_resumed(tiny_b
     run()  # the same weights: resumed
     tensors = load_file(weights)
     name = sorted(tensors)[0]
-    tensors[name] = tensors[name] + 1e-3  # retrained in place
+    tensors[name] = tensors[name] + 1e-3  # retrained in place, its card saved with it
     save_file(tensors, weights)
+    card = json.loads(weights.with_suffix(".json").read_text())
+    card["weights_sha256"] = file_digest(weights)
+    weights.with_suffix(".json").write_text(json.dumps(card))
     wrong = r"another run \(agent_kwargs\.checkpoint_digests\.distance is"
     with pytest.raises(EvaluationError, match=wrong):
         run()

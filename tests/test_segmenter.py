@@ -16,6 +16,7 @@ import torch
 from typer.testing import CliRunner
 
 from dreamwalker.checkpoint_io import card_config
+from dreamwalker.checkpoint_kinds import KINDS, load
 from dreamwalker.cli import app
 from dreamwalker.config import preset
 from dreamwalker.data.generate import house_seeds
@@ -33,7 +34,6 @@ from dreamwalker.perception.segmenter import (
     predict_views,
     prepare_inputs,
 )
-from dreamwalker.perception.segmenter_checkpoint import load_segmenter, shipped_segmenter_weights
 from dreamwalker.protocols import NavigationEnv
 from dreamwalker.training.segmenter import RowDepthPrior, RowDepthPriorConfig, class_weights
 from dreamwalker.world.env import VLNCEEnv
@@ -183,7 +183,7 @@ def test_the_card_records_how_the_checkpoint_was_made(trained):
 
 def test_the_loaded_checkpoint_predicts_what_was_scored(trained):
     run, weights, card = trained
-    model = load_segmenter(weights)
+    model = load("segmenter", weights)
     assert not model.training
     from dreamwalker.training.segmenter import score_segmentation
     from dreamwalker.training.segmenter_data import SegmenterViews
@@ -210,21 +210,21 @@ def test_a_rerun_resumes_instead_of_training_again(trained, tmp_path):
 def test_broken_checkpoints_are_one_clear_error(trained, tmp_path):
     _, weights, card = trained
     with pytest.raises(CheckpointError, match="not found"):
-        load_segmenter(tmp_path / "missing.safetensors")
+        load("segmenter", tmp_path / "missing.safetensors")
     corrupt = tmp_path / "corrupt.safetensors"
     corrupt.write_bytes(b"not safetensors")
     corrupt.with_suffix(".json").write_text(json.dumps(card))
     with pytest.raises(CheckpointError, match="corrupt.safetensors"):
-        load_segmenter(corrupt)
+        load("segmenter", corrupt)
     other = tmp_path / "other.safetensors"
     other.write_bytes(weights.read_bytes())
     other.with_suffix(".json").write_text(json.dumps({**card, "kind": "waypoint_predictor"}))
     with pytest.raises(CheckpointError, match="field 'kind'"):
-        load_segmenter(other)
+        load("segmenter", other)
     wider = {**card, "config": {**card["config"], "channels": [8, 32]}}
     other.with_suffix(".json").write_text(json.dumps(wider))
     with pytest.raises(CheckpointError, match="shape"):
-        load_segmenter(other)
+        load("segmenter", other)
 
 
 def test_results_page_lists_every_class_of_the_card(trained, tmp_path):
@@ -250,14 +250,14 @@ def test_results_page_lists_every_class_of_the_card(trained, tmp_path):
 
 @pytest.mark.parametrize("name", ["test", "cpu"])
 def test_shipped_checkpoints_load_are_small_and_beat_the_baseline(name):
-    weights = shipped_segmenter_weights(name)
+    weights = KINDS["segmenter"].shipped_path(name)
     assert weights.stat().st_size < 20_000_000
     card = json.loads(weights.with_suffix(".json").read_text())
     assert card["command"].startswith(f"dreamwalker train segmenter --preset {name}")
     assert f"--weights src/dreamwalker/checkpoints/segmenter_{name}.safetensors" in card["command"]
     scores = card["metrics"]["val_unseen"]
     assert scores["learned"]["miou"] > scores["baseline"]["miou"]
-    model = load_segmenter(preset=name)
+    model = load("segmenter", preset=name)
     assert model.config == preset(name).segmenter.model
 
 
@@ -266,9 +266,9 @@ def test_loading_for_inference_imports_no_training_code():
         "import sys\n"
         "import numpy as np\n"
         "from dreamwalker.perception.predicted_semantics import predicted_semantics_env\n"
-        "from dreamwalker.perception.segmenter_checkpoint import load_segmenter\n"
+        "from dreamwalker.checkpoint_kinds import load\n"
         "from dreamwalker.perception.segmenter import predict_panorama\n"
-        "model = load_segmenter(preset='test')\n"
+        "model = load('segmenter', preset='test')\n"
         "predict_panorama(model, np.zeros((12, 16, 16, 3), np.uint8), np.ones((12, 16, 16), np.float32))\n"
         "bad = sorted(m for m in sys.modules if m.startswith(('dreamwalker.training', 'dreamwalker.config')))\n"
         "print(bad)\n"
@@ -329,7 +329,7 @@ def test_wrapped_env_hands_out_predicted_semantics_not_the_truth(test_config, ep
 
 
 def test_the_shipped_segmenter_through_the_wrapper_is_its_own_prediction(test_config, episode):
-    model = load_segmenter(preset="test")
+    model = load("segmenter", preset="test")
     env = PredictedSemanticsEnv(VLNCEEnv(test_config.world, test_config.env), model)
     observations = env.reset(episode)
     expected = predict_panorama(model, observations["rgb"], observations["depth"])

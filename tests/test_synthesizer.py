@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import torch
 
+from dreamwalker.checkpoint_kinds import KINDS
 from dreamwalker.config import preset
 from dreamwalker.data.generate import house_seeds
 from dreamwalker.machine import machine_fingerprint, same_code_paths
@@ -46,7 +47,6 @@ from dreamwalker.world_model.synthesizer import (
     _pad,
     guidance_panorama,
 )
-from dreamwalker.world_model.synthesizer_checkpoint import shipped_synthesizer_weights
 
 H = 16
 W = 2 * H
@@ -547,7 +547,7 @@ def test_the_shipped_test_checkpoint_is_what_training_makes(trained):
     order drifts over a training run (12 % after 4 epochs with two threads against one). On
     other code paths the run must still learn as the card's did."""
     _, history = trained
-    card_file = card_path(shipped_synthesizer_weights("test"))
+    card_file = card_path(KINDS["synthesizer"].shipped_path("test"))
     card = json.loads(card_file.read_text())
     assert len(card["history"]) == len(history)
     if same_code_paths(card.get("machine"), machine_fingerprint()):

@@ -11,15 +11,12 @@ import numpy as np
 import pytest
 import torch
 
+from dreamwalker.checkpoint_kinds import KINDS, load
 from dreamwalker.config import preset
 from dreamwalker.errors import CheckpointError
 from dreamwalker.training.synthesizer import KIND, VARIANTS, fidelity_by_step, held_out_pairs
 from dreamwalker.training.synthesizer_data import PanoramaStore
 from dreamwalker.world_model.synthesizer import EquirectBatch
-from dreamwalker.world_model.synthesizer_checkpoint import (
-    load_synthesizer,
-    shipped_synthesizer_weights,
-)
 from test_cli import invoke, one_line_error
 
 TORCH_THREADS = 1
@@ -78,7 +75,7 @@ def test_train_synthesizer_writes_weights_and_card(one_epoch):
 def test_the_written_weights_are_the_scored_ones(one_epoch):
     run, weights, _ = one_epoch
     cfg = preset("test").synthesizer
-    model = load_synthesizer(weights)
+    model = load("synthesizer", weights)
     assert model.config == cfg.model and not model.training
     store = PanoramaStore.from_npz(run / "data" / "val_unseen" / "house_03001.npz")
     pairs = held_out_pairs(store, cfg.eval_pairs, cfg.data.data_seed + 1)
@@ -125,7 +122,7 @@ def test_unknown_preset_is_one_line(tmp_path):
 
 @pytest.fixture
 def shipped_copy(tmp_path):
-    source = shipped_synthesizer_weights("test")
+    source = KINDS["synthesizer"].shipped_path("test")
     weights = tmp_path / "synth.safetensors"
     shutil.copyfile(source, weights)
     shutil.copyfile(source.with_suffix(".json"), weights.with_suffix(".json"))
@@ -133,7 +130,7 @@ def shipped_copy(tmp_path):
 
 
 def test_the_shipped_test_synthesizer_loads(shipped_copy):
-    a, b = load_synthesizer(None, "test"), load_synthesizer(shipped_copy)
+    a, b = load("synthesizer", None, "test"), load("synthesizer", shipped_copy)
     for (name, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items(), strict=True):
         assert torch.equal(x, y), name
     assert not a.training
@@ -142,10 +139,10 @@ def test_the_shipped_test_synthesizer_loads(shipped_copy):
 def test_corrupt_weights_name_the_file(shipped_copy):
     shipped_copy.write_bytes(b"not a checkpoint at all")
     with pytest.raises(CheckpointError, match="synth.safetensors"):
-        load_synthesizer(shipped_copy)
-    shipped_copy.write_bytes(shipped_synthesizer_weights("test").read_bytes()[:500])
+        load("synthesizer", shipped_copy)
+    shipped_copy.write_bytes(KINDS["synthesizer"].shipped_path("test").read_bytes()[:500])
     with pytest.raises(CheckpointError, match="not a readable safetensors file"):
-        load_synthesizer(shipped_copy)
+        load("synthesizer", shipped_copy)
 
 
 def test_a_card_of_another_kind_or_config_is_refused(shipped_copy):
@@ -153,29 +150,29 @@ def test_a_card_of_another_kind_or_config_is_refused(shipped_copy):
     card = json.loads(card_file.read_text())
     card_file.write_text(json.dumps({**card, "kind": "waypoint_predictor"}))
     with pytest.raises(CheckpointError, match="expected 'scene_synthesizer'"):
-        load_synthesizer(shipped_copy)
+        load("synthesizer", shipped_copy)
     wider = {**card, "config": {**card["config"], "structure_channels": [8, 16, 32]}}
     card_file.write_text(json.dumps(wider))
     with pytest.raises(CheckpointError, match="synth.safetensors.*shape"):
-        load_synthesizer(shipped_copy)
+        load("synthesizer", shipped_copy)
     bad = {**card, "config": {**card["config"], "height_px": 18}}  # not divisible by 4
     card_file.write_text(json.dumps(bad))
     with pytest.raises(CheckpointError, match="field 'config'"):
-        load_synthesizer(shipped_copy)
+        load("synthesizer", shipped_copy)
     card_file.unlink()
     with pytest.raises(CheckpointError, match="card not found"):
-        load_synthesizer(shipped_copy)
+        load("synthesizer", shipped_copy)
 
 
 def test_a_missing_checkpoint_says_how_to_make_one(tmp_path):
     with pytest.raises(CheckpointError, match="not found"):
-        load_synthesizer(tmp_path / "absent.safetensors")
+        load("synthesizer", tmp_path / "absent.safetensors")
     with pytest.raises(CheckpointError, match="train synthesizer --preset nope"):
-        load_synthesizer(None, "nope")
+        load("synthesizer", None, "nope")
 
 
 def test_the_loaded_synthesizer_imagines_deterministically(shipped_copy):
-    model = load_synthesizer(shipped_copy)
+    model = load("synthesizer", shipped_copy)
     g = torch.Generator().manual_seed(0)
     h = model.config.height_px
     source = EquirectBatch(
@@ -188,7 +185,8 @@ def test_the_loaded_synthesizer_imagines_deterministically(shipped_copy):
     )
     target = torch.tensor([[0.5, 0.0, -1.0]])
     a = model.synthesize(source, target, torch.tensor([0.3]))
-    b = load_synthesizer(shipped_copy).synthesize(source, target, torch.tensor([0.3]))
+    again = load("synthesizer", shipped_copy, fresh=True)  # read anew, not the cached one
+    b = again.synthesize(source, target, torch.tensor([0.3]))
     for x, y in zip(a.tensors(), b.tensors(), strict=True):
         assert torch.equal(x, y)
     assert np.isfinite(a.range_m.numpy()).all()
@@ -207,7 +205,7 @@ def test_a_width_variant_is_trained_by_set_and_loads_with_its_widths(tmp_path):
     # A variant needs its own run folder (the default one holds the preset's training), so
     # the command that remakes it names it.
     assert f"--run-dir {run} " in card["command"]
-    model = load_synthesizer(weights, "test")
+    model = load("synthesizer", weights, "test")
     assert [block.conv2.out_channels for block in model.image.down] == [4, 8]
     assert (
         model.structure.down[0].conv2.out_channels

@@ -10,13 +10,10 @@ import numpy as np
 import pytest
 
 from dreamwalker.actions import MAX_EPISODE_ACTIONS, Action
+from dreamwalker.checkpoint_kinds import KINDS, load
 from dreamwalker.data.io import read_episodes
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.perception.heatmap import Waypoint
-from dreamwalker.perception.waypoint_checkpoint import (
-    load_waypoint_predictor,
-    shipped_waypoint_weights,
-)
 from dreamwalker.perception.waypoints import check_free_space
 from dreamwalker.planning.agents import PerfectDistanceAgent
 from dreamwalker.world.env import VLNCEEnv
@@ -24,7 +21,7 @@ from dreamwalker.world.render import PanoramaRenderer, RenderConfig
 from dreamwalker.world.toy_scenes import boxes_to_mesh, shell
 
 needs_shipped = pytest.mark.skipif(
-    not shipped_waypoint_weights("cpu").is_file(), reason="no shipped waypoint checkpoint"
+    not KINDS["waypoints"].shipped_path("cpu").is_file(), reason="no shipped waypoint checkpoint"
 )
 
 
@@ -57,7 +54,7 @@ def test_perfect_distance_agent_reaches_unseen_goals_with_low_level_actions(
 ):
     world = replace(test_config.world, render=RenderConfig(view_size_px=64))
     env = VLNCEEnv(world, test_config.env)
-    agent = PerfectDistanceAgent(env, load_waypoint_predictor())
+    agent = PerfectDistanceAgent(env, load("waypoints"))
     episodes = list(read_episodes(tiny_benchmark / "val_unseen" / "val_unseen.json.gz").episodes)
     successes = 0
     for episode in episodes[:4]:
@@ -91,7 +88,7 @@ def test_weak_candidates_are_added_only_when_the_graph_runs_dry(tiny_benchmark, 
     re-reads the heatmap at the low threshold: without it the agent can only stop at once."""
     from dreamwalker.planning.waypoint_agent import WaypointAgentConfig
 
-    model = load_waypoint_predictor(None, "test")
+    model = load("waypoints", None, "test")
     model.config = replace(model.config, nms=replace(model.config.nms, min_score=1.01))
     episode = next(
         iter(read_episodes(tiny_benchmark / "val_unseen" / "val_unseen.json.gz").episodes)

@@ -12,11 +12,11 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from dreamwalker.checkpoint_kinds import load
 from dreamwalker.cli import app
 from dreamwalker.config import preset
 from dreamwalker.errors import CheckpointError
 from dreamwalker.perception.encoders import EncoderConfig
-from dreamwalker.perception.waypoint_checkpoint import load_waypoint_predictor
 from dreamwalker.perception.waypoint_targets import true_neighbours, waypoint_target
 from dreamwalker.perception.waypoints import (
     WaypointPredictor,
@@ -122,7 +122,7 @@ def test_checkpoint_round_trip_and_clear_errors(tmp_path):
     weights = save_checkpoint(
         tmp_path / "w.safetensors", model, {"kind": "waypoint_predictor", "config": asdict(TINY)}
     )
-    loaded = load_waypoint_predictor(weights)
+    loaded = load("waypoints", weights)
     rgb, depth = random_panoramas(2)
     assert torch.equal(loaded(rgb, depth), model(rgb, depth))
     card = json.loads((tmp_path / "w.json").read_text())
@@ -132,17 +132,17 @@ def test_checkpoint_round_trip_and_clear_errors(tmp_path):
     bad.write_bytes(weights.read_bytes()[:100])
     (tmp_path / "bad.json").write_text((tmp_path / "w.json").read_text())
     with pytest.raises(CheckpointError, match="bad.safetensors"):
-        load_waypoint_predictor(bad)
+        load("waypoints", bad)
     (tmp_path / "bad.json").write_text("{not json")
     with pytest.raises(CheckpointError, match="bad.json"):
-        load_waypoint_predictor(bad)
+        load("waypoints", bad)
     other = WaypointPredictor(
         WaypointPredictorConfig(encoder=TINY.encoder, d_model=24, heads=2, layers=1)
     )
     with pytest.raises(CheckpointError, match="shape"):
         load_weights(weights, other)
     with pytest.raises(CheckpointError, match="not found"):
-        load_waypoint_predictor(tmp_path / "missing.safetensors")
+        load("waypoints", tmp_path / "missing.safetensors")
 
 
 def test_training_resumes_to_the_same_weights_as_an_uninterrupted_run(tmp_path):
@@ -222,7 +222,7 @@ def test_train_waypoints_command_learns_and_beats_the_depth_baseline(tmp_path):
     assert learned["recall_within_1m"] > baseline["recall_within_1m"]
     assert learned["mean_nearest_distance_m"] < baseline["mean_nearest_distance_m"]
 
-    model = load_waypoint_predictor(weights)
+    model = load("waypoints", weights)
     scene = load_scene(
         house_scene_id(preset("test").benchmark.seed * 10_000 + 3_001), preset("test").world
     )

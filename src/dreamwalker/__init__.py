@@ -11,7 +11,7 @@ import importlib
 from typing import Any
 
 # Each public name and the module it comes from. They are imported on first use (PEP 562), so
-# that ``import dreamwalker.perception.segmenter_checkpoint`` (inference) does not pull in the
+# that ``import dreamwalker.checkpoint_kinds`` (inference) does not pull in the
 # whole package -- the config registry imports every training module.
 _EXPORTS = {
     "Config": "config",

@@ -13,8 +13,9 @@ checkpoint saved before then) still loads, with an ``UnverifiedCheckpointWarning
 to add the digest (``python -m dreamwalker.training.checkpoint FILE.safetensors``): refusing
 it would break every older checkpoint a user holds, and such a card promised nothing.
 
-A checkpoint reader that imports from here (``perception.segmenter_checkpoint`` does) loads its
-model without importing training code; ``training.checkpoint`` re-exports these names.
+Finding a kind's checkpoint (shipped or given) and loading it is ``checkpoint_kinds``, which
+reads through here and so loads every model without importing training code;
+``training.checkpoint`` re-exports the reading names.
 """
 
 from __future__ import annotations
@@ -126,18 +127,6 @@ def check_weights_digest(weights: Path, card: dict[str, Any]) -> str:
     return actual
 
 
-def resolve_checkpoint(
-    weights: str | Path | None, shipped: Path, what: str, train_command: str
-) -> Path:
-    """``weights``, or the ``shipped`` checkpoint when it is None; a ``CheckpointError`` naming
-    the file when it does not exist (for the shipped one, with the command that makes it)."""
-    path = checkpoint_path(weights) if weights is not None else shipped
-    if not path.is_file():
-        hint = "" if weights is not None else f" (train one with `{train_command}`)"
-        raise CheckpointError(f"{path}: {what} checkpoint not found{hint}")
-    return path
-
-
 def card_config(path: Path, card: dict[str, Any], config_class):
     """The card's ``config`` rebuilt as ``config_class``; a ``CheckpointError`` naming the file
     and the field when it does not fit."""
@@ -208,5 +197,4 @@ __all__ = [
     "from_dict",
     "load_weights",
     "read_card",
-    "resolve_checkpoint",
 ]

@@ -13,14 +13,11 @@ from pathlib import Path
 from rich.console import Console
 
 from ..checkpoint_io import portable_name
+from ..checkpoint_kinds import KINDS, load, load_card, resolve
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes
-from ..perception.waypoint_checkpoint import shipped_waypoint_weights
-from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
-from ..training.checkpoint import read_card
-from ..training.distance import KIND, evaluate_distance_function
+from ..training.distance import evaluate_distance_function
 from ..training.distance_data import build_distance_samples
-from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
 from .evaluate import benchmark_config, split_episodes
 from .progress import progress_bar
 from .train import check_data_folder
@@ -75,18 +72,15 @@ def run_distance_imagined_report(
 ) -> dict:
     """Score both checkpoints on both kinds of graphs; write and return the results."""
     console = Console()
-    before = Path(before) if before else shipped_distance_weights(preset)
-    synthesizer = Path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
-    models = {
-        "before": load_distance_function(before, preset),
-        "after": load_distance_function(after, preset),
-    }
-    card = read_card(after, KIND)
+    before = resolve("distance", before, preset)
+    synthesizer = resolve("synthesizer", synthesizer, preset)
+    models = {"before": load("distance", before), "after": load("distance", after)}
+    card = load_card("distance", after)
     train_mean = float(card.get("data", {}).get("train_label_mean_m", 0.0))
     config = benchmark_config(data, preset)
     episodes = split_episodes(data, "val_unseen")
     grow = replace(config.distance.data, node_features=models["before"].config.node_features)
-    waypoints = shipped_waypoint_weights(preset)
+    waypoints = KINDS["waypoints"].shipped_path(preset)
     samples = {}
     for kind, share in (("real", 0.0), ("imagined", fraction)):
         config_kind = replace(grow, imagined_fraction=share)

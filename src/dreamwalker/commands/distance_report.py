@@ -25,14 +25,11 @@ from pathlib import Path
 import numpy as np
 from rich.console import Console
 
+from ..checkpoint_kinds import KINDS, load, load_card, resolve
 from ..evaluation.tables import results_table_markdown
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes
-from ..perception.waypoint_checkpoint import shipped_waypoint_weights
-from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
-from ..training.checkpoint import read_card
 from ..training.distance import (
-    KIND,
     predict_samples,
     predict_samples_with_stop,
     score_predictions,
@@ -114,14 +111,14 @@ def run_distance_report(
 ) -> str:
     """Score ``F_d`` and the greedy agent; write and return the markdown."""
     console = Console()
-    weights = Path(distance) if distance else shipped_distance_weights(preset)
-    model = load_distance_function(weights, preset)
-    card = read_card(weights, KIND)
+    weights = resolve("distance", distance, preset)
+    model = load("distance", weights)
+    card = load_card("distance", weights)
     config = benchmark_config(data, preset)
     episodes = split_episodes(data, "val_unseen")
     # Graphs grown as for training, with the node features this F_d reads.
     grow = replace(config.distance.data, node_features=model.config.node_features)
-    waypoints = shipped_waypoint_weights(preset)
+    waypoints = KINDS["waypoints"].shipped_path(preset)
     cache = runs / "distance_graphs" / "val_unseen"
     check_data_folder(
         cache.parent,

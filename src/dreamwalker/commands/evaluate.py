@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..agent_config import AgentConfig
+from ..checkpoint_kinds import KINDS, load
 from ..config import Config, apply_overrides, from_dict, override
 from ..config import preset as get_preset
 from ..data.digest import recorded_digest
@@ -30,8 +31,6 @@ from ..evaluation.results_file import check_same_run
 from ..evaluation.runner import EvalSummary, run_evaluation
 from ..evaluation.tables import results_table_markdown
 from ..paths import ensure_output_dir
-from ..perception.waypoint_checkpoint import load_waypoint_predictor
-from ..planning.distance_checkpoint import load_distance_function
 from ..world.scene import WorldConfig, scene_file
 
 
@@ -184,17 +183,13 @@ def check_checkpoints(agent: str, settings: AgentConfig, preset: str) -> None:
     any work starts."""
     checkpoints = settings.checkpoints
     if agent in WAYPOINT_AGENTS:
-        load_waypoint_predictor(checkpoints.waypoints, preset)
+        load("waypoints", checkpoints.waypoints, preset)
     if agent in DISTANCE_AGENTS:
-        load_distance_function(checkpoints.distance, preset)
+        load("distance", checkpoints.distance, preset)
     if agent == "dreamwalker":
-        from ..world_model.synthesizer_checkpoint import load_synthesizer
-
-        load_synthesizer(checkpoints.synthesizer, preset)
+        load("synthesizer", checkpoints.synthesizer, preset)
     if settings.semantics == "predicted":
-        from ..perception.segmenter_checkpoint import load_segmenter
-
-        load_segmenter(checkpoints.segmenter, preset)
+        load("segmenter", checkpoints.segmenter, preset)
 
 
 def _digests_entry(digests: dict[str, str]) -> dict[str, dict[str, str]]:
@@ -207,21 +202,17 @@ def checkpoint_digests(agent: str, settings: AgentConfig, preset: str) -> dict[s
     kind (empty for agents without learned parts). Recorded with a run, so that a folder made
     with other weights (a shipped checkpoint retrained since, say) is never resumed."""
     from ..checkpoint_io import checkpoint_path, file_digest
-    from ..perception.segmenter_checkpoint import shipped_segmenter_weights
-    from ..perception.waypoint_checkpoint import shipped_waypoint_weights
-    from ..planning.distance_checkpoint import shipped_distance_weights
-    from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
 
     checkpoints = settings.checkpoints
     needed: dict[str, tuple[str | None, Path]] = {}
     if agent in WAYPOINT_AGENTS:
-        needed["waypoints"] = (checkpoints.waypoints, shipped_waypoint_weights(preset))
+        needed["waypoints"] = (checkpoints.waypoints, KINDS["waypoints"].shipped_path(preset))
         if settings.semantics == "predicted":
-            needed["segmenter"] = (checkpoints.segmenter, shipped_segmenter_weights(preset))
+            needed["segmenter"] = (checkpoints.segmenter, KINDS["segmenter"].shipped_path(preset))
     if agent in DISTANCE_AGENTS:
-        needed["distance"] = (checkpoints.distance, shipped_distance_weights(preset))
+        needed["distance"] = (checkpoints.distance, KINDS["distance"].shipped_path(preset))
     if agent == "dreamwalker" and settings.imagination == "learned":
-        needed["synthesizer"] = (checkpoints.synthesizer, shipped_synthesizer_weights(preset))
+        needed["synthesizer"] = (checkpoints.synthesizer, KINDS["synthesizer"].shipped_path(preset))
     return {
         kind: file_digest(checkpoint_path(given) if given else shipped)[:16]
         for kind, (given, shipped) in needed.items()

@@ -18,6 +18,7 @@ from pathlib import Path
 from rich.console import Console
 
 from ..checkpoint_io import portable_name
+from ..checkpoint_kinds import load, resolve
 from ..config import apply_overrides
 from ..data.digest import recorded_digest
 from ..data.generate import house_jobs, write_benchmark
@@ -25,8 +26,6 @@ from ..data.io import read_episodes
 from ..errors import EpisodeFormatError
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
-from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
-from ..planning.distance_checkpoint import load_distance_function
 from ..ray_backend import check_backend
 from ..training.distance import (
     evaluate_distance_function,
@@ -35,7 +34,6 @@ from ..training.distance import (
     write_distance_checkpoint,
 )
 from ..training.distance_data import build_distance_samples
-from ..world_model.synthesizer_checkpoint import load_synthesizer, shipped_synthesizer_weights
 from .evaluate import benchmark_config, split_episodes
 from .progress import progress_bar, training_bar
 from .train import check_data_folder, format_value
@@ -168,17 +166,15 @@ def run_train_distance(
         )
     initial = None
     if init is not None:
-        initial = load_distance_function(init, preset)
+        initial = load("distance", init, preset, fresh=True)  # trained in place
         if asdict(initial.config) != asdict(training.model):
             raise ValueError(f"{init}: its model config differs from preset {preset}'s")
     synthesizer_weights = None
     if training.data.imagined_fraction > 0:
-        synthesizer_weights = (
-            Path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
-        )
-        load_synthesizer(synthesizer_weights, preset)  # a bad checkpoint fails here
-    waypoint_weights = Path(waypoints) if waypoints else shipped_waypoint_weights(preset)
-    load_waypoint_predictor(waypoint_weights, preset)  # a bad checkpoint fails here, in one line
+        synthesizer_weights = resolve("synthesizer", synthesizer, preset)
+        load("synthesizer", synthesizer_weights)  # a bad checkpoint fails here
+    waypoint_weights = resolve("waypoints", waypoints, preset)
+    load("waypoints", waypoint_weights)  # a bad checkpoint fails here, in one line
     train_file = folder / "train" / "train.json.gz"
     vocab = read_episodes(train_file).vocab
     if vocab is None:
@@ -202,9 +198,7 @@ def run_train_distance(
     if synthesizer_weights is not None:
         identity["synthesizer_sha256"] = _file_sha256(synthesizer_weights)
     if training.data.semantics == "predicted":
-        from ..perception.segmenter_checkpoint import shipped_segmenter_weights
-
-        identity["segmenter_sha256"] = _file_sha256(shipped_segmenter_weights(preset))
+        identity["segmenter_sha256"] = _file_sha256(resolve("segmenter", None, preset))
     check_data_folder(run_dir / "graphs", identity)
     grown = [(split, training.data, episodes) for split, episodes in splits.items()]
     if initial is not None and training.data.imagined_fraction > 0:
@@ -377,7 +371,7 @@ def _dagger_rounds(
         extra.append(added)
         saved = run_dir / f"round_{k}.safetensors"
         if saved.is_file():
-            model = load_distance_function(saved, preset)
+            model = load("distance", saved, fresh=True)  # the next round trains it in place
         else:
             union = DistanceSamples.concatenate([train_samples, *extra])
             round_training = replace(training, optim=replace(training.optim, epochs=dagger.epochs))

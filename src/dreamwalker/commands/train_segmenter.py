@@ -19,13 +19,12 @@ from pathlib import Path
 
 from rich.console import Console
 
-from ..checkpoint_io import read_card, resolve_checkpoint
+from ..checkpoint_kinds import load_card, resolve
 from ..config import preset as get_preset
 from ..data.digest import preset_benchmark_digest
 from ..data.generate import GENERATOR_VERSION, house_seeds
 from ..parallel import torch_threads
 from ..paths import atomic_write_bytes, ensure_output_dir
-from ..perception.segmenter_checkpoint import KIND, shipped_segmenter_weights
 from ..training.segmenter import (
     evaluate_segmenter,
     fit_baseline,
@@ -178,13 +177,8 @@ def segmenter_results_markdown(card: dict, weights_name: str, preset: str) -> st
 def run_segmenter_report(*, preset: str, weights: Path | None, out: Path) -> Path:
     """Write the results page of ``weights`` (default: the shipped checkpoint of ``preset``) to
     ``out``, and its metrics beside it as ``.json``."""
-    path = resolve_checkpoint(
-        weights,
-        shipped_segmenter_weights(preset),
-        "segmenter",
-        f"dreamwalker train segmenter --preset {preset}",
-    )
-    card = read_card(path, KIND)
+    path = resolve("segmenter", weights, preset)
+    card = load_card("segmenter", path)
     atomic_write_bytes(out, segmenter_results_markdown(card, path.name, preset).encode())
     summary = {"val_unseen": card["metrics"]["val_unseen"], "data": card["data"]}
     atomic_write_bytes(out.with_suffix(".json"), json.dumps(summary, indent=2).encode())

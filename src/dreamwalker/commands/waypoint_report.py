@@ -21,11 +21,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from rich.console import Console  # noqa: E402
 
+from ..checkpoint_kinds import load  # noqa: E402
 from ..config import preset as get_preset  # noqa: E402
 from ..data.generate import house_seeds  # noqa: E402
 from ..paths import atomic_write_bytes  # noqa: E402
 from ..perception.depth_baseline import depth_baseline_waypoints  # noqa: E402
-from ..perception.waypoint_checkpoint import load_waypoint_predictor  # noqa: E402
 from ..perception.waypoints import predict_waypoints  # noqa: E402
 from ..training.waypoint_data import build_samples  # noqa: E402
 from ..training.waypoints import (  # noqa: E402
@@ -156,7 +156,7 @@ def run_waypoint_report(
     write the markdown and the pictures; return the metrics."""
     console = Console()
     config = get_preset(preset)
-    model = load_waypoint_predictor(weights, preset)
+    model = load("waypoints", weights, preset)
     training = config.waypoints
     seeds = house_seeds(config.benchmark)["val_unseen"][: training.max_eval_houses]
     started = time.perf_counter()

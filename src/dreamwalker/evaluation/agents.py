@@ -78,23 +78,19 @@ def build_imagination(
 ):
     """The named imagination variant (``learned``, ``copy_memory`` or the oracle ``perfect``);
     ``engine`` runs the learned synthesizer's networks (``onnx_engine.ENGINES``)."""
-    from ..checkpoint_io import checkpoint_path
+    from ..checkpoint_kinds import load, resolve
     from ..world_model.imagination import (
         CopyMemoryImagination,
         LearnedImagination,
         PerfectImagination,
     )
-    from ..world_model.synthesizer_checkpoint import load_synthesizer
 
     view = env.world.render.view_size_px
-    model = load_synthesizer(synthesizer, preset)
+    model = load("synthesizer", synthesizer, preset, fresh=True)  # changed in place
     if variant == "learned":
         from ..onnx_engine import accelerate_synthesizer
-        from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
 
-        weights = (
-            checkpoint_path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
-        )
+        weights = resolve("synthesizer", synthesizer, preset)
         return LearnedImagination(accelerate_synthesizer(model, weights, engine), predictor, view)
     if variant == "copy_memory":
         return CopyMemoryImagination(predictor, view, model.config.height_px)
@@ -121,30 +117,20 @@ def build_agent(
         return OracleAgent(env, SceneFollower(env))
     if name not in WAYPOINT_AGENTS:
         raise ValueError(f"unknown agent {name!r}; choose one of {', '.join(AGENT_NAMES)}")
-    from ..checkpoint_io import checkpoint_path
+    from ..checkpoint_kinds import load, resolve
     from ..onnx_engine import accelerate_waypoint_predictor
-    from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
 
-    predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
-    waypoint_weights = (
-        checkpoint_path(checkpoints.waypoints)
-        if checkpoints.waypoints
-        else shipped_waypoint_weights(preset)
-    )
+    predictor = load("waypoints", checkpoints.waypoints, preset, fresh=True)  # changed in place
+    waypoint_weights = resolve("waypoints", checkpoints.waypoints, preset)
     predictor = accelerate_waypoint_predictor(predictor, waypoint_weights, agent.engine)
     if name == "perfect-distance":
         from ..planning.agents import PerfectDistanceAgent
 
         return PerfectDistanceAgent(env, predictor, agent.loop)
     from ..onnx_engine import accelerate_distance
-    from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
 
-    distance = load_distance_function(checkpoints.distance, preset)
-    distance_weights = (
-        checkpoint_path(checkpoints.distance)
-        if checkpoints.distance
-        else shipped_distance_weights(preset)
-    )
+    distance = load("distance", checkpoints.distance, preset, fresh=True)  # changed in place
+    distance_weights = resolve("distance", checkpoints.distance, preset)
     distance = accelerate_distance(distance, distance_weights, agent.engine)
     if name == "greedy":
         from ..planning.agents import GreedyAgent

@@ -111,9 +111,9 @@ def predicted_semantics_env(
 ) -> PredictedSemanticsEnv:
     """``env`` wrapped with the segmenter in ``weights`` (default: the shipped one of
     ``preset``)."""
-    from .segmenter_checkpoint import load_segmenter
+    from ..checkpoint_kinds import load
 
-    return PredictedSemanticsEnv(env, load_segmenter(weights, preset))
+    return PredictedSemanticsEnv(env, load("segmenter", weights, preset))
 
 
 __all__ = [

@@ -163,6 +163,12 @@ def predict_waypoints(
     ]
 
 
+def waypoint_predictor_from_card(card: dict, config: WaypointPredictorConfig) -> WaypointPredictor:
+    """The (untrained) predictor a checkpoint's card describes: ``config`` is its ``config``
+    field already rebuilt; the rest of the card is not needed (``checkpoint_kinds``)."""
+    return WaypointPredictor(config)
+
+
 __all__ = [
     "NUM_ANGLE_BINS",
     "WaypointPrediction",
@@ -171,4 +177,5 @@ __all__ = [
     "WaypointPredictorConfig",
     "neighbour_attention_mask",
     "predict_waypoints",
+    "waypoint_predictor_from_card",
 ]

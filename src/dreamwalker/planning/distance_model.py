@@ -230,4 +230,44 @@ def distribution_targets(labels: Tensor, config: DistanceFunctionConfig) -> Tens
     return torch.diff(torch.cat([zeros, cdf, ones], dim=1), dim=1)
 
 
-__all__ = ["OUTPUTS", "DistanceFunction", "DistanceFunctionConfig", "distribution_targets"]
+def distance_function_from_card(card: dict, config: DistanceFunctionConfig) -> DistanceFunction:
+    """The (untrained) ``F_d`` a checkpoint's card describes: ``config`` is its ``config`` field
+    already rebuilt; ``vocabulary`` (the word list, PAD and UNK first) and ``feature_dim`` (the
+    node feature width) come from the card too. GloVe is not read: the weights replace the
+    embeddings. A ``ValueError`` names a missing or unusable field (``checkpoint_kinds`` adds
+    the file)."""
+    vocab = card_vocabulary(card)
+    if "feature_dim" not in card:
+        raise ValueError("the card has no field 'feature_dim'")
+    try:
+        feature_dim = int(card["feature_dim"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"field 'feature_dim': {error}") from None
+    return DistanceFunction(config, vocab, feature_dim, glove=False)
+
+
+def card_vocabulary(card: dict) -> Vocabulary:
+    """The instruction vocabulary on an ``F_d`` card (its ``vocabulary``, PAD and UNK first):
+    the words the checkpoint reads, every other one being ``<unk>``. A ``ValueError`` names the
+    field when it is missing or not a word list."""
+    if "vocabulary" not in card:
+        raise ValueError("the card has no field 'vocabulary'")
+    words = card["vocabulary"]
+    if not isinstance(words, list):
+        raise ValueError(
+            f"field 'vocabulary': expected a list of words, found {type(words).__name__}"
+        )
+    try:
+        return Vocabulary(word_list=tuple(str(w) for w in words))
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"field 'vocabulary': {error}") from None
+
+
+__all__ = [
+    "OUTPUTS",
+    "DistanceFunction",
+    "DistanceFunctionConfig",
+    "card_vocabulary",
+    "distance_function_from_card",
+    "distribution_targets",
+]

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from ..checkpoint_kinds import KINDS
 from ..data.schema import Vocabulary
 from ..planning.distance import GraphBatch, collate_graphs
 from ..planning.distance_model import (
@@ -43,7 +44,7 @@ from .distance_data import DistanceDataConfig, DistanceSamples
 from .distance_rollouts import DaggerConfig
 from .loop import OptimConfig, train
 
-KIND = "distance_function"
+KIND = KINDS["distance"].card_kind
 STOP_RADIUS_M = 3.0
 PAPER_LEARNING_RATE = 2.5e-5
 

@@ -480,25 +480,23 @@ def house_distance_samples(
 
 def _job(args) -> tuple[str, DistanceSamples]:
     scene_id, episodes, world, scene_dir, weights, preset, config, synthesizer, segmenter = args
-    from ..perception.waypoint_checkpoint import load_waypoint_predictor
+    from ..checkpoint_kinds import load
     from ..world.scene import load_scene
 
     segment = None
     if config.semantics == "predicted":
         from ..perception.predicted_semantics import segmenter_function
-        from ..perception.segmenter_checkpoint import load_segmenter
 
-        segment = segmenter_function(load_segmenter(segmenter, preset))
+        segment = segmenter_function(load("segmenter", segmenter, preset))
 
-    predictor = load_waypoint_predictor(weights, preset)
+    predictor = load("waypoints", weights, preset)
     scene = load_scene(scene_id, world, scene_dir)
     imagination = None
     if config.imagined_fraction > 0:
         from ..world_model.imagination import LearnedImagination
-        from ..world_model.synthesizer_checkpoint import load_synthesizer
 
         imagination = LearnedImagination(
-            load_synthesizer(synthesizer, preset), predictor, world.render.view_size_px
+            load("synthesizer", synthesizer, preset), predictor, world.render.view_size_px
         )
     return scene_id, house_distance_samples(
         scene, episodes, predictor, config, imagination, segment

@@ -192,13 +192,12 @@ def house_rollouts(
 def _job(args) -> tuple[str, DistanceSamples]:
     (scene_id, episodes, world, env_config, scene_dir, preset, paths, agent_config, config,
      probability, tag) = args  # fmt: skip
+    from ..checkpoint_kinds import load
     from ..evaluation.agents import make_eval_env
-    from ..perception.waypoint_checkpoint import load_waypoint_predictor
-    from ..planning.distance_checkpoint import load_distance_function
 
     env = make_eval_env(world, env_config, scene_dir, "predicted", paths["segmenter"], preset)
-    distance = load_distance_function(paths["distance"], preset)
-    predictor = load_waypoint_predictor(paths["waypoints"], preset)
+    distance = load("distance", paths["distance"], preset)
+    predictor = load("waypoints", paths["waypoints"], preset)
     agent = ExpertMixedGreedy(
         distance,
         predictor,

@@ -24,17 +24,20 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ..checkpoint_kinds import KINDS
 from ..perception.segmenter import (
     SegmenterConfig,
     SemanticSegmenter,
     predict_views,
     prepare_inputs,
 )
-from ..perception.segmenter_checkpoint import KIND
 from ..world.semantics import SEMANTIC_CLASSES
 from .checkpoint import save_trained
 from .loop import OptimConfig, train
 from .segmenter_data import SegmenterDataConfig, SegmenterViews
+
+KIND = KINDS["segmenter"].card_kind
+"""The card kind of a semantic segmenter checkpoint."""
 
 
 @dataclass(frozen=True)

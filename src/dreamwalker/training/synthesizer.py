@@ -22,6 +22,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ..checkpoint_kinds import KINDS
 from ..world_model.synthesizer import (
     EquirectBatch,
     SceneSynthesizer,
@@ -29,10 +30,12 @@ from ..world_model.synthesizer import (
     SynthesizerOutput,
     guidance_panorama,
 )
-from ..world_model.synthesizer_checkpoint import KIND
 from .checkpoint import save_trained
 from .loop import OptimConfig, train
 from .synthesizer_data import PanoramaStore, SynthesizerDataConfig, WalkSampler
+
+KIND = KINDS["synthesizer"].card_kind
+"""The card kind of a scene synthesizer checkpoint."""
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from ..checkpoint_kinds import KINDS
 from ..perception.depth_baseline import DepthBaselineConfig, depth_baseline_waypoints
 from ..perception.heatmap import BINS_PER_VIEW, Waypoint, waypoint_position
 from ..perception.nms import NMSConfig, batch_non_max_suppression
@@ -35,7 +36,7 @@ from .checkpoint import save_trained
 from .loop import OptimConfig, train
 from .waypoint_data import WaypointDataConfig, WaypointSamples
 
-KIND = "waypoint_predictor"
+KIND = KINDS["waypoints"].card_kind
 
 
 @dataclass(frozen=True)
