@@ -102,11 +102,19 @@ def episodes(
 def data_check(
     path: Path = typer.Argument(..., help="An R2R-CE {split}.json.gz or {split}_gt.json.gz."),
     max_errors: int = typer.Option(20, help="Show at most this many errors."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP + " Its shipped F_d reads the words."),
+    distance: str | None = typer.Option(
+        None,
+        help="The F_d checkpoint whose vocabulary the words are counted against: a path or a "
+        "shipped name such as distance_cpu_imagined (default: the preset's shipped one).",
+    ),
 ):
-    """Validate an episode or ground-truth file and print its statistics or first errors."""
-    from .data.check import check_file, format_report
+    """Validate an episode or ground-truth file and print its statistics or first errors, and
+    how many of its instruction words the F_d that would read them does not know."""
+    from .commands.data_check import run_data_check
+    from .data.check import format_report
 
-    report = check_file(path, max_errors=max_errors)
+    report = run_data_check(path, max_errors, preset, distance)
     console.print(format_report(report), highlight=False, soft_wrap=True)
     if report.errors:
         raise typer.Exit(1)
@@ -771,11 +779,17 @@ def docs(
     out: Path = typer.Option(Path("docs"), help="Docs folder."),
     data: Path | None = typer.Option(None, help="A benchmark folder to write statistics of."),
     real: Path | None = typer.Option(None, help="A real R2R-CE split to compare with."),
+    preset: str = typer.Option("cpu", help=PRESET_HELP + " Its shipped F_d reads the words."),
+    distance: str | None = typer.Option(
+        None,
+        help="The F_d checkpoint whose vocabulary unknown words are counted against: a path or "
+        "a shipped name (default: the preset's shipped one).",
+    ),
 ):
     """Regenerate the generated tables in docs/ (world tables, benchmark statistics)."""
     from .commands.docs import run_docs
 
-    for path in run_docs(out=out, data=data, real=real):
+    for path in run_docs(out=out, data=data, real=real, preset=preset, distance=distance):
         console.print(f"wrote {path}")
 
 

@@ -1,8 +1,11 @@
 """``dreamwalker docs``: regenerate the tables in ``docs/`` from the code and from data.
 
 ``docs/world_tables.md`` comes from the semantic-class and room-type tables; with ``--data``,
-``docs/benchmark.md`` gets the statistics of each split of a generated benchmark. Nothing in these
-files is typed by hand.
+``docs/benchmark.md`` gets the statistics of each split of a generated benchmark (and of a real
+R2R-CE split with ``--real``), and how many of each split's instruction words the ``F_d`` that
+reads them does not know (the preset's shipped one, or ``--distance``): the files' own
+vocabularies cover their own words, so their unknown-token counts cannot say that. Nothing in
+these files is typed by hand.
 """
 
 from __future__ import annotations
@@ -10,7 +13,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..data.check import NumberSummary, check_file
+from ..data.check import CheckReport, NumberSummary, ReaderVocabulary, check_file
+from ..data.coverage import VocabularyCoverage
 from ..data.digest import SHORT
 from ..data.layout import HELD_OUT_SPLITS, episodes_file, scoring_episodes_file
 from ..world.house import room_type_table_markdown, semantic_class_table_markdown
@@ -37,8 +41,8 @@ def world_tables_markdown() -> str:
     )
 
 
-def _split_row(name: str, path: Path) -> str:
-    stats = check_file(path).episode_stats
+def _split_row(name: str, report: CheckReport) -> str:
+    stats = report.episode_stats
     return (
         f"| {name} | {stats.episodes} | {stats.scenes} "
         f"| {_summary_cell(stats.path_viewpoints)} | {_summary_cell(stats.path_length)} "
@@ -48,16 +52,46 @@ def _split_row(name: str, path: Path) -> str:
     )
 
 
-def benchmark_markdown(data: Path, real: Path | None = None) -> str:
+def _coverage_row(name: str, coverage: VocabularyCoverage) -> str:
+    top = ", ".join(f"{word} ({n})" for word, n in coverage.top_unknown[:5]) or "–"
+    return (
+        f"| {name} | {100 * coverage.unknown_type_share:.1f} % ({coverage.unknown_types} of "
+        f"{coverage.types}) | {100 * coverage.unknown_token_share:.1f} % "
+        f"| {100 * coverage.covered_share:.1f} % | {top} |"
+    )
+
+
+def _coverage_table(reader: ReaderVocabulary, rows: list[tuple[str, CheckReport]]) -> list[str]:
+    """The table of what ``reader`` knows of each split's instructions."""
+    lines = [
+        f"\n## Words {reader.source} does not know\n",
+        f"Counted against the vocabulary of {reader.source} ({reader.vocabulary.num_vocab} "
+        "words), the `F_d` that reads these instructions, tokenised as its instruction encoder "
+        "tokenises them (punctuation runs are tokens too); it reads every unknown token as "
+        "`<unk>`. The table above counts unknown tokens against each file's own vocabulary, "
+        "which says nothing of what `F_d` reads. Another `F_d`: `--distance CHECKPOINT`.\n",
+        "| split | unknown word types | unknown tokens | instructions fully covered "
+        "| most frequent unknown |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [_coverage_row(name, report.coverage) for name, report in rows if report.coverage]
+    return lines
+
+
+def benchmark_markdown(
+    data: Path, real: Path | None = None, reader: ReaderVocabulary | None = None
+) -> str:
     """Statistics of every split found under ``data``, and of a real R2R-CE split beside them
-    when ``real`` is given."""
+    when ``real`` is given; with ``reader`` (an ``F_d``'s vocabulary), what it knows of each
+    split's instruction words."""
     manifest_path = data / "benchmark.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
     lines = [
         GENERATED,
         "# Benchmark statistics\n",
         "Regenerate with `dreamwalker episodes DIR --preset cpu` then `dreamwalker docs --data DIR "
-        "--real ../shared/data/r2r_ce_train/train.json.gz` (the real split is optional).\n",
+        "--real ../shared/data/r2r_ce_train/train.json.gz` (the real split is optional; "
+        "`--distance CHECKPOINT` counts unknown words against another `F_d`).\n",
     ]
     if manifest:
         config = manifest["config"]
@@ -77,26 +111,43 @@ def benchmark_markdown(data: Path, real: Path | None = None) -> str:
         "Lengths are mean / min / max. Path length is the straight-line length of the reference "
         "path; geodesic is the walkable distance from start to goal (held back for test).\n",
         "| split | episodes | houses | viewpoints per path | path length m | geodesic m "
-        "| instruction words | distinct words | unknown tokens |",
+        "| instruction words | distinct words | unknown tokens (own vocabulary) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
+    rows = []
     for split in ("train", "val_seen", "val_unseen", "test"):
         held_out = split in HELD_OUT_SPLITS
         path = scoring_episodes_file(data, split) if held_out else episodes_file(data, split)
-        if not path.is_file():
-            continue
-        lines.append(_split_row(split, path))
+        if path.is_file():
+            rows.append((split, check_file(path, reader=reader)))
     if real is not None:
-        lines.append(_split_row(f"R2R-CE {Path(real).name} (real, for comparison)", Path(real)))
+        name = f"R2R-CE {Path(real).name} (real, for comparison)"
+        rows.append((name, check_file(Path(real), reader=reader)))
+    lines += [_split_row(name, report) for name, report in rows]
+    if reader is not None:
+        lines += _coverage_table(reader, rows)
     return "\n".join(lines) + "\n"
 
 
-def run_docs(*, out: Path, data: Path | None, real: Path | None = None) -> list[Path]:
+def run_docs(
+    *,
+    out: Path,
+    data: Path | None,
+    real: Path | None = None,
+    preset: str = "cpu",
+    distance: str | Path | None = None,
+) -> list[Path]:
+    """Write the generated pages to ``out``; returns their paths. Unknown words are counted
+    against ``distance`` (default: the shipped ``F_d`` of ``preset``); a checkpoint that cannot
+    be read is a ``CheckpointError`` naming it."""
+    from .data_check import reader_vocabulary
+
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "world_tables.md"]
     written[0].write_text(world_tables_markdown())
     if data is not None:
         target = out / "benchmark.md"
-        target.write_text(benchmark_markdown(Path(data), real))
+        reader = reader_vocabulary(distance, preset)
+        target.write_text(benchmark_markdown(Path(data), real, reader))
         written.append(target)
     return written

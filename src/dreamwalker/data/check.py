@@ -2,7 +2,10 @@
 
 ``check_file`` tells the two kinds apart by content (an object with ``episodes`` is an episodes
 file; an object of objects is a ground-truth file), validates every episode independently and keeps
-up to ``max_errors`` errors, and computes statistics over the episodes that are valid.
+up to ``max_errors`` errors, and computes statistics over the episodes that are valid. Given the
+vocabulary of the ``F_d`` that would read the file (``ReaderVocabulary``), it also counts the
+instruction words that vocabulary lacks (``data.coverage``): the file's own vocabulary covers
+its own words, so its ``unknown tokens`` say nothing about what ``F_d`` will read as ``<unk>``.
 ``format_report`` renders the result as plain text (no rich markup: field names such as
 ``goals[0]`` contain brackets).
 """
@@ -15,8 +18,9 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
+from dreamwalker.data.coverage import VocabularyCoverage, format_coverage, vocabulary_coverage
 from dreamwalker.data.io import (
     parse_episode_list,
     parse_ground_truth_map,
@@ -29,6 +33,14 @@ from dreamwalker.errors import EpisodeFormatError
 
 DEFAULT_MAX_ERRORS = 20
 TOP_SCENES = 10
+
+
+class ReaderVocabulary(NamedTuple):
+    """The vocabulary of the ``F_d`` that would read a file, and how to name it (the checkpoint,
+    e.g. ``F_d distance_cpu``)."""
+
+    source: str
+    vocabulary: Vocabulary
 
 
 @dataclass(frozen=True)
@@ -48,7 +60,8 @@ class EpisodeStats:
 
     ``path_length`` is the straight-line length of the reference path (sum of its segments);
     ``instruction_words`` counts word tokens (punctuation left out); ``instruction_tokens`` counts
-    the non-PAD ids of ``instruction_tokens``.
+    the non-PAD ids of ``instruction_tokens``; ``unknown_tokens`` counts the UNK ids among them,
+    against the file's own vocabulary.
     """
 
     episodes: int
@@ -78,7 +91,9 @@ class GroundTruthStats:
 @dataclass(frozen=True)
 class CheckReport:
     """What ``check_file`` found: the kind of file, its first errors (at most ``max_errors``
-    of ``error_count``) and statistics of its valid part."""
+    of ``error_count``) and statistics of its valid part; ``coverage``, what the reader's
+    vocabulary knows of the valid episodes' instructions, or ``coverage_note`` saying why it was
+    not counted."""
 
     path: str
     kind: str  # "episodes", "ground_truth" or "unknown"
@@ -86,6 +101,8 @@ class CheckReport:
     error_count: int
     episode_stats: EpisodeStats | None = None
     ground_truth_stats: GroundTruthStats | None = None
+    coverage: VocabularyCoverage | None = None
+    coverage_note: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -98,9 +115,12 @@ class CheckReport:
         return self.error_count > len(self.errors)
 
 
-def check_file(path: str | Path, max_errors: int = DEFAULT_MAX_ERRORS) -> CheckReport:
+def check_file(
+    path: str | Path, max_errors: int = DEFAULT_MAX_ERRORS, reader: ReaderVocabulary | None = None
+) -> CheckReport:
     """Validate an R2R-CE episodes or ground-truth file and summarise it; never raises on a bad
-    file (the errors are in the report)."""
+    file (the errors are in the report). With ``reader``, an episodes file's report also has the
+    ``coverage`` of its instructions by that vocabulary."""
     if max_errors < 1:
         raise ValueError(f"max_errors must be at least 1, got {max_errors}")
     name = str(path)
@@ -110,7 +130,7 @@ def check_file(path: str | Path, max_errors: int = DEFAULT_MAX_ERRORS) -> CheckR
         return CheckReport(name, "unknown", (exc,), error_count=1)
     kind = detect_kind(data)
     if kind == "episodes":
-        return _check_episodes(data, name, max_errors)
+        return _check_episodes(data, name, max_errors, reader)
     if kind == "ground_truth":
         return _check_ground_truth(data, name, max_errors)
     problem = "neither an episodes file (object with 'episodes') nor a ground-truth file"
@@ -127,8 +147,11 @@ def detect_kind(data: Any) -> str:
     return "unknown"
 
 
-def _check_episodes(data: Any, path: str, max_errors: int) -> CheckReport:
-    """Validate an episodes file, collecting errors, and compute its statistics."""
+def _check_episodes(
+    data: Any, path: str, max_errors: int, reader: ReaderVocabulary | None
+) -> CheckReport:
+    """Validate an episodes file, collecting errors, and compute its statistics (and, with
+    ``reader``, its coverage)."""
     errors: list[EpisodeFormatError] = []
     try:
         raw_episodes, raw_vocab = split_episode_file(data, path)
@@ -140,7 +163,11 @@ def _check_episodes(data: Any, path: str, max_errors: int) -> CheckReport:
     episodes, episode_errors = parse_episode_list(raw_episodes, path, num_vocab, None)
     errors.extend(episode_errors)
     stats = episode_stats(EpisodeSet(tuple(episodes), vocab))
-    return _report(path, "episodes", errors, max_errors, episode_stats=stats)
+    coverage = None
+    if reader is not None:
+        texts = (ep.instruction.instruction_text for ep in episodes)
+        coverage = vocabulary_coverage(texts, reader.vocabulary, reader.source)
+    return _report(path, "episodes", errors, max_errors, episode_stats=stats, coverage=coverage)
 
 
 def _vocabulary_or_error(
@@ -239,6 +266,13 @@ def format_report(report: CheckReport) -> str:
     lines = [f"{report.path}: {_kind_name(report.kind)}, {_verdict(report)}"]
     if report.episode_stats is not None:
         lines += _episode_lines(report.episode_stats)
+        if report.coverage is not None:
+            lines.append("  instruction words unknown to the F_d that reads them:")
+            lines += format_coverage(report.coverage, indent="    ")
+        elif report.coverage_note is not None:
+            lines.append(
+                f"  instruction words unknown to F_d: not counted ({report.coverage_note})"
+            )
     if report.ground_truth_stats is not None:
         lines += _ground_truth_lines(report.ground_truth_stats)
     if report.errors:
@@ -283,7 +317,8 @@ def _episode_lines(stats: EpisodeStats) -> list[str]:
         _summary_line("geodesic distance", _round(stats.geodesic_distance), " m"),
         _summary_line("instruction words", stats.instruction_words),
         _summary_line("instruction tokens (non-pad)", stats.instruction_tokens),
-        f"  distinct words: {stats.distinct_words}; unknown tokens: {stats.unknown_tokens}",
+        f"  distinct words: {stats.distinct_words}; unknown tokens (against the file's own "
+        f"vocabulary): {stats.unknown_tokens}",
     ]
     lines.append(f"  episodes per scene (top {TOP_SCENES}):")
     lines += [f"    {n:6d}  {scene}" for scene, n in stats.top_scenes]

@@ -1,0 +1,48 @@
+"""``dreamwalker data check FILE``: validate an episode file and say what ``F_d`` will not read.
+
+The words are counted against the vocabulary of the ``F_d`` that would read the file: the
+shipped one of ``--preset`` by default, or ``--distance CHECKPOINT`` (``checkpoint_kinds``
+resolves either; only the card is read, not the weights). When that checkpoint cannot be read
+the check still runs and says why the words were not counted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from ..checkpoint_io import portable_name
+from ..checkpoint_kinds import load_card, resolve
+from ..data.check import CheckReport, ReaderVocabulary, check_file
+from ..errors import CheckpointError
+from ..planning.distance_model import card_vocabulary
+
+
+def reader_vocabulary(distance: str | Path | None, preset: str) -> ReaderVocabulary:
+    """The vocabulary of the ``F_d`` checkpoint ``distance`` (None: the shipped one of
+    ``preset``), named ``F_d NAME`` after the checkpoint; a one-line ``CheckpointError`` naming
+    the file when it is missing or its card has no usable vocabulary."""
+    path = resolve("distance", distance, preset)
+    card = load_card("distance", path)
+    try:
+        vocabulary = card_vocabulary(card)
+    except ValueError as error:
+        raise CheckpointError(f"{path}: {error}") from None
+    return ReaderVocabulary(f"F_d {portable_name(path)}", vocabulary)
+
+
+def run_data_check(
+    path: Path, max_errors: int, preset: str = "cpu", distance: str | Path | None = None
+) -> CheckReport:
+    """``check_file`` of ``path`` with the coverage of its instructions by the vocabulary of
+    ``distance`` (as ``reader_vocabulary``); a checkpoint that cannot be read leaves the
+    report's ``coverage_note`` saying so instead."""
+    try:
+        reader = reader_vocabulary(distance, preset)
+    except CheckpointError as error:
+        report = check_file(path, max_errors=max_errors)
+        return replace(report, coverage_note=str(error)) if report.kind == "episodes" else report
+    return check_file(path, max_errors=max_errors, reader=reader)
+
+
+__all__ = ["reader_vocabulary", "run_data_check"]
