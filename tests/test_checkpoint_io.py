@@ -27,7 +27,7 @@ def _sha256(path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _copy_shipped(name: str, folder):
+def copy_shipped(name: str, folder):
     """A copy of the shipped checkpoint ``name`` (weights and card) in ``folder``."""
     weights = folder / f"{name}.safetensors"
     shutil.copy(SHIPPED_DIR / f"{name}.safetensors", weights)
@@ -35,7 +35,8 @@ def _copy_shipped(name: str, folder):
     return weights
 
 
-def _zero_tail(path, count: int = 200) -> None:
+def zero_tail(path, count: int = 200) -> None:
+    """Overwrite the last ``count`` bytes of ``path`` with zeros, in place."""
     data = bytearray(path.read_bytes())
     data[-count:] = bytes(count)
     path.write_bytes(bytes(data))
@@ -59,10 +60,10 @@ def test_save_checkpoint_writes_the_digest_of_the_file_it_wrote(tmp_path):
 
 
 def test_weights_changed_after_saving_are_one_line_naming_the_file(tmp_path):
-    weights = _copy_shipped("distance_test", tmp_path)
+    weights = copy_shipped("distance_test", tmp_path)
     card = read_card(weights, "distance_function")
     assert check_weights_digest(weights, card) == card[DIGEST_FIELD]
-    _zero_tail(weights)
+    zero_tail(weights)
     with pytest.raises(CheckpointError) as error:
         check_weights_digest(weights, card)
     message = str(error.value)
@@ -71,7 +72,7 @@ def test_weights_changed_after_saving_are_one_line_naming_the_file(tmp_path):
 
 
 def test_a_card_without_a_digest_loads_with_a_warning_and_gets_one_added(tmp_path):
-    weights = _copy_shipped("waypoints_test", tmp_path)
+    weights = copy_shipped("waypoints_test", tmp_path)
     shipped_text = card_path(weights).read_text()
     card = json.loads(shipped_text)
     del card[DIGEST_FIELD]
@@ -87,10 +88,10 @@ def test_a_card_without_a_digest_loads_with_a_warning_and_gets_one_added(tmp_pat
 
 
 def test_add_weights_digest_never_overwrites_a_digest_that_differs(tmp_path):
-    weights = _copy_shipped("segmenter_test", tmp_path)
+    weights = copy_shipped("segmenter_test", tmp_path)
     before = card_path(weights).read_text()
     assert add_weights_digest(weights) == _sha256(weights)  # already there: left alone
-    _zero_tail(weights)
+    zero_tail(weights)
     with pytest.raises(CheckpointError, match="do not match their card"):
         add_weights_digest(weights)
     assert card_path(weights).read_text() == before

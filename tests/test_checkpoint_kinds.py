@@ -3,7 +3,7 @@ with its digest checked, the once-per-process cache and fresh copies for callers
 
 from __future__ import annotations
 
-import shutil
+import json
 
 import pytest
 import torch
@@ -24,6 +24,7 @@ from dreamwalker.perception.waypoints import WaypointPredictor
 from dreamwalker.planning.distance_model import DistanceFunction
 from dreamwalker.training.checkpoint import save_checkpoint
 from dreamwalker.world_model.synthesizer import SceneSynthesizer
+from test_checkpoint_io import copy_shipped, zero_tail
 
 MODEL_CLASSES = {
     "segmenter": SemanticSegmenter,
@@ -31,19 +32,6 @@ MODEL_CLASSES = {
     "synthesizer": SceneSynthesizer,
     "distance": DistanceFunction,
 }
-
-
-def _copy(name: str, folder):
-    weights = folder / f"{name}.safetensors"
-    shutil.copy(SHIPPED_DIR / f"{name}.safetensors", weights)
-    shutil.copy(SHIPPED_DIR / f"{name}.json", card_path(weights))
-    return weights
-
-
-def _zero_tail(path, count: int = 200) -> None:
-    data = bytearray(path.read_bytes())
-    data[-count:] = bytes(count)
-    path.write_bytes(bytes(data))
 
 
 def test_the_registry_names_the_four_kinds_their_files_and_commands():
@@ -69,7 +57,7 @@ def test_resolve_reads_none_bare_names_and_paths(tmp_path):
     assert resolve("distance", None, "test") == SHIPPED_DIR / "distance_test.safetensors"
     bare = resolve("distance", "distance_cpu_imagined", "test")
     assert bare == SHIPPED_DIR / "distance_cpu_imagined.safetensors"
-    copy = _copy("distance_test", tmp_path)
+    copy = copy_shipped("distance_test", tmp_path)
     assert resolve("distance", copy) == copy
     assert resolve("distance", str(copy)) == copy
 
@@ -95,8 +83,8 @@ def test_a_checkpoint_of_another_kind_is_refused():
 
 @pytest.mark.parametrize("name", ["distance_test", "synthesizer_test"])
 def test_weights_overwritten_after_saving_are_refused_in_one_line(name, tmp_path):
-    weights = _copy(name, tmp_path)
-    _zero_tail(weights)
+    weights = copy_shipped(name, tmp_path)
+    zero_tail(weights)
     kind = name.split("_")[0]
     with pytest.raises(CheckpointError) as error:
         load(kind, weights)
@@ -106,18 +94,18 @@ def test_weights_overwritten_after_saving_are_refused_in_one_line(name, tmp_path
 
 
 def test_the_cache_shares_one_model_per_unchanged_file_and_rereads_a_changed_one(tmp_path):
-    weights = _copy("distance_test", tmp_path)
+    weights = copy_shipped("distance_test", tmp_path)
     first = load("distance", weights)
     assert load("distance", weights) is first
     assert load("distance", str(weights)) is first  # the same file, however it is named
-    _zero_tail(weights)
+    zero_tail(weights)
     with pytest.raises(CheckpointError, match="do not match their card"):
         load("distance", weights)  # the change is seen, never hidden by the cache
     # Saved again (as training would): another model, with the new weights.
     changed = load("distance", SHIPPED_DIR / "distance_test.safetensors", fresh=True)
     with torch.no_grad():
         changed.feature_mean.add_(1.0)
-    card = {k: v for k, v in _card(weights).items() if k != "weights_sha256"}
+    card = json.loads(card_path(weights).read_text())
     save_checkpoint(weights, changed, card)
     second = load("distance", weights)
     assert second is not first
@@ -125,14 +113,8 @@ def test_the_cache_shares_one_model_per_unchanged_file_and_rereads_a_changed_one
     assert load("distance", weights) is second
 
 
-def _card(weights) -> dict:
-    import json
-
-    return json.loads(card_path(weights).read_text())
-
-
 def test_fresh_models_are_independent_of_the_cached_one(tmp_path):
-    weights = _copy("waypoints_test", tmp_path)
+    weights = copy_shipped("waypoints_test", tmp_path)
     shared = load("waypoints", weights)
     before = {k: v.clone() for k, v in shared.state_dict().items()}
     own = load("waypoints", weights, fresh=True)
@@ -153,7 +135,9 @@ def test_the_cache_keeps_the_last_few_models_and_one_per_file(tmp_path):
         made.append(tag)
         return torch.nn.Linear(1, 1)
 
-    a, b, c = (_copy(n, tmp_path) for n in ("distance_test", "waypoints_test", "segmenter_test"))
+    a, b, c = (
+        copy_shipped(n, tmp_path) for n in ("distance_test", "waypoints_test", "segmenter_test")
+    )
     keys = [cache_key("distance", a), cache_key("waypoints", b), cache_key("segmenter", c)]
     first = cache.get(keys[0], lambda: read("a"))
     assert cache.get(keys[0], lambda: read("again")) is first
@@ -162,7 +146,7 @@ def test_the_cache_keeps_the_last_few_models_and_one_per_file(tmp_path):
     assert len(cache) == 2
     cache.get(keys[0], lambda: read("a2"))
     assert made == ["a", "b", "c", "a2"]
-    _zero_tail(a)
+    zero_tail(a)
     newer = cache_key("distance", a)
     assert newer != keys[0]
     cache.get(newer, lambda: read("a3"))
