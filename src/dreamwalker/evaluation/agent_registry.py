@@ -72,24 +72,22 @@ def _build_oracle(env, setting: AgentConfig, preset: str) -> Agent:
 
 
 def _waypoint_predictor(setting: AgentConfig, preset: str):
-    from ..checkpoint_io import checkpoint_path
+    from ..checkpoint_kinds import load, resolve
     from ..onnx_engine import accelerate_waypoint_predictor
-    from ..perception.waypoint_checkpoint import load_waypoint_predictor, shipped_waypoint_weights
 
     given = setting.checkpoints.waypoints
-    predictor = load_waypoint_predictor(given, preset)
-    weights = checkpoint_path(given) if given else shipped_waypoint_weights(preset)
+    predictor = load("waypoints", given, preset, fresh=True)  # the engine swaps its parts
+    weights = resolve("waypoints", given, preset)
     return accelerate_waypoint_predictor(predictor, weights, setting.engine)
 
 
 def _distance_function(setting: AgentConfig, preset: str):
-    from ..checkpoint_io import checkpoint_path
+    from ..checkpoint_kinds import load, resolve
     from ..onnx_engine import accelerate_distance
-    from ..planning.distance_checkpoint import load_distance_function, shipped_distance_weights
 
     given = setting.checkpoints.distance
-    distance = load_distance_function(given, preset)
-    weights = checkpoint_path(given) if given else shipped_distance_weights(preset)
+    distance = load("distance", given, preset, fresh=True)  # the engine swaps its parts
+    weights = resolve("distance", given, preset)
     return accelerate_distance(distance, weights, setting.engine)
 
 

@@ -56,24 +56,20 @@ def build_imagination(setting: AgentConfig, env: VLNCEEnv, predictor, preset: st
     the oracle ``perfect``), with the synthesizer of ``setting.checkpoints`` (default: the
     shipped one of ``preset``); ``setting.engine`` runs the learned synthesizer's networks
     (``onnx_engine.ENGINES``)."""
-    from ..checkpoint_io import checkpoint_path
+    from ..checkpoint_kinds import load, resolve
     from ..world_model.imagination import (
         CopyMemoryImagination,
         LearnedImagination,
         PerfectImagination,
     )
-    from ..world_model.synthesizer_checkpoint import load_synthesizer
 
     variant, synthesizer = setting.imagination, setting.checkpoints.synthesizer
     view = env.world.render.view_size_px
-    model = load_synthesizer(synthesizer, preset)
+    model = load("synthesizer", synthesizer, preset, fresh=True)  # the engine swaps its parts
     if variant == "learned":
         from ..onnx_engine import accelerate_synthesizer
-        from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
 
-        weights = (
-            checkpoint_path(synthesizer) if synthesizer else shipped_synthesizer_weights(preset)
-        )
+        weights = resolve("synthesizer", synthesizer, preset)
         return LearnedImagination(
             accelerate_synthesizer(model, weights, setting.engine), predictor, view
         )

@@ -119,53 +119,15 @@ def select_episodes(episodes: list[Episode], selection: EpisodeSelection) -> lis
 # --- checkpoints ------------------------------------------------------------------------------
 
 
-def _shipped_weights(kind: str, preset: str) -> Path:
-    """The shipped checkpoint file of ``kind`` for ``preset``."""
-    if kind == "waypoints":
-        from ..perception.waypoint_checkpoint import shipped_waypoint_weights
-
-        return shipped_waypoint_weights(preset)
-    if kind == "distance":
-        from ..planning.distance_checkpoint import shipped_distance_weights
-
-        return shipped_distance_weights(preset)
-    if kind == "synthesizer":
-        from ..world_model.synthesizer_checkpoint import shipped_synthesizer_weights
-
-        return shipped_synthesizer_weights(preset)
-    from ..perception.segmenter_checkpoint import shipped_segmenter_weights
-
-    return shipped_segmenter_weights(preset)
-
-
-def _load_checkpoint(kind: str, name: str, preset: str) -> None:
-    """Load the ``kind`` checkpoint ``name`` once, so a bad one fails in one line."""
-    if kind == "waypoints":
-        from ..perception.waypoint_checkpoint import load_waypoint_predictor
-
-        load_waypoint_predictor(name, preset)
-    elif kind == "distance":
-        from ..planning.distance_checkpoint import load_distance_function
-
-        load_distance_function(name, preset)
-    elif kind == "synthesizer":
-        from ..world_model.synthesizer_checkpoint import load_synthesizer
-
-        load_synthesizer(name, preset)
-    else:
-        from ..perception.segmenter_checkpoint import load_segmenter
-
-        load_segmenter(name, preset)
-
-
 def resolved_checkpoints(spec: AgentSpec, setting: AgentConfig, preset: str) -> AgentConfig:
     """``setting`` with every checkpoint the agent loads named: one left ``None`` becomes the
     preset's shipped one (by its bare name, which holds no machine's path), so the run's
     workers and its record read the same file."""
     from ..checkpoint_io import portable_name
+    from ..checkpoint_kinds import KINDS
 
     named = {
-        kind: getattr(setting.checkpoints, kind) or portable_name(_shipped_weights(kind, preset))
+        kind: getattr(setting.checkpoints, kind) or portable_name(KINDS[kind].shipped_path(preset))
         for kind in spec.checkpoints(setting)
     }
     return replace(setting, checkpoints=replace(setting.checkpoints, **named))
@@ -174,22 +136,23 @@ def resolved_checkpoints(spec: AgentSpec, setting: AgentConfig, preset: str) -> 
 def check_checkpoints(spec: AgentSpec, setting: AgentConfig, preset: str) -> None:
     """Load every checkpoint the agent will need once, so a bad one fails in one line before
     any work starts."""
+    from ..checkpoint_kinds import load
+
     for kind in spec.checkpoints(setting):
-        _load_checkpoint(kind, getattr(setting.checkpoints, kind), preset)
+        load(kind, getattr(setting.checkpoints, kind), preset)
 
 
 def checkpoint_digests(spec: AgentSpec, setting: AgentConfig, preset: str) -> dict[str, str]:
     """The SHA-256 (16 hex digits) of every checkpoint file the agent loads, by kind (empty
     for agents without learned parts)."""
-    from ..checkpoint_io import checkpoint_path, file_digest
+    from ..checkpoint_io import file_digest
+    from ..checkpoint_kinds import resolve
 
     checkpoints: CheckpointsConfig = setting.checkpoints
-    found = {}
-    for kind in spec.checkpoints(setting):
-        given = getattr(checkpoints, kind)
-        path = checkpoint_path(given) if given else _shipped_weights(kind, preset)
-        found[kind] = file_digest(path)[:16]
-    return found
+    return {
+        kind: file_digest(resolve(kind, getattr(checkpoints, kind), preset))[:16]
+        for kind in spec.checkpoints(setting)
+    }
 
 
 # --- identity and the run -----------------------------------------------------------------------
