@@ -21,10 +21,13 @@ from dreamwalker.world.topdown import (
     NAV_ALPHA,
     NAV_COLOR,
     PATH_COLOR,
+    SCALE_COLOR,
     START_COLOR,
     WALL_COLOR,
     map_frame,
+    map_key,
     save_png,
+    scale_bar_m,
     topdown_map,
 )
 from dreamwalker.world.toy_scenes import box_part, parts_to_mesh
@@ -113,8 +116,53 @@ def test_paths_and_markers_are_drawn(layout, grid):
     assert pixel(image, frame, 6.0, 2.0).tolist() == list(GOAL_COLOR)
     assert image.shape[0] > frame.height and image.shape[1] == frame.width
     legend = image[frame.height :].reshape(-1, 3)  # a band below the map
-    assert (legend == EXTRA_PATH_COLORS[0]).all(axis=1).any()
-    assert (legend == PATH_COLOR).all(axis=1).any()
+    for color in (EXTRA_PATH_COLORS[0], PATH_COLOR, START_COLOR, GOAL_COLOR):
+        assert (legend == color).all(axis=1).any(), f"the key has no {color} swatch"
+
+
+def test_key_names_the_reference_path_start_and_goal():
+    path = np.array([[1.0, 1.0], [3.0, 1.0]])
+    key = map_key(path, {"Dreamwalker": path, "greedy": path}, True, True, "decision points")
+    assert [(e.name, e.kind) for e in key] == [
+        ("Dreamwalker", "path"),
+        ("greedy", "path"),
+        ("reference path", "path"),
+        ("start", "marker"),
+        ("goal", "marker"),
+        ("decision points", "marker"),
+    ]
+    assert key[2].color == PATH_COLOR and key[3].color == START_COLOR
+    assert key[4].color == GOAL_COLOR
+    assert [e.name for e in map_key(None, None, False, False)] == []
+
+
+def longest_run(row: np.ndarray, color) -> int:
+    """The longest run of pixels of ``color`` in ``row [W, 3]``."""
+    best = run = 0
+    for hit in (row == color).all(axis=1):
+        run = run + 1 if hit else 0
+        best = max(best, run)
+    return best
+
+
+def test_key_band_holds_a_scale_bar_of_whole_metres(layout, grid):
+    path = np.array([[1.0, 1.0], [6.0, 1.0]])
+    image = topdown_map(layout, grid, None, path_xz=path, px_per_m=PPM)
+    frame = map_frame(layout, grid, None, PPM)
+    assert scale_bar_m(frame) == 2.0  # a quarter of the 8 m wide map, rounded down
+    band = image[frame.height :]
+    runs = [longest_run(row, SCALE_COLOR) for row in band]
+    assert max(runs) == round(scale_bar_m(frame) * PPM), "no bar of exactly 2 m in the band"
+    assert sum(r == max(runs) for r in runs) >= 3, "the bar is a few pixels thick"
+    assert max(longest_run(row, SCALE_COLOR) for row in image[: frame.height]) < max(runs)
+
+
+def test_the_first_extra_path_is_drawn_on_top(layout, grid):
+    path = np.array([[1.0, 1.5], [3.0, 1.5]])
+    image = topdown_map(layout, grid, None, extra_paths={"top": path, "under": path},
+                        px_per_m=PPM)  # fmt: skip
+    frame = map_frame(layout, grid, None, PPM)
+    assert pixel(image, frame, 2.0, 1.5).tolist() == list(EXTRA_PATH_COLORS[0])
 
 
 def test_without_layout_projects_the_mesh(grid):

@@ -11,7 +11,8 @@ labelled at their north edge, furniture footprints in their class colour, walls 
 at doors, windows light blue. Without one (a scene from a .glb made elsewhere) it shows a
 projection of the mesh between 0.1 m and 2 m above the floor (the highest surface in that band at each
 pixel), coloured by face semantics (face colour where the class is unknown). The navigable area is a translucent blue overlay; paths are
-polylines, the main one with a green start and a red goal marker.
+polylines (the reference path under the others), with a green start and a red goal marker; a
+band below the map keys every path and marker and holds a scale bar in metres.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ PATH_COLOR = (20, 20, 110)
 START_COLOR = (0, 170, 0)
 GOAL_COLOR = (220, 0, 0)
 POINT_COLOR = (255, 200, 0)
+SCALE_COLOR = (0, 0, 0)
 EXTRA_PATH_COLORS = (
     (255, 127, 14),
     (148, 103, 189),
@@ -286,20 +288,93 @@ def _draw_marker(
     )
 
 
-def _with_legend(
-    image: Image.Image, frame: MapFrame, entries: list[tuple[str, tuple[int, int, int]]]
-) -> Image.Image:
-    """The map with a white band below it naming each path colour (the map itself is untouched,
-    so pixel rows of the map keep their world meaning)."""
+@dataclass(frozen=True)
+class KeyEntry:
+    """One line of a map's key: ``name``, ``color`` and ``kind`` (``"path"``: a line,
+    ``"marker"``: a dot)."""
+
+    name: str
+    color: tuple[int, int, int]
+    kind: str
+
+
+def map_key(
+    path_xz: np.ndarray | None,
+    extra_paths: dict[str, np.ndarray] | None,
+    has_start: bool,
+    has_goal: bool,
+    points_key: str | None = None,
+) -> list[KeyEntry]:
+    """The key of a map with these overlays: the extra paths (in order), the reference path,
+    the start and goal markers and, with ``points_key``, the yellow named points."""
+    entries = [
+        KeyEntry(name, EXTRA_PATH_COLORS[i % len(EXTRA_PATH_COLORS)], "path")
+        for i, name in enumerate(extra_paths or {})
+    ]
+    if path_xz is not None and len(path_xz) > 0:
+        entries.append(KeyEntry("reference path", PATH_COLOR, "path"))
+    if has_start:
+        entries.append(KeyEntry("start", START_COLOR, "marker"))
+    if has_goal:
+        entries.append(KeyEntry("goal", GOAL_COLOR, "marker"))
+    if points_key:
+        entries.append(KeyEntry(points_key, POINT_COLOR, "marker"))
+    return entries
+
+
+def scale_bar_m(frame: MapFrame) -> float:
+    """The scale bar's length in metres: the longest of 0.5, 1, 2, 5, 10 and 20 m that takes at
+    most a quarter of the map's width (0.5 m on very narrow maps)."""
+    width_m = frame.width / frame.px_per_m
+    fitting = [m for m in (0.5, 1.0, 2.0, 5.0, 10.0, 20.0) if m <= width_m / 4]
+    return fitting[-1] if fitting else 0.5
+
+
+def _draw_scale_bar(draw: ImageDraw.ImageDraw, frame: MapFrame, right: float, top: float,
+                    font) -> None:  # fmt: skip
+    """A solid bar of ``scale_bar_m`` (exactly that many map pixels) ending at ``right``, with
+    end ticks and its length written above it."""
+    length_m = scale_bar_m(frame)
+    length_px = round(length_m * frame.px_per_m)
+    left = right - length_px
+    bar_top = top + int(getattr(font, "size", 10)) + 6
+    draw.rectangle([left, bar_top, left + length_px - 1, bar_top + 3], fill=SCALE_COLOR)
+    for x in (left, left + length_px - 1):
+        draw.line([(x, bar_top - 3), (x, bar_top + 6)], fill=SCALE_COLOR, width=1)
+    label = f"{length_m:g} m"
+    draw.text((left + length_px / 2, bar_top - 4), label, fill=SCALE_COLOR, font=font,
+              anchor="mb")  # fmt: skip
+
+
+def _with_key(image: Image.Image, frame: MapFrame, entries: list[KeyEntry]) -> Image.Image:
+    """The map with a white band below it: the ``entries`` in aligned columns, row by row, and a
+    scale bar at the right (the map itself is untouched, so pixel rows of the map keep their
+    world meaning)."""
     font = _font(frame)
-    line = int(getattr(font, "size", 10)) + 6
-    out = Image.new("RGB", (image.width, image.height + line * len(entries) + 4), (255, 255, 255))
+    line = int(getattr(font, "size", 10)) + 8
+    swatch = 2 * line
+    bar_room = round(scale_bar_m(frame) * frame.px_per_m) + 16
+    draw = ImageDraw.Draw(image)
+    column = swatch + 6 + max((draw.textlength(e.name, font=font) for e in entries), default=0)
+    column += 16
+    per_row = max(1, int((image.width - bar_room - 6) // column))
+    places = [(e, 6 + (i % per_row) * column, i // per_row) for i, e in enumerate(entries)]
+    row = places[-1][2] if places else 0
+    rows = max(row + 1, 2)
+    out = Image.new("RGB", (image.width, image.height + line * rows + 8), (255, 255, 255))
     out.paste(image, (0, 0))
     draw = ImageDraw.Draw(out)
-    for i, (name, color) in enumerate(entries):
-        top = image.height + 2 + i * line
-        draw.rectangle([4, top + 2, 4 + 2 * line, top + line - 3], fill=color)
-        draw.text((10 + 2 * line, top + line // 2), name, fill=(0, 0, 0), font=font, anchor="lm")
+    for entry, x, row in places:
+        middle = image.height + 4 + row * line + line // 2
+        if entry.kind == "path":
+            draw.line([(x, middle), (x + swatch, middle)], fill=entry.color, width=4)
+        else:
+            r = line / 2 - 3
+            centre = x + swatch / 2
+            draw.ellipse([centre - r, middle - r, centre + r, middle + r], fill=entry.color,
+                         outline=(0, 0, 0))  # fmt: skip
+        draw.text((x + swatch + 6, middle), entry.name, fill=(0, 0, 0), font=font, anchor="lm")
+    _draw_scale_bar(draw, frame, image.width - 8, image.height + 4, font)
     return out
 
 
@@ -308,32 +383,37 @@ def _draw_overlays(
     frame: MapFrame,
     path_xz: np.ndarray | None,
     extra_paths: dict[str, np.ndarray] | None,
+    marks: dict[str, np.ndarray | None],
     points: dict[str, tuple[float, float]] | None,
-) -> list[tuple[str, tuple[int, int, int]]]:
-    """Draw extra paths, the main path with start/goal markers and named points; returns the
-    legend entries (name, colour) of the paths when there are extra paths, else none."""
+) -> None:
+    """Draw the main path, then the extra paths from the last to the first (so the first is on
+    top), the start and goal markers of ``marks`` (``"start"``, ``"goal"``: ``[2]`` or None),
+    and the named points."""
     draw = ImageDraw.Draw(image)
     width = max(2, round(frame.px_per_m / 13))
-    radius = max(3.0, frame.px_per_m / 8)
-    legend: list[tuple[str, tuple[int, int, int]]] = []
-    for i, (name, path) in enumerate((extra_paths or {}).items()):
-        color = EXTRA_PATH_COLORS[i % len(EXTRA_PATH_COLORS)]
-        _draw_path(draw, frame, path, color, width)
-        legend.append((name, color))
+    radius = max(4.0, frame.px_per_m / 6)
     if path_xz is not None and len(path_xz) > 0:
-        path = np.asarray(path_xz, dtype=np.float64).reshape(-1, 2)
-        _draw_path(draw, frame, path, PATH_COLOR, width)
-        _draw_marker(draw, frame, path[0], START_COLOR, radius)
-        _draw_marker(draw, frame, path[-1], GOAL_COLOR, radius)
-        if legend:
-            legend.insert(0, ("path", PATH_COLOR))
+        _draw_path(draw, frame, np.asarray(path_xz, dtype=np.float64), PATH_COLOR, width)
+    named = list((extra_paths or {}).items())
+    for i in reversed(range(len(named))):
+        color = EXTRA_PATH_COLORS[i % len(EXTRA_PATH_COLORS)]
+        _draw_path(draw, frame, named[i][1], color, width)
+    for name, color in (("start", START_COLOR), ("goal", GOAL_COLOR)):
+        if marks.get(name) is not None:
+            _draw_marker(draw, frame, np.asarray(marks[name]), color, radius)
     font = _font(frame)
     for name, xz in (points or {}).items():
-        _draw_marker(draw, frame, np.asarray(xz), POINT_COLOR, radius)
+        _draw_marker(draw, frame, np.asarray(xz), POINT_COLOR, radius * 0.6)
         col, row = frame.to_px(np.asarray(xz, dtype=np.float64))
         draw.text((col + radius + 2, row), name, fill=(0, 0, 0), font=font, anchor="lm",
                   stroke_width=2, stroke_fill=(255, 255, 255))  # fmt: skip
-    return legend
+
+
+def _ends(path_xz: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+    if path_xz is None or len(path_xz) == 0:
+        return None, None
+    path = np.asarray(path_xz, dtype=np.float64).reshape(-1, 2)
+    return path[0], path[-1]
 
 
 def topdown_map(
@@ -344,20 +424,29 @@ def topdown_map(
     path_xz: np.ndarray | None = None,
     extra_paths: dict[str, np.ndarray] | None = None,
     points: dict[str, tuple[float, float]] | None = None,
+    points_key: str | None = None,
+    start_xz: np.ndarray | None = None,
+    goal_xz: np.ndarray | None = None,
     px_per_m: float = 40.0,
 ) -> np.ndarray:
     """A top-down picture ``[H, W, 3]`` uint8 of a scene (orientation: see the module docstring).
 
-    The map covers ``map_frame(layout, grid, mesh, px_per_m)``; with ``extra_paths`` a legend
-    band is added below it (so ``H`` is then larger than the frame's height).
+    The map covers ``map_frame(layout, grid, mesh, px_per_m)``; with a path (``path_xz`` or
+    ``extra_paths``) a key band is added below it (so ``H`` is then larger than the frame's
+    height) naming every path and marker (``map_key``) beside a scale bar of ``scale_bar_m``.
 
     layout: the floor plan, or ``None`` for scenes made elsewhere (then ``mesh`` is projected).
     grid: the navigable area, drawn as a translucent overlay, or ``None``.
     mesh: used only when ``layout`` is ``None``; heights are measured from ``grid.floor_y``
         (0 without a grid).
-    path_xz: ``[N, 2]`` planar (x, z) metres: a polyline with a green start and a red goal.
-    extra_paths: name -> ``[N, 2]`` planar paths in other colours, named in a legend.
-    points: name -> (x, z): yellow markers with their names.
+    path_xz: ``[N, 2]`` planar (x, z) metres: the reference path, keyed "reference path",
+        drawn under the extra paths.
+    extra_paths: name -> ``[N, 2]`` planar paths in other colours, named in the key; the first
+        is drawn on top.
+    points: name -> (x, z): yellow markers with their names; ``points_key`` names them in the
+        key.
+    start_xz, goal_xz: ``[2]`` planar metres of the green start and the red goal marker
+        (default: the ends of ``path_xz``).
     px_per_m: map scale.
     """
     frame = map_frame(layout, grid, mesh, px_per_m)
@@ -375,9 +464,16 @@ def topdown_map(
     if layout is not None:
         _draw_walls(image, frame, layout)
         _draw_labels(ImageDraw.Draw(image), frame, layout)
-    legend = _draw_overlays(image, frame, path_xz, extra_paths, points)
-    if legend:
-        image = _with_legend(image, frame, legend)
+    first, last = _ends(path_xz)
+    marks = {
+        "start": first if start_xz is None else np.asarray(start_xz, dtype=np.float64),
+        "goal": last if goal_xz is None else np.asarray(goal_xz, dtype=np.float64),
+    }
+    _draw_overlays(image, frame, path_xz, extra_paths, marks, points)
+    if (path_xz is not None and len(path_xz) > 0) or extra_paths:
+        key = map_key(path_xz, extra_paths, marks["start"] is not None,
+                      marks["goal"] is not None, points_key)  # fmt: skip
+        image = _with_key(image, frame, key)
     return np.array(image)
 
 
