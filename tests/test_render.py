@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from PIL import Image
 
 from dreamwalker.world.materials import texture_colors
 from dreamwalker.world.mesh import SceneMesh
@@ -15,7 +14,6 @@ from dreamwalker.world.render import (
     PanoramaRenderer,
     RenderConfig,
     panorama_strip,
-    save_panorama_png,
     strip_order,
 )
 from dreamwalker.world.semantics import CEILING, FLOOR, WALL, Material, class_id
@@ -226,7 +224,7 @@ def test_config_validation():
         RenderConfig(threads=0)
 
 
-def test_strip_puts_the_left_on_the_left(tmp_path):
+def test_strip_puts_the_left_on_the_left():
     h = w = 4
     rgb = np.zeros((12, h, w, 3), np.uint8)
     rgb[:, :, :, 0] = np.arange(12, dtype=np.uint8)[:, None, None] * 10
@@ -242,5 +240,3 @@ def test_strip_puts_the_left_on_the_left(tmp_path):
     assert panorama_strip(pano, "semantic")[0, 0].tolist() == [174, 199, 232]  # wall colour
     with pytest.raises(ValueError):
         panorama_strip(pano, "normals")
-    path = save_panorama_png(pano, tmp_path / "sub" / "pano.png")
-    assert Image.open(path).size == (12 * w, 3 * h)

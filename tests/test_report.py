@@ -1,5 +1,6 @@
-"""``commands.report.write_episode_report``: the interpretability page of one Dreamwalker episode
-(tree per decision, images beside the page, rebuilt trajectory equal to the recorded one), that
+"""``write_episode_report``: the interpretability page of one Dreamwalker episode (tree per
+decision, images beside the page, rebuilt trajectory equal to the recorded one, a header table
+of the settings that differ from the preset, panoramas without black bands, a keyed map), that
 it loads in a browser, and its errors."""
 
 from __future__ import annotations
@@ -13,12 +14,16 @@ from pathlib import Path
 from urllib.parse import unquote
 from xml.etree import ElementTree
 
+import numpy as np
 import pytest
+from PIL import Image
 
 from dreamwalker.commands.evaluate import eval_config, load_run, run_eval_summary
 from dreamwalker.commands.report import report_trees, write_episode_report
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.evaluation.results_file import load_results
+from dreamwalker.visualization.report_page import preset_differences
+from dreamwalker.world.topdown import EXTRA_PATH_COLORS, GOAL_COLOR, PATH_COLOR, START_COLOR
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -171,3 +176,43 @@ def test_report_command_errors_are_one_line(dreamwalker_run, tmp_path):
     assert "Traceback" not in result.output
     result = CliRunner().invoke(app, ["report", str(tmp_path / "nowhere"), "1"])
     assert result.exit_code == 2 and "does not exist" in result.output
+
+
+def test_header_lists_exactly_the_settings_that_differ_from_the_preset(page, dreamwalker_run):
+    text = page.read_text(encoding="utf-8")
+    table = re.search(r'<table class="settings">.*?</table>', text)
+    assert table, "no settings table in the header"
+    names = re.findall(r"<tr><th>([^<]+)</th><td>", table.group(0))
+    assert names == ["agent.search.horizon", "agent.search.iterations"]
+    assert names == [name for name, _, _ in preset_differences(load_run(dreamwalker_run).config)]
+    assert "AgentConfig" not in text and "{&#x27;" not in text and "{'" not in text
+
+
+def test_report_panoramas_have_no_black_bands_and_the_map_is_keyed(page):
+    files = page.parent / f"{page.stem}_files"
+    panoramas = sorted(path for path in files.glob("*.png") if path.name != "map.png")
+    assert panoramas, "the page shows no panorama"
+    for path in panoramas:
+        pixels = np.asarray(Image.open(path).convert("RGB"))
+        dark = pixels.max(axis=(1, 2)) < 8
+        assert not dark.any(), f"{path.name}: {int(dark.sum())} all-black rows"
+    board = np.asarray(Image.open(files / "map.png").convert("RGB")).reshape(-1, 3)
+    for color in (EXTRA_PATH_COLORS[0], EXTRA_PATH_COLORS[1], PATH_COLOR, START_COLOR, GOAL_COLOR):
+        assert (board == color).all(axis=1).any(), f"the map has no {color}"
+
+
+def test_unwritable_out_fails_in_one_line_before_the_replay(dreamwalker_run, episode_id, tmp_path):
+    from typer.testing import CliRunner
+
+    from dreamwalker.cli import app
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    out = blocker / "page.html"
+    result = CliRunner().invoke(
+        app, ["report", str(dreamwalker_run), episode_id, "--out", str(out)]
+    )
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: cannot write to output folder")
+    assert "Dreamwalker (actions)" not in result.output, "the episode was replayed first"

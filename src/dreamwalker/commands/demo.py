@@ -3,11 +3,12 @@ few minutes.
 
 Builds a tiny benchmark (full-size ``cpu`` houses, but only a handful: the ``test`` preset's
 counts), runs Dreamwalker (MCTS in imagination, the shipped ``cpu`` checkpoints, the ``cpu``
-preset's search: the paper's 50 iterations, horizon 2 and a step cost) beside the greedy-selection agent, the oracle and the
-perfect-distance, forward and random agents on the first val_unseen episodes, prints the
-table, writes a top-down map of one episode with every agent's path and the panorama at its
-start, and the interpretability report (``dreamwalker report``) of Dreamwalker on that episode,
-with its first search tree as ``search_tree.svg``.
+preset's search: the paper's 50 iterations, horizon 2 and a step cost) beside the
+greedy-selection agent, the oracle and the perfect-distance, forward and random agents on the
+first val_unseen episodes, prints the table, and writes (``visualization``) a top-down map of
+the first episode with every agent's path, the panorama at its start, and the
+interpretability report (``dreamwalker report``) of Dreamwalker on that episode, with its first
+search tree as ``search_tree.svg``.
 """
 
 from __future__ import annotations
@@ -17,27 +18,24 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from rich.console import Console
 
 from ..config import preset as get_preset
 from ..data.generate import house_jobs, write_benchmark
 from ..data.io import read_episodes
-from ..evaluation.runner import load_results
 from ..evaluation.tables import results_table_markdown
-from ..geometry import quaternion_to_heading
 from ..paths import ensure_output_dir
-from ..world.render import save_panorama_png
-from ..world.scene import load_scene
-from ..world.topdown import save_png, topdown_map
+from ..visualization.demo_pictures import write_episode_pictures
+from ..visualization.episode_report import report_trees, write_episode_report
 from .evaluate import run_eval_summary
 from .progress import progress_bar
-from .report import report_trees, write_episode_report
 
 DEMO_AGENTS = ("dreamwalker", "greedy", "oracle", "perfect-distance", "forward", "random")
 
 
 def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
+    """Run the demo into ``out`` (checked writable first) on ``num_episodes`` episodes with
+    ``workers`` processes; print and return the results table (markdown)."""
     console = Console()
     started = time.perf_counter()
     folder = ensure_output_dir(out)
@@ -65,7 +63,8 @@ def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
         rows[agent] = summary.metrics
     table = results_table_markdown(rows)
     (folder / "results.md").write_text(table)
-    _episode_pictures(folder, episodes[0], world)
+    runs = {agent: folder / "runs" / agent for agent in DEMO_AGENTS}
+    write_episode_pictures(folder, episodes[0], world, runs)
     console.print("[bold]report[/] of Dreamwalker's planning on the first episode")
     report = write_episode_report(
         folder / "runs" / "dreamwalker", str(episodes[0].episode_id), folder / "report.html"
@@ -85,22 +84,3 @@ def _first_tree(report: Path, target: Path) -> None:
     trees = report_trees(report)
     if trees:
         shutil.copyfile(trees[0], target)
-
-
-def _episode_pictures(folder: Path, episode, world) -> None:
-    """A top-down map of ``episode`` with the reference and agents' paths, and its first view."""
-    scene = load_scene(episode.scene_id, world)
-    paths = {}
-    for agent in DEMO_AGENTS:
-        for row in load_results(folder / "runs" / agent):
-            if row["episode_id"] == episode.episode_id:
-                paths[agent] = np.asarray(row["trajectory"])[:, [0, 2]]
-    reference = np.asarray(episode.reference_path)[:, [0, 2]]
-    image = topdown_map(
-        scene.layout, scene.navigator.grid, scene.mesh, path_xz=reference, extra_paths=paths
-    )
-    save_png(image, folder / "episode_map.png")
-    panorama = scene.renderer.render(
-        np.asarray(episode.start_position), quaternion_to_heading(episode.start_rotation)
-    )
-    save_panorama_png(panorama, folder / "panorama.png")

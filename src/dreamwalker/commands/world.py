@@ -9,8 +9,8 @@ from rich.console import Console
 
 from ..config import preset as get_preset
 from ..paths import ensure_output_dir
+from ..visualization.panorama import save_panorama_png
 from ..world.gltf_export import export_glb
-from ..world.render import save_panorama_png
 from ..world.scene import house_scene_id, load_scene
 from ..world.topdown import save_png, topdown_map
 

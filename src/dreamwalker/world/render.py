@@ -23,7 +23,6 @@ import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -366,16 +365,3 @@ def panorama_strip(
         raise ValueError(f"channel must be 'rgb', 'depth' or 'semantic', got {channel!r}")
     order = strip_order(panorama.num_views)
     return np.concatenate([views[k] for k in order], axis=1)
-
-
-def save_panorama_png(panorama: Panorama, path: str | Path, max_depth_m: float = 10.0) -> Path:
-    """Write the rgb, depth and semantic strips stacked top to bottom as one PNG; returns path."""
-    from PIL import Image
-
-    image = np.concatenate(
-        [panorama_strip(panorama, c, max_depth_m) for c in ("rgb", "depth", "semantic")], axis=0
-    )
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(path)
-    return path
