@@ -147,6 +147,15 @@ def test_experiments_baselines_writes_a_table_per_split(tmp_path, tiny_benchmark
     assert out.read_text() == text
 
 
+def test_demo_help_names_the_agents_it_runs():
+    from dreamwalker.commands.demo import DEMO_AGENTS
+
+    text = " ".join(invoke("demo", "--help").output.split()).lower()
+    for agent in DEMO_AGENTS:
+        assert agent in text, f"`demo --help` does not name {agent}"
+    assert "the oracle, forward and random agents" not in text
+
+
 @pytest.mark.slow
 def test_demo_runs_from_nothing(tmp_path):
     result = invoke("demo", "--out", tmp_path, "--episodes", 3, "--workers", 1)

@@ -697,10 +697,9 @@ def report(
 ):
     """An HTML page of how Dreamwalker planned one episode: map with its and the greedy agent's
     paths, every decision's search tree (V and Q), imagined vs real panoramas."""
-    from .commands.report import write_episode_report
+    from .commands.report import run_report
 
-    page = write_episode_report(run, episode, out)
-    console.print(f"wrote {page}")
+    run_report(run, episode, out)
 
 
 @app.command()
@@ -745,8 +744,8 @@ def demo(
     episodes: int = typer.Option(10, help="Episodes per agent."),
     workers: int = typer.Option(2, help="Worker processes."),
 ):
-    """From nothing: build a tiny benchmark, run the oracle, forward and random agents, write
-    pictures."""
+    """From nothing: build a tiny benchmark, run Dreamwalker, greedy, oracle, perfect-distance,
+    forward and random agents, write a results table, pictures and a planning report."""
     from .commands.demo import run_demo
 
     run_demo(out=out, num_episodes=episodes, workers=workers)
