@@ -19,9 +19,9 @@ import pytest
 from PIL import Image
 
 from dreamwalker.commands.evaluate import eval_config, load_run, run_eval_summary
-from dreamwalker.commands.report import report_trees, write_episode_report
 from dreamwalker.evaluation.episode_run import run_episode
 from dreamwalker.evaluation.results_file import load_results
+from dreamwalker.visualization.episode_report import report_trees, write_episode_report
 from dreamwalker.visualization.report_page import preset_differences
 from dreamwalker.world.topdown import EXTRA_PATH_COLORS, GOAL_COLOR, PATH_COLOR, START_COLOR
 

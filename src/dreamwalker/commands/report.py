@@ -22,4 +22,4 @@ def run_report(run: Path, episode: str, out: Path | None, progress: bool = True)
     return page
 
 
-__all__ = ["report_trees", "run_report", "write_episode_report"]
+__all__ = ["run_report"]
