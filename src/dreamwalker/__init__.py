@@ -12,7 +12,7 @@ from typing import Any
 
 # Each public name and the module it comes from. They are imported on first use (PEP 562), so
 # that ``import dreamwalker.perception.segmenter_checkpoint`` (inference) does not pull in the
-# whole package -- the config registry imports every training module.
+# whole package.
 _EXPORTS = {
     "Config": "config",
     "preset": "config",

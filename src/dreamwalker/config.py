@@ -1,7 +1,9 @@
 """Typed configuration and its presets: ``paper``, ``cpu`` (the default) and ``test`` (tiny).
 
 Each part owns its config dataclass next to its code (``HouseConfig`` in ``world/house_config.py`` and
-so on); a ``Config`` bundles them. Presets differ in sizes, never in rules: the ``paper`` preset
+so on); the training runs' configs live together in ``training/configs.py``, which imports no
+training code, so building a ``Config`` (as ``dreamwalker eval`` does) loads no trainer. A
+``Config`` bundles them. Presets differ in sizes, never in rules: the ``paper`` preset
 renders 224-pixel views as the paper does, ``cpu`` 64-pixel views that a laptop CPU handles, and
 ``test`` the smallest settings that still exercise every code path.
 """
@@ -24,15 +26,18 @@ from .perception.waypoints import WaypointPredictorConfig
 from .planning.distance import DistanceNetConfig
 from .planning.distance_model import DistanceFunctionConfig
 from .planning.mcts import SearchConfig
-from .training.distance import PAPER_LEARNING_RATE, DistanceTrainingConfig
-from .training.distance_data import DistanceDataConfig
-from .training.distance_rollouts import DaggerConfig
-from .training.loop import OptimConfig
-from .training.segmenter import SegmenterTrainingConfig
-from .training.synthesizer import SynthesizerTrainingConfig
-from .training.synthesizer_data import SynthesizerDataConfig
-from .training.waypoint_data import WaypointDataConfig
-from .training.waypoints import WaypointTrainingConfig
+from .training.configs import (
+    PAPER_LEARNING_RATE,
+    DaggerConfig,
+    DistanceDataConfig,
+    DistanceTrainingConfig,
+    OptimConfig,
+    SegmenterTrainingConfig,
+    SynthesizerDataConfig,
+    SynthesizerTrainingConfig,
+    WaypointDataConfig,
+    WaypointTrainingConfig,
+)
 from .world.env import EnvConfig
 from .world.house import HouseConfig
 from .world.render import RenderConfig

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -35,61 +35,15 @@ from ..data.schema import Vocabulary
 from ..planning.distance import GraphBatch, collate_graphs
 from ..planning.distance_model import (
     DistanceFunction,
-    DistanceFunctionConfig,
     distribution_targets,
 )
 from .checkpoint import save_trained
-from .distance_data import DistanceDataConfig, DistanceSamples
-from .distance_rollouts import DaggerConfig
-from .loop import OptimConfig, train
+from .configs import PAPER_LEARNING_RATE, DistanceTrainingConfig, SiblingRankingConfig
+from .distance_data import DistanceSamples
+from .loop import train
 
 KIND = "distance_function"
 STOP_RADIUS_M = 3.0
-PAPER_LEARNING_RATE = 2.5e-5
-
-
-@dataclass(frozen=True)
-class SiblingRankingConfig:
-    """Beyond the paper: a pairwise loss on siblings (the candidates next to one visited node,
-    among which the agent chooses). For every two siblings whose true distances differ by more
-    than ``margin_m``, ``softplus((F_d(near) - F_d(far)) / temperature_m)`` on the predicted
-    distances (m), averaged over the batch's pairs and added ``weight`` times to the per-node
-    loss. ``weight`` 0 (the default, the paper) turns it off."""
-
-    weight: float = 0.0
-    margin_m: float = 0.25
-    temperature_m: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.weight < 0 or self.margin_m < 0 or self.temperature_m <= 0:
-            raise ValueError(
-                "sibling ranking needs weight >= 0, margin_m >= 0 and temperature_m > 0, got "
-                f"{self.weight}, {self.margin_m}, {self.temperature_m}"
-            )
-
-
-@dataclass(frozen=True)
-class DistanceTrainingConfig:
-    """Everything ``dreamwalker train distance`` needs besides the world and the benchmark."""
-
-    model: DistanceFunctionConfig = field(
-        default_factory=lambda: DistanceFunctionConfig(output="distribution")
-    )
-    """The ``F_d`` to train: by default the distribution output with its stop probability."""
-    data: DistanceDataConfig = field(default_factory=DistanceDataConfig)
-    dagger: DaggerConfig = field(default_factory=DaggerConfig)
-    """Rounds of training graphs from the agent's own walks (``distance_rollouts``)."""
-    optim: OptimConfig = field(
-        default_factory=lambda: OptimConfig(
-            epochs=12, batch_size=16, learning_rate=1e-3, weight_decay=1e-2, grad_clip=1.0
-        )
-    )
-    paper_learning_rate: float = PAPER_LEARNING_RATE
-    """The supplement's AdamW learning rate, for the record (see the module docstring)."""
-    ranking: SiblingRankingConfig = field(default_factory=SiblingRankingConfig)
-    """The sibling ranking loss (off by default)."""
-    max_train_paths: int | None = None
-    max_eval_paths: int | None = None
 
 
 @dataclass(frozen=True)

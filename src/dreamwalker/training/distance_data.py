@@ -39,7 +39,7 @@ import hashlib
 import io
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -49,35 +49,11 @@ from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading
 from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
-from ..perception.node_features import NodeFeatureConfig, observed_node_features
+from ..perception.node_features import observed_node_features
 from ..perception.waypoints import WaypointPredictor, predict_waypoints
-from ..world_model.graph import EnvironmentGraph, GraphArrays, GraphConfig, StartFrame
+from ..world_model.graph import EnvironmentGraph, GraphArrays, StartFrame
 from ..world_model.imagination import facing
-
-
-@dataclass(frozen=True)
-class DistanceDataConfig:
-    """How the training graphs are grown (see the module docstring)."""
-
-    data_seed: int = 0
-    max_random_visits: int = 5
-    """At most this many random extra visits per step (the supplement's 5)."""
-    max_path_steps: int = 12
-    arrive_m: float = 1.0
-    """Stop growing once the ground-truth node is this close (geodesic m) to the goal."""
-    node_features: NodeFeatureConfig = field(default_factory=NodeFeatureConfig)
-    graph: GraphConfig = field(default_factory=GraphConfig)
-    imagined_fraction: float = 0.0
-    """Share of visits (after the start) observed through the scene synthesizer instead of the
-    world (F_d's second training phase); needs a synthesizer."""
-    semantics: str = "predicted"
-    """The semantics the node features (and imagination) read: ``predicted`` by the shipped
-    segmenter from RGB-D, as the agent sees them at evaluation, or the renderer's
-    ``ground-truth``."""
-
-    def __post_init__(self) -> None:
-        if self.semantics not in ("predicted", "ground-truth"):
-            raise ValueError(f"semantics must be predicted or ground-truth, got {self.semantics!r}")
+from .configs import DistanceDataConfig
 
 
 @dataclass(frozen=True)

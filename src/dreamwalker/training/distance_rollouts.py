@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,29 +37,8 @@ from ..metrics import SUCCESS_DISTANCE_M
 from ..planning.agents import GreedyAgent
 from ..planning.waypoint_agent import Decision
 from ..world_model.graph import EnvironmentGraph, GraphArrays
+from .configs import DaggerConfig
 from .distance_data import DistanceSamples, cached_house_samples, path_rng
-
-
-@dataclass(frozen=True)
-class DaggerConfig:
-    """The DAgger rounds of ``dreamwalker train distance`` (0 rounds: reference graphs only)."""
-
-    rounds: int = 0
-    expert_probability: tuple[float, ...] = (0.5, 0.25, 0.1)
-    """Per round, the probability that the expert's choice replaces the agent's (the last value
-    repeats for further rounds)."""
-    epochs: int = 4
-    """Epochs of each round's training, continuing from the previous round's ``F_d``."""
-    episodes_per_path: int = 1
-    """Training episodes walked per path (its first instructions)."""
-    max_paths: int | None = None
-    """Walk only the first paths (sorted ids); None: every training path."""
-    data_seed: int = 0
-
-    def probability(self, round_index: int) -> float:
-        """The expert probability of round ``round_index`` (1-based)."""
-        values = self.expert_probability
-        return float(values[min(round_index, len(values)) - 1])
 
 
 def changed_weights(previous: GraphArrays | None, current: GraphArrays, hops: int) -> np.ndarray:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,20 +20,7 @@ import torch
 from torch import nn
 
 from ..errors import CheckpointError
-
-
-@dataclass(frozen=True)
-class OptimConfig:
-    """Optimiser settings."""
-
-    epochs: int = 10
-    batch_size: int = 32
-    learning_rate: float = 1e-3
-    weight_decay: float = 1e-4
-    grad_clip: float = 1.0
-    """Largest gradient norm (clipped above it)."""
-    seed: int = 0
-    """Seeds initialisation, dropout and shuffling."""
+from .configs import OptimConfig
 
 
 def epoch_generator(seed: int, epoch: int) -> torch.Generator:

@@ -16,7 +16,7 @@ most frequent training class of each (image row, depth bin) cell.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,6 @@ import torch
 import torch.nn.functional as F
 
 from ..perception.segmenter import (
-    SegmenterConfig,
     SemanticSegmenter,
     predict_views,
     prepare_inputs,
@@ -33,38 +32,9 @@ from ..perception.segmenter import (
 from ..perception.segmenter_checkpoint import KIND
 from ..world.semantics import SEMANTIC_CLASSES
 from .checkpoint import save_trained
-from .loop import OptimConfig, train
-from .segmenter_data import SegmenterDataConfig, SegmenterViews
-
-
-@dataclass(frozen=True)
-class RowDepthPriorConfig:
-    """The trivial baseline's cells."""
-
-    depth_bin_m: float = 0.5
-    """Width of a depth bin; pixels with no hit (depth 0) have a bin of their own."""
-
-
-@dataclass(frozen=True)
-class SegmenterTrainingConfig:
-    """Everything ``dreamwalker train segmenter`` needs besides the world and the benchmark."""
-
-    model: SegmenterConfig = field(default_factory=SegmenterConfig)
-    data: SegmenterDataConfig = field(default_factory=SegmenterDataConfig)
-    optim: OptimConfig = field(
-        default_factory=lambda: OptimConfig(
-            epochs=5, batch_size=32, learning_rate=3e-3, weight_decay=1e-4
-        )
-    )
-    class_weight_power: float = 0.5
-    """Class weights ``(median frequency / frequency) ** power``; 0 gives plain cross-entropy."""
-    max_class_weight: float = 10.0
-    """Cap on a class weight (rare classes would otherwise dominate the loss)."""
-    baseline: RowDepthPriorConfig = field(default_factory=RowDepthPriorConfig)
-    max_train_houses: int | None = None
-    """Use only the first this many train houses (``None``: all of them)."""
-    max_eval_houses: int | None = None
-    """Evaluate on only the first this many val_unseen houses (``None``: all)."""
+from .configs import RowDepthPriorConfig, SegmenterTrainingConfig
+from .loop import train
+from .segmenter_data import SegmenterViews
 
 
 class RowDepthPrior:

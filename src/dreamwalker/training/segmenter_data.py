@@ -25,28 +25,7 @@ from ..geometry import NUM_VIEWS
 from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
 from ..world.scene import WorldConfig, house_scene_id, load_scene
-
-
-@dataclass(frozen=True)
-class SegmenterDataConfig:
-    """Which views are rendered per viewpoint."""
-
-    data_seed: int = 0
-    """Seeds the headings (mixed with each house's seed)."""
-    headings_per_node: int = 2
-    """Panoramas at random headings on each viewpoint."""
-    view_stride: int = 3
-    """Keep views ``0, view_stride, 2 * view_stride, ...`` of each panorama (1: all 12)."""
-
-    def __post_init__(self) -> None:
-        if self.headings_per_node < 1:
-            raise ValueError(
-                f"SegmenterDataConfig.headings_per_node must be >= 1, got {self.headings_per_node}"
-            )
-        if not 1 <= self.view_stride <= NUM_VIEWS:
-            raise ValueError(
-                f"SegmenterDataConfig.view_stride must be 1..{NUM_VIEWS}, got {self.view_stride}"
-            )
+from .configs import SegmenterDataConfig
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ a true range only), plus ``rgb_weight`` x the L1 error of RGB in 0..1.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -25,35 +25,14 @@ import torch.nn.functional as F
 from ..world_model.synthesizer import (
     EquirectBatch,
     SceneSynthesizer,
-    SynthesizerConfig,
     SynthesizerOutput,
     guidance_panorama,
 )
 from ..world_model.synthesizer_checkpoint import KIND
 from .checkpoint import save_trained
-from .loop import OptimConfig, train
-from .synthesizer_data import PanoramaStore, SynthesizerDataConfig, WalkSampler
-
-
-@dataclass(frozen=True)
-class SynthesizerTrainingConfig:
-    """The synthesizer, its data and its optimisation."""
-
-    model: SynthesizerConfig = field(default_factory=SynthesizerConfig)
-    data: SynthesizerDataConfig = field(default_factory=SynthesizerDataConfig)
-    optim: OptimConfig = field(
-        default_factory=lambda: OptimConfig(
-            epochs=6, batch_size=8, learning_rate=1e-3, weight_decay=1e-4
-        )
-    )
-    range_weight: float = 5.0
-    rgb_weight: float = 5.0
-    max_train_houses: int | None = None
-    """Use only the first this many training houses (None: all)."""
-    max_eval_houses: int = 6
-    """val_unseen houses rendered for the held-out score after every epoch."""
-    eval_pairs: int = 192
-    """Held-out pairs scored after every epoch."""
+from .configs import SynthesizerTrainingConfig
+from .loop import train
+from .synthesizer_data import PanoramaStore, WalkSampler
 
 
 @dataclass(frozen=True)

@@ -30,22 +30,7 @@ from ..paths import atomic_write_bytes
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from ..world_model.projection import ViewEquirectMap
 from ..world_model.synthesizer import EquirectBatch
-
-
-@dataclass(frozen=True)
-class SynthesizerDataConfig:
-    """How panoramas are taken and walked."""
-
-    data_seed: int = 0
-    """Seeds headings and walks (mixed with each house's seed)."""
-    headings_per_node: int = 2
-    """Panoramas at random headings on each viewpoint."""
-    max_pair_m: float = 3.0
-    """Longest step of a pair or chain (planar metres)."""
-    chain_fraction: float = 0.3
-    """Share of training batches that are chains rather than pairs."""
-    min_chain_steps: int = 2
-    max_chain_steps: int = 6
+from .configs import SynthesizerDataConfig
 
 
 @dataclass(frozen=True)

@@ -22,27 +22,9 @@ import numpy as np
 
 from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
-from ..perception.waypoint_targets import WaypointTargetConfig, true_neighbours, waypoint_target
+from ..perception.waypoint_targets import true_neighbours, waypoint_target
 from ..world.scene import WorldConfig, house_scene_id, load_scene
-
-
-@dataclass(frozen=True)
-class WaypointDataConfig:
-    """How many panoramas are taken per viewpoint, and how."""
-
-    data_seed: int = 0
-    """Seeds headings and off-graph positions (mixed with each house's seed)."""
-    headings_per_node: int = 3
-    """Panoramas at random headings on each viewpoint."""
-    off_graph_per_node: int = 1
-    """Panoramas near (not on) each viewpoint."""
-    off_graph_min_m: float = 0.3
-    off_graph_max_m: float = 1.0
-    stored_size_px: int | None = None
-    """Panoramas larger than this are stored area-downsampled to it (set it to the encoder's
-    input size: the encoder would shrink them anyway); ``None`` keeps the render size. The
-    ``paper`` preset's 224-px renders would otherwise need about 3 MB per panorama."""
-    targets: WaypointTargetConfig = WaypointTargetConfig()
+from .configs import WaypointDataConfig
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ flipped, angle bin ``i`` -> ``-i``).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,33 +26,16 @@ from ..perception.nms import NMSConfig, batch_non_max_suppression
 from ..perception.waypoint_metrics import WaypointScores, score_waypoints
 from ..perception.waypoints import (
     WaypointPredictor,
-    WaypointPredictorConfig,
     check_free_space,
     predict_waypoints,
 )
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .checkpoint import save_trained
-from .loop import OptimConfig, train
-from .waypoint_data import WaypointDataConfig, WaypointSamples
+from .configs import WaypointTrainingConfig
+from .loop import train
+from .waypoint_data import WaypointSamples
 
 KIND = "waypoint_predictor"
-
-
-@dataclass(frozen=True)
-class WaypointTrainingConfig:
-    """Everything ``dreamwalker train waypoints`` needs besides the world and the benchmark."""
-
-    model: WaypointPredictorConfig = field(default_factory=WaypointPredictorConfig)
-    data: WaypointDataConfig = field(default_factory=WaypointDataConfig)
-    optim: OptimConfig = field(default_factory=lambda: OptimConfig(epochs=12, batch_size=32))
-    baseline: DepthBaselineConfig = field(default_factory=DepthBaselineConfig)
-    positive_weight: float = 10.0
-    """Loss weight of a target cell is ``1 + positive_weight * target``: the targets are mostly
-    zeros, and plain MSE settles on predicting none (write-up in docs/waypoints.md)."""
-    max_train_houses: int | None = None
-    """Use only the first this many train houses (``None``: all of them)."""
-    max_eval_houses: int | None = None
-    """Evaluate on only the first this many val_unseen houses (``None``: all)."""
 
 
 def rotate_and_mirror(
