@@ -9,6 +9,7 @@ only where it can hold: on a machine with the same code paths.
 
 from __future__ import annotations
 
+import os
 import platform
 from pathlib import Path
 
@@ -22,6 +23,17 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine()
+
+
+def machine_description() -> str:
+    """One line naming the CPU, core count, Python and numpy (for people; cards and results
+    compare ``machine_fingerprint``)."""
+    import numpy as np
+
+    return (
+        f"{cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"numpy {np.__version__}"
+    )
 
 
 def machine_fingerprint() -> dict[str, str]:

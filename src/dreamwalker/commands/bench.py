@@ -8,14 +8,13 @@ carry their units (``render_64px_ms``, ``steps_per_s``). Results print as a tabl
 from __future__ import annotations
 
 import importlib.util
-import os
-import platform
 import time
 from pathlib import Path
 
-import numpy as np
 from rich.console import Console
 from rich.table import Table
+
+from ..machine import machine_description
 
 
 def find_benchmarks() -> Path:
@@ -25,21 +24,6 @@ def find_benchmarks() -> Path:
         if candidate.is_dir():
             return candidate
     raise FileNotFoundError("no benchmarks/ folder: run `dreamwalker bench` from a checkout")
-
-
-def machine_description() -> str:
-    """One line naming the CPU, core count, Python and numpy."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (
-        f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
-    )
 
 
 def _load(path: Path):
