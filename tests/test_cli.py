@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import gzip
 import json
+import sys
+from unittest.mock import patch
 
 import pytest
 from typer.testing import CliRunner
@@ -15,7 +17,11 @@ runner = CliRunner()
 
 
 def invoke(*args: str):
-    return runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
+    """Run ``dreamwalker ARGS`` in this process, with ``sys.argv`` as the installed script has
+    it (training commands record their command line from it)."""
+    argv = [str(a) for a in args]
+    with patch.object(sys, "argv", ["/usr/local/bin/dreamwalker", *argv]):
+        return runner.invoke(app, argv, catch_exceptions=False)
 
 
 def one_line_error(result, *fragments: str) -> None:

@@ -4,6 +4,8 @@ and their one-line errors, on the tiny `test` preset."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.evaluation.language_check import swap_instructions
@@ -57,6 +59,20 @@ def test_train_distance_writes_a_checkpoint_with_its_command(tmp_path, tiny_benc
         "1",
     )
     assert again.exit_code == 0, again.output
+
+
+def test_the_card_records_the_command_line_as_typed(tmp_path, tiny_benchmark):
+    """The installed script's real argument vector, not a rebuilt one: every flag given (and
+    only those), in the order given, paths as typed."""
+    run = tmp_path / "run"
+    args = ["train", "distance", "--workers", "1", "--preset", "test", "--data",
+            str(tiny_benchmark), "--run-dir", str(run), "--epochs", "1",
+            "--set", "distance.dagger.rounds=0"]  # fmt: skip
+    code = "from dreamwalker.cli import app; app()"
+    subprocess.run([sys.executable, "-c", code, *args], check=True, capture_output=True)
+    card = json.loads((run / "distance_test.json").read_text())
+    assert card["command"] == "dreamwalker " + " ".join(args)
+    assert len(card["history"]) == 1 and "dagger_rounds" not in card["data"]
 
 
 def test_second_phase_goes_on_from_a_checkpoint_with_imagined_visits(tmp_path, tiny_benchmark):

@@ -41,11 +41,14 @@ from dreamwalker.training.distance import (
 )
 from dreamwalker.training.distance_data import DistanceSamples, build_distance_samples
 from dreamwalker.training.loop import OptimConfig
+from dreamwalker.training.run_options import Checkpoints
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world_model.graph import EnvironmentGraph, StartFrame
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
+TEST_CHECKPOINTS = Checkpoints("test")
+"""The shipped checkpoints of the ``test`` preset."""
 
 
 # --- node features ----------------------------------------------------------------------------
@@ -123,7 +126,7 @@ def grown(distance_benchmark, test_config):
     out = {}
     for split in ("train", "val_seen"):
         out[split] = build_distance_samples(
-            split_episodes(distance_benchmark, split), test_config.world, data, preset="test"
+            split_episodes(distance_benchmark, split), test_config.world, data, TEST_CHECKPOINTS
         )
     return out
 
@@ -152,7 +155,7 @@ def test_grown_graphs_follow_the_path_and_are_labelled(grown, distance_benchmark
 def test_growing_is_deterministic(distance_benchmark, test_config, grown):
     episodes = split_episodes(distance_benchmark, "val_seen")
     again = build_distance_samples(
-        episodes, test_config.world, test_config.distance.data, preset="test"
+        episodes, test_config.world, test_config.distance.data, TEST_CHECKPOINTS
     )
     first = grown["val_seen"]
     np.testing.assert_array_equal(again.labels, first.labels)
@@ -264,7 +267,7 @@ def test_imagined_visits_change_the_graphs_but_not_the_start(
 ):
     episodes = split_episodes(distance_benchmark, "val_seen")
     data = replace(test_config.distance.data, imagined_fraction=1.0)
-    imagined = build_distance_samples(episodes, test_config.world, data, preset="test")
+    imagined = build_distance_samples(episodes, test_config.world, data, TEST_CHECKPOINTS)
     real = grown["val_seen"]
     assert imagined.path_ids == real.path_ids
     # Each path's first graph is the start alone: observed for real in both.
@@ -288,7 +291,7 @@ def test_imagined_visits_change_the_graphs_but_not_the_start(
     known = imagined.labels[np.isfinite(imagined.labels)]
     assert len(known) > 0 and np.all(known >= 0)
     # Deterministic.
-    again = build_distance_samples(episodes, test_config.world, data, preset="test")
+    again = build_distance_samples(episodes, test_config.world, data, TEST_CHECKPOINTS)
     np.testing.assert_array_equal(again.features, imagined.features)
 
 

@@ -21,6 +21,7 @@ from dreamwalker.commands.evaluate import split_episodes
 from dreamwalker.data.digest import digest_benchmark, split_files
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.training.distance_data import build_distance_samples
+from dreamwalker.training.run_options import Checkpoints, HouseJobs
 
 RAY_CPUS = 2
 TORCH_THREADS = 1
@@ -132,8 +133,8 @@ def test_distance_graphs_grown_on_ray_are_those_of_the_local_pool(
     grown = {}
     for backend in ("local", "ray"):
         grown[backend] = build_distance_samples(
-            episodes, test_config.world, test_config.distance.data, preset="test",
-            cache_dir=tmp_path / backend, workers=2, backend=backend,
+            episodes, test_config.world, test_config.distance.data, Checkpoints("test"),
+            cache_dir=tmp_path / backend, where=HouseJobs(2, backend),
         )  # fmt: skip
     assert ray_jobs == [("_job", 2, 2, "_worker_init")]  # one torch thread per Ray worker
     assert len(list((tmp_path / "ray").glob("*.npz"))) == 2  # one file per house

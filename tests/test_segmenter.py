@@ -39,6 +39,7 @@ from dreamwalker.training.segmenter import RowDepthPrior, RowDepthPriorConfig, c
 from dreamwalker.world.env import VLNCEEnv
 from dreamwalker.world.scene import house_scene_id, load_scene
 from dreamwalker.world.semantics import NUM_SEMANTIC_CLASSES
+from test_cli import invoke
 
 TORCH_THREADS = 1
 TINY = SegmenterConfig(channels=(4, 8), stem_stride=1)
@@ -59,7 +60,7 @@ def trained(tmp_path_factory):
     weights = folder / "seg.safetensors"
     args = ["train", "segmenter", "--preset", "test", "--run-dir", str(folder / "run")]
     args += ["--weights", str(weights), "--workers", "1", "--threads", "1"]
-    result = CliRunner().invoke(app, args, catch_exceptions=False)
+    result = invoke(*args)
     assert result.exit_code == 0, result.output
     return folder / "run", weights, json.loads(weights.with_suffix(".json").read_text())
 
@@ -171,7 +172,8 @@ def test_the_card_records_how_the_checkpoint_was_made(trained):
     _, _, card = trained
     assert card["kind"] == "semantic_segmenter"
     assert card["command"] == (
-        f"dreamwalker train segmenter --preset test --weights {trained[1]} --threads 1"
+        f"dreamwalker train segmenter --preset test --run-dir {trained[0]} "
+        f"--weights {trained[1]} --workers 1 --threads 1"
     )
     test = preset("test")
     seeds = house_seeds(test.benchmark)

@@ -52,7 +52,7 @@ def test_train_synthesizer_writes_weights_and_card(one_epoch):
     assert card["kind"] == KIND == "scene_synthesizer"
     assert card["command"] == (
         f"dreamwalker train synthesizer --preset test --run-dir {run} --weights {weights} "
-        "--epochs 1"
+        "--epochs 1 --workers 1"
     )
     assert card["config"] == json.loads(json.dumps(asdict(cfg.synthesizer.model)))
     assert card["training"]["optim"]["epochs"] == 1

@@ -28,6 +28,7 @@ from dreamwalker.training.checkpoint import load_weights, save_checkpoint
 from dreamwalker.training.loop import OptimConfig, train
 from dreamwalker.training.waypoints import augment, rotate_and_mirror
 from dreamwalker.world.scene import house_scene_id, load_scene
+from test_cli import invoke
 
 TINY = WaypointPredictorConfig(
     encoder=EncoderConfig(
@@ -196,25 +197,14 @@ def test_training_resumes_to_the_same_weights_as_an_uninterrupted_run(tmp_path):
 def test_train_waypoints_command_learns_and_beats_the_depth_baseline(tmp_path):
     """The ``test`` preset end to end: 2 train houses, scored on the held-out val_unseen house."""
     weights = tmp_path / "wp.safetensors"
-    result = CliRunner().invoke(
-        app,
-        [
-            "train",
-            "waypoints",
-            "--preset",
-            "test",
-            "--run-dir",
-            str(tmp_path / "run"),
-            "--weights",
-            str(weights),
-            "--workers",
-            "1",
-        ],
-        catch_exceptions=False,
-    )
+    run = tmp_path / "run"
+    args = ("train", "waypoints", "--preset", "test", "--run-dir", run, "--weights", weights)
+    result = invoke(*args, "--workers", "1")
     assert result.exit_code == 0, result.output
     card = json.loads(weights.with_suffix(".json").read_text())
-    assert card["command"].startswith("dreamwalker train waypoints --preset test")
+    assert card["command"] == (
+        f"dreamwalker train waypoints --preset test --run-dir {run} --weights {weights} --workers 1"
+    )
     history = card["history"]
     assert history[-1]["train_loss"] < 0.6 * history[0]["train_loss"]
     learned = card["metrics"]["val_unseen"]["learned"]

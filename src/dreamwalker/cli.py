@@ -6,7 +6,6 @@ line (``error: ...``) with exit code 2, never as a traceback.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import sys
 from pathlib import Path
@@ -239,14 +238,12 @@ def train_waypoints(
     workers: int = typer.Option(2, help="Worker processes for rendering."),
 ):
     """Train the waypoint predictor (panorama -> 120 x 12 heatmap) and write its checkpoint."""
+    from .commands.command_line import recorded_command
     from .commands.train import run_train_waypoints
+    from .training.run_options import HouseJobs, RunOptions
 
-    command = f"dreamwalker train waypoints --preset {preset}"
-    if weights is not None:
-        command += f" --weights {weights}"
-    run_train_waypoints(
-        preset=preset, run_dir=run_dir, weights=weights, workers=workers, command=command
-    )
+    options = RunOptions(run_dir, weights, HouseJobs(workers), recorded_command(sys.argv))
+    run_train_waypoints(preset, options)
 
 
 @train_app.command("distance")
@@ -299,41 +296,16 @@ def train_distance(
     ),
 ):
     """Train the distance function F_d (instruction + environment graph -> metres to the goal)."""
-    from .commands.train_distance import run_train_distance
+    from .commands.command_line import recorded_command
+    from .commands.train_distance import distance_flags, run_train_distance
+    from .training.distance_pipeline import DistanceInputs
+    from .training.run_options import HouseJobs, RunOptions
 
-    command = f"dreamwalker train distance --preset {preset}"
-    if data is not None:
-        command += f" --data {data}"
-    if weights is not None:
-        command += f" --weights {weights}"
-    if learning_rate is not None:
-        command += f" --learning-rate {learning_rate:g}"
-    if epochs is not None:
-        command += f" --epochs {epochs}"
-    if init is not None:
-        command += f" --init {init}"
-    if imagined_fraction is not None:
-        command += f" --imagined-fraction {imagined_fraction:g}"
-    if synthesizer is not None:
-        command += f" --synthesizer {synthesizer}"
-    command += "".join(f" --set {assignment}" for assignment in set_fields)
-    run_train_distance(
-        preset=preset,
-        data=data,
-        run_dir=run_dir,
-        weights=weights,
-        waypoints=waypoints,
-        workers=workers,
-        backend=backend,
-        address=address,
-        command=command,
-        learning_rate=learning_rate,
-        epochs=epochs,
-        init=init,
-        imagined_fraction=imagined_fraction,
-        synthesizer=synthesizer,
-        assignments=set_fields,
-    )
+    jobs = HouseJobs(workers, backend, address)
+    options = RunOptions(run_dir, weights, jobs, recorded_command(sys.argv))
+    inputs = DistanceInputs(data, waypoints, init, synthesizer)
+    flags = distance_flags(learning_rate, epochs, imagined_fraction)
+    run_train_distance(preset, options, inputs, [*set_fields, *flags])
 
 
 @train_app.command("synthesizer")
@@ -360,29 +332,14 @@ def train_synthesizer(
     ),
 ):
     """Train the scene synthesizer (panorama at one pose -> imagined panorama at a neighbour)."""
+    from .commands.command_line import recorded_command
     from .commands.train_synthesizer import run_train_synthesizer
-    from .parallel import torch_threads
+    from .training.run_options import HouseJobs, RunOptions
 
-    command = f"dreamwalker train synthesizer --preset {preset}"
-    if run_dir is not None:
-        command += f" --run-dir {run_dir}"
-    if weights is not None:
-        command += f" --weights {weights}"
-    if epochs is not None:
-        command += f" --epochs {epochs}"
-    if threads is not None:
-        command += f" --threads {threads}"
-    command += "".join(f" --set {assignment}" for assignment in set_fields)
-    with torch_threads(threads) if threads is not None else contextlib.nullcontext():
-        run_train_synthesizer(
-            preset=preset,
-            run_dir=run_dir,
-            weights=weights,
-            workers=workers,
-            command=command,
-            epochs=epochs,
-            assignments=set_fields,
-        )
+    command = recorded_command(sys.argv)
+    options = RunOptions(run_dir, weights, HouseJobs(workers), command, threads)
+    flags = [] if epochs is None else [f"synthesizer.optim.epochs={epochs}"]
+    run_train_synthesizer(preset, options, [*set_fields, *flags])
 
 
 @train_app.command("segmenter")
@@ -402,21 +359,13 @@ def train_segmenter(
     ),
 ):
     """Train the semantic segmenter (RGB-D view -> per-pixel class) and write its checkpoint."""
+    from .commands.command_line import recorded_command
     from .commands.train_segmenter import run_train_segmenter
+    from .training.run_options import HouseJobs, RunOptions
 
-    command = f"dreamwalker train segmenter --preset {preset}"
-    if weights is not None:
-        command += f" --weights {weights}"
-    if threads is not None:
-        command += f" --threads {threads}"
-    run_train_segmenter(
-        preset=preset,
-        run_dir=run_dir,
-        weights=weights,
-        workers=workers,
-        command=command,
-        threads=threads,
-    )
+    command = recorded_command(sys.argv)
+    options = RunOptions(run_dir, weights, HouseJobs(workers), command, threads)
+    run_train_segmenter(preset, options)
 
 
 @experiments_app.command("segmenter")

@@ -1,9 +1,11 @@
-"""Rich progress bars shared by the commands."""
+"""Rich progress bars shared by the commands, and ``RichProgress``, the ``RunProgress`` of the
+training commands that shows them."""
 
 from __future__ import annotations
 
 from contextlib import contextmanager
 
+from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 
@@ -45,3 +47,20 @@ def training_bar(description: str, steps_per_epoch: int, epochs: int, loss_forma
             )
 
         yield on_step
+
+
+class RichProgress:
+    """A ``training.run_options.RunProgress`` on the terminal: ``progress_bar`` over houses,
+    ``training_bar`` over steps, notes printed on ``console``."""
+
+    def __init__(self, console: Console):
+        self.console = console
+
+    def houses(self, label: str, total: int):
+        return progress_bar(label, total)
+
+    def steps(self, label: str, steps_per_epoch: int, epochs: int, loss_format: str):
+        return training_bar(label, steps_per_epoch, epochs, loss_format)
+
+    def note(self, text: str) -> None:
+        self.console.print(text)

@@ -36,10 +36,8 @@ cached one ``.npz`` per house.
 from __future__ import annotations
 
 import hashlib
-import io
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -47,226 +45,14 @@ import numpy as np
 from ..data.schema import Episode
 from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading
-from ..parallel import run_jobs
-from ..paths import atomic_write_bytes
 from ..perception.node_features import observed_node_features
 from ..perception.waypoints import WaypointPredictor, predict_waypoints
 from ..world_model.graph import EnvironmentGraph, GraphArrays, StartFrame
 from ..world_model.imagination import facing
 from .configs import DistanceDataConfig
-
-
-@dataclass(frozen=True)
-class DistanceSamples:
-    """Many recorded graphs, stored flat.
-
-    Graph ``g`` has nodes ``node_offsets[g] : node_offsets[g + 1]`` and directed edges
-    ``edge_offsets[g] : edge_offsets[g + 1]``; ``edge_index`` holds node ids local to the graph.
-
-    features ``[N, F]`` float16; visited ``[N]`` bool; positions ``[N, 2]`` float32 start-frame
-    metres; labels ``[N]`` float32 geodesic metres to the goal (NaN unknown); edge_index
-    ``[2, E]`` int32; edge_features ``[E, 3]`` float16; graph_path ``[G]`` int64 row of
-    ``path_ids``; graph_step ``[G]`` int64 steps along the path. ``instructions`` are every
-    instruction of every path, ``instruction_path`` ``[I]`` int64 the path row of each.
-    weights ``[N]`` float32 per-node loss weights, or None (all 1): the agent-grown graphs of
-    ``training.distance_rollouts`` give 0 to nodes whose input did not change since the
-    previous graph of the same episode (they would repeat a sample already counted).
-    """
-
-    features: np.ndarray
-    visited: np.ndarray
-    positions: np.ndarray
-    labels: np.ndarray
-    edge_index: np.ndarray
-    edge_features: np.ndarray
-    node_offsets: np.ndarray
-    edge_offsets: np.ndarray
-    graph_path: np.ndarray
-    graph_step: np.ndarray
-    instruction_path: np.ndarray
-    path_ids: tuple[str, ...]
-    instructions: tuple[str, ...]
-    weights: np.ndarray | None = None
-
-    def __len__(self) -> int:
-        return int(len(self.graph_path))
-
-    @property
-    def feature_dim(self) -> int:
-        return int(self.features.shape[1])
-
-    def graph(self, g: int) -> GraphArrays:
-        """Recorded graph ``g`` as ``GraphArrays`` (float32 features)."""
-        a, b = int(self.node_offsets[g]), int(self.node_offsets[g + 1])
-        c, d = int(self.edge_offsets[g]), int(self.edge_offsets[g + 1])
-        return GraphArrays(
-            positions=self.positions[a:b].astype(np.float64),
-            visited_mask=self.visited[a:b],
-            features=self.features[a:b].astype(np.float32),
-            edge_index=self.edge_index[:, c:d].astype(np.int64),
-            edge_features=self.edge_features[c:d].astype(np.float32),
-        )
-
-    def graph_labels(self, g: int) -> np.ndarray:
-        """``[N_g]`` float32 labels of graph ``g``."""
-        return self.labels[int(self.node_offsets[g]) : int(self.node_offsets[g + 1])]
-
-    def graph_weights(self, g: int) -> np.ndarray:
-        """``[N_g]`` float32 loss weights of graph ``g`` (ones without ``weights``)."""
-        a, b = int(self.node_offsets[g]), int(self.node_offsets[g + 1])
-        if self.weights is None:
-            return np.ones(b - a, np.float32)
-        return self.weights[a:b]
-
-    def path_instructions(self) -> list[np.ndarray]:
-        """Per path row, the ids (rows of ``instructions``) of its instructions."""
-        order = np.argsort(self.instruction_path, kind="stable")
-        counts = np.bincount(self.instruction_path, minlength=len(self.path_ids))
-        return np.split(order, np.cumsum(counts)[:-1])
-
-    @staticmethod
-    def empty(feature_dim: int) -> DistanceSamples:
-        return DistanceSamples(
-            features=np.zeros((0, feature_dim), np.float16),
-            visited=np.zeros(0, bool),
-            positions=np.zeros((0, 2), np.float32),
-            labels=np.zeros(0, np.float32),
-            edge_index=np.zeros((2, 0), np.int32),
-            edge_features=np.zeros((0, 3), np.float16),
-            node_offsets=np.zeros(1, np.int64),
-            edge_offsets=np.zeros(1, np.int64),
-            graph_path=np.zeros(0, np.int64),
-            graph_step=np.zeros(0, np.int64),
-            instruction_path=np.zeros(0, np.int64),
-            path_ids=(),
-            instructions=(),
-        )
-
-    @staticmethod
-    def from_graphs(
-        graphs: Sequence[tuple[GraphArrays, np.ndarray, int, int]],
-        path_ids: Sequence[str],
-        instructions: Sequence[str],
-        instruction_path: Sequence[int],
-        feature_dim: int,
-        weights: Sequence[np.ndarray] | None = None,
-    ) -> DistanceSamples:
-        """From ``(arrays, labels [N], path row, step)`` tuples (and, optionally, per graph its
-        ``[N]`` loss weights)."""
-        names = {
-            "path_ids": tuple(path_ids),
-            "instructions": tuple(instructions),
-            "instruction_path": np.asarray(instruction_path, dtype=np.int64).reshape(-1),
-        }
-        if not graphs:
-            return DistanceSamples(**{**_fields(DistanceSamples.empty(feature_dim)), **names})
-        nodes = np.cumsum([0] + [len(a.visited_mask) for a, _, _, _ in graphs])
-        edges = np.cumsum([0] + [a.edge_index.shape[1] for a, _, _, _ in graphs])
-        return DistanceSamples(
-            features=np.concatenate([a.features for a, _, _, _ in graphs]).astype(np.float16),
-            visited=np.concatenate([a.visited_mask for a, _, _, _ in graphs]).astype(bool),
-            positions=np.concatenate([a.positions for a, _, _, _ in graphs]).astype(np.float32),
-            labels=np.concatenate([lab for _, lab, _, _ in graphs]).astype(np.float32),
-            edge_index=np.concatenate([a.edge_index for a, _, _, _ in graphs], axis=1).astype(
-                np.int32
-            ),
-            edge_features=np.concatenate([a.edge_features for a, _, _, _ in graphs]).astype(
-                np.float16
-            ),
-            node_offsets=nodes.astype(np.int64),
-            edge_offsets=edges.astype(np.int64),
-            graph_path=np.array([e for _, _, e, _ in graphs], dtype=np.int64),
-            graph_step=np.array([s for _, _, _, s in graphs], dtype=np.int64),
-            weights=None if weights is None else np.concatenate(weights).astype(np.float32),
-            **names,
-        )
-
-    @staticmethod
-    def concatenate(parts: Sequence[DistanceSamples]) -> DistanceSamples:
-        if not parts:
-            raise ValueError("nothing to concatenate")
-        node_base = np.cumsum([0] + [int(p.node_offsets[-1]) for p in parts])
-        edge_base = np.cumsum([0] + [int(p.edge_offsets[-1]) for p in parts])
-        path_base = np.cumsum([0] + [len(p.path_ids) for p in parts])
-        return DistanceSamples(
-            features=np.concatenate([p.features for p in parts]),
-            visited=np.concatenate([p.visited for p in parts]),
-            positions=np.concatenate([p.positions for p in parts]),
-            labels=np.concatenate([p.labels for p in parts]),
-            edge_index=np.concatenate([p.edge_index for p in parts], axis=1),
-            edge_features=np.concatenate([p.edge_features for p in parts]),
-            node_offsets=np.concatenate(
-                [np.zeros(1, np.int64)]
-                + [p.node_offsets[1:] + b for p, b in zip(parts, node_base[:-1], strict=True)]
-            ),
-            edge_offsets=np.concatenate(
-                [np.zeros(1, np.int64)]
-                + [p.edge_offsets[1:] + b for p, b in zip(parts, edge_base[:-1], strict=True)]
-            ),
-            graph_path=np.concatenate(
-                [p.graph_path + b for p, b in zip(parts, path_base[:-1], strict=True)]
-            ),
-            graph_step=np.concatenate([p.graph_step for p in parts]),
-            instruction_path=np.concatenate(
-                [p.instruction_path + b for p, b in zip(parts, path_base[:-1], strict=True)]
-            ),
-            path_ids=tuple(e for p in parts for e in p.path_ids),
-            instructions=tuple(t for p in parts for t in p.instructions),
-            weights=None
-            if all(p.weights is None for p in parts)
-            else np.concatenate(
-                [
-                    p.weights if p.weights is not None else np.ones(len(p.labels), np.float32)
-                    for p in parts
-                ]
-            ),
-        )
-
-    def select_paths(self, rows: Sequence[int]) -> DistanceSamples:
-        """The graphs and instructions of the paths in ``rows`` (renumbered in that order)."""
-        keep = {int(r): k for k, r in enumerate(rows)}
-        chosen = [g for g in range(len(self)) if int(self.graph_path[g]) in keep]
-        graphs = [
-            (
-                self.graph(g),
-                self.graph_labels(g),
-                keep[int(self.graph_path[g])],
-                int(self.graph_step[g]),
-            )
-            for g in chosen
-        ]
-        weights = None if self.weights is None else [self.graph_weights(g) for g in chosen]
-        texts, owners = [], []
-        for text, owner in zip(self.instructions, self.instruction_path.tolist(), strict=True):
-            if owner in keep:
-                texts.append(text)
-                owners.append(keep[owner])
-        return DistanceSamples.from_graphs(
-            graphs, [self.path_ids[r] for r in rows], texts, owners, self.feature_dim, weights
-        )
-
-    def to_npz_bytes(self) -> bytes:
-        buffer = io.BytesIO()
-        arrays = {k: v for k, v in _fields(self).items() if isinstance(v, np.ndarray)}
-        np.savez(
-            buffer,
-            **arrays,
-            path_ids=np.array(self.path_ids, dtype=np.str_),
-            instructions=np.array(self.instructions, dtype=np.str_),
-        )
-        return buffer.getvalue()
-
-    @staticmethod
-    def from_npz(path: Path) -> DistanceSamples:
-        with np.load(path, allow_pickle=False) as data:
-            values = {name: data[name] for name in data.files}
-        values["path_ids"] = tuple(str(x) for x in values["path_ids"])
-        values["instructions"] = tuple(str(x) for x in values["instructions"])
-        return DistanceSamples(**values)
-
-
-def _fields(samples: DistanceSamples) -> dict:
-    return {name: getattr(samples, name) for name in DistanceSamples.__dataclass_fields__}
+from .distance_samples import DistanceSamples
+from .house_cache import cached_per_house, scene_file
+from .run_options import Checkpoints, HouseJobs
 
 
 def path_rng(data_seed: int, path_id) -> np.random.Generator:
@@ -455,18 +241,19 @@ def house_distance_samples(
 
 
 def _job(args) -> tuple[str, DistanceSamples]:
-    scene_id, episodes, world, scene_dir, weights, preset, config, synthesizer, segmenter = args
+    scene_id, episodes, world, scene_dir, config, checkpoints = args
     from ..perception.waypoint_checkpoint import load_waypoint_predictor
     from ..world.scene import load_scene
 
+    preset = checkpoints.preset
     segment = None
     if config.semantics == "predicted":
         from ..perception.predicted_semantics import segmenter_function
         from ..perception.segmenter_checkpoint import load_segmenter
 
-        segment = segmenter_function(load_segmenter(segmenter, preset))
+        segment = segmenter_function(load_segmenter(checkpoints.segmenter, preset))
 
-    predictor = load_waypoint_predictor(weights, preset)
+    predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
     scene = load_scene(scene_id, world, scene_dir)
     imagination = None
     if config.imagined_fraction > 0:
@@ -474,7 +261,7 @@ def _job(args) -> tuple[str, DistanceSamples]:
         from ..world_model.synthesizer_checkpoint import load_synthesizer
 
         imagination = LearnedImagination(
-            load_synthesizer(synthesizer, preset), predictor, world.render.view_size_px
+            load_synthesizer(checkpoints.synthesizer, preset), predictor, world.render.view_size_px
         )
     return scene_id, house_distance_samples(
         scene, episodes, predictor, config, imagination, segment
@@ -487,102 +274,50 @@ def _worker_init() -> None:
     torch.set_num_threads(1)
 
 
-def _cache_name(scene_id: str) -> str:
-    return scene_id.replace("/", "_") + ".npz"
-
-
 def build_distance_samples(
     episodes: Sequence[Episode],
     world,
     config: DistanceDataConfig,
+    checkpoints: Checkpoints = Checkpoints(),
     *,
-    weights: str | Path | None = None,
-    preset: str = "cpu",
-    synthesizer: str | Path | None = None,
-    segmenter: str | Path | None = None,
     scene_dir: Path | None = None,
     cache_dir: Path | None = None,
-    workers: int = 1,
+    where: HouseJobs = HouseJobs(),
     on_house: Callable[[int, int], None] | None = None,
-    backend: str = "local",
-    address: str | None = None,
 ) -> DistanceSamples:
     """The recorded graphs of all ``episodes``, grouped by scene in first-seen order.
 
-    The waypoint predictor is ``weights`` (default: the shipped one of ``preset``); imagined
-    visits (``config.imagined_fraction``) use the scene synthesizer ``synthesizer`` (default:
-    the shipped one of ``preset``), and predicted semantics (``config.semantics``) the segmenter
-    ``segmenter`` (default: the shipped one of ``preset``). With
-    ``cache_dir``, each finished scene is saved there and reused on the next call (one folder per
-    config and episode set). ``on_house(done, total)`` reports progress. ``backend`` and
-    ``address`` say where the houses are grown (``parallel.run_jobs``: ``local`` or ``ray``);
-    the graphs do not depend on them."""
+    ``checkpoints`` name the waypoint predictor, the scene synthesizer of the imagined visits
+    (``config.imagined_fraction``) and the segmenter of predicted semantics
+    (``config.semantics``); each ``None`` is the shipped one of ``checkpoints.preset``. With
+    ``cache_dir``, each finished scene is saved there and reused on the next call (one folder
+    per config and episode set). ``on_house(done, total)`` reports progress. ``where`` says
+    where the houses are grown (``parallel.run_jobs``); the graphs do not depend on it."""
     by_scene: dict[str, list[Episode]] = {}
     for episode in episodes:
         by_scene.setdefault(episode.scene_id, []).append(episode)
     jobs = {
-        scene_id: (
-            scene_id,
-            tuple(eps),
-            world,
-            scene_dir,
-            weights,
-            preset,
-            config,
-            synthesizer,
-            segmenter,
-        )  # fmt: skip
+        scene_id: (scene_id, tuple(eps), world, scene_dir, config, checkpoints)
         for scene_id, eps in by_scene.items()
     }
-    return cached_house_samples(
-        jobs, _job, cache_dir, workers, on_house, backend=backend, address=address
-    )
+    return cached_house_samples(jobs, _job, cache_dir, where, on_house)
 
 
 def cached_house_samples(
     jobs: dict[str, tuple],
     job: Callable[[tuple], tuple[str, DistanceSamples]],
     cache_dir: Path | None,
-    workers: int,
+    where: HouseJobs,
     on_house: Callable[[int, int], None] | None,
-    *,
-    backend: str = "local",
-    address: str | None = None,
 ) -> DistanceSamples:
-    """Run ``job`` (``args -> (scene_id, samples)``, in worker processes with one torch
-    thread) for every scene of ``jobs`` (``{scene_id: args}``) not already cached as
-    ``cache_dir/SCENE.npz``; save each as it finishes; return all, in ``jobs`` order.
-    ``on_house(done, total)`` reports progress. ``backend``/``address``: where the workers
-    run (``parallel.run_jobs``; with ``ray`` each Ray worker also gets one torch thread)."""
-    done: dict[str, DistanceSamples] = {}
-    if cache_dir is not None:
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        for scene_id in jobs:
-            path = cache_dir / _cache_name(scene_id)
-            if path.is_file():
-                done[scene_id] = DistanceSamples.from_npz(path)
-    total = len(jobs)
-
-    def finished(scene_id: str, samples: DistanceSamples) -> None:
-        done[scene_id] = samples
-        if cache_dir is not None:
-            atomic_write_bytes(cache_dir / _cache_name(scene_id), samples.to_npz_bytes())
-        if on_house:
-            on_house(len(done), total)
-
-    if on_house:
-        on_house(len(done), total)
-    todo = [args for scene_id, args in jobs.items() if scene_id not in done]
-    run_jobs(
-        job,
-        todo,
-        workers,
-        lambda _, result: finished(*result),
-        _worker_init,
-        backend=backend,
-        address=address,
+    """Run ``job`` (``args -> (scene_id, samples)``, in workers with one torch thread each, on
+    ``where``) for every scene of ``jobs`` (``{scene_id: args}``) not already cached as
+    ``cache_dir/SCENE.npz`` (``house_cache.cached_per_house``); all of them, in ``jobs``
+    order, joined."""
+    parts = cached_per_house(
+        jobs, job, DistanceSamples.from_npz, scene_file, cache_dir, where, on_house, _worker_init
     )
-    return DistanceSamples.concatenate([done[s] for s in jobs])
+    return DistanceSamples.concatenate(parts)
 
 
 __all__ = [

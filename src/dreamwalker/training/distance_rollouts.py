@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,7 +39,12 @@ from ..planning.agents import GreedyAgent
 from ..planning.waypoint_agent import Decision
 from ..world_model.graph import EnvironmentGraph, GraphArrays
 from .configs import DaggerConfig
-from .distance_data import DistanceSamples, cached_house_samples, path_rng
+from .distance_data import cached_house_samples, path_rng
+from .distance_samples import DistanceSamples
+from .run_options import Checkpoints, HouseJobs
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 
 def changed_weights(previous: GraphArrays | None, current: GraphArrays, hops: int) -> np.ndarray:
@@ -168,15 +174,16 @@ def house_rollouts(
 
 
 def _job(args) -> tuple[str, DistanceSamples]:
-    (scene_id, episodes, world, env_config, scene_dir, preset, paths, agent_config, config,
+    (scene_id, episodes, world, env_config, agent_config, scene_dir, checkpoints, config,
      probability, tag) = args  # fmt: skip
     from ..evaluation.agents import make_eval_env
     from ..perception.waypoint_checkpoint import load_waypoint_predictor
     from ..planning.distance_checkpoint import load_distance_function
 
-    env = make_eval_env(world, env_config, scene_dir, "predicted", paths["segmenter"], preset)
-    distance = load_distance_function(paths["distance"], preset)
-    predictor = load_waypoint_predictor(paths["waypoints"], preset)
+    preset = checkpoints.preset
+    env = make_eval_env(world, env_config, scene_dir, "predicted", checkpoints.segmenter, preset)
+    distance = load_distance_function(checkpoints.distance, preset)
+    predictor = load_waypoint_predictor(checkpoints.waypoints, preset)
     agent = ExpertMixedGreedy(
         distance,
         predictor,
@@ -192,55 +199,47 @@ def _job(args) -> tuple[str, DistanceSamples]:
 
 def build_rollout_samples(
     episodes: Sequence[Episode],
-    world,
-    env_config,
-    agent_config,
+    run: Config,
     config: DaggerConfig,
     round_index: int,
+    checkpoints: Checkpoints,
     *,
-    distance: str | Path,
-    waypoints: str | Path | None = None,
-    segmenter: str | Path | None = None,
-    preset: str = "cpu",
     scene_dir: Path | None = None,
     cache_dir: Path | None = None,
-    workers: int = 1,
+    where: HouseJobs = HouseJobs(),
     on_house: Callable[[int, int], None] | None = None,
-    backend: str = "local",
-    address: str | None = None,
 ) -> DistanceSamples:
-    """Round ``round_index``'s graphs: the chosen training episodes walked by the greedy agent
-    with ``F_d`` ``distance``, mixed with the expert (see the module docstring), grouped by
-    scene in first-seen order and cached per house in ``cache_dir``; ``backend``/``address``:
-    where the houses are walked (``parallel.run_jobs``)."""
+    """Round ``round_index``'s graphs: the chosen training episodes walked in ``run``'s world
+    (``run.world``, ``run.env``, with the agent settings ``run.agent``) by the greedy agent with
+    the ``F_d`` ``checkpoints.distance``, mixed with the expert as ``config`` says (see the
+    module docstring), grouped by scene in first-seen order and cached per house in
+    ``cache_dir``; ``where``: where the houses are walked (``parallel.run_jobs``)."""
+    if checkpoints.distance is None:
+        raise ValueError("DAgger walks need the F_d checkpoint to walk with (checkpoints.distance)")
     chosen = _episodes_to_walk(episodes, config)
     by_scene: dict[str, list[Episode]] = {}
     for episode in chosen:
         if episode.goal_position is None:
             raise ValueError(f"episode {episode.episode_id}: DAgger needs the goal")
         by_scene.setdefault(episode.scene_id, []).append(episode)
-    paths = {"distance": distance, "waypoints": waypoints, "segmenter": segmenter}
     probability = config.probability(round_index)
     tag = f"round{round_index}"
     jobs = {
         scene_id: (
             scene_id,
             tuple(eps),
-            world,
-            env_config,
+            run.world,
+            run.env,
+            run.agent,
             scene_dir,
-            preset,
-            paths,
-            agent_config,
+            checkpoints,
             config,
             probability,
             tag,
         )  # fmt: skip
         for scene_id, eps in by_scene.items()
     }
-    return cached_house_samples(
-        jobs, _job, cache_dir, workers, on_house, backend=backend, address=address
-    )
+    return cached_house_samples(jobs, _job, cache_dir, where, on_house)
 
 
 __all__ = [

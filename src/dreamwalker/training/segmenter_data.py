@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry import NUM_VIEWS
-from ..parallel import run_jobs
-from ..paths import atomic_write_bytes
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .configs import SegmenterDataConfig
+from .house_cache import cached_per_house, house_file
+from .run_options import HouseJobs
 
 
 @dataclass(frozen=True)
@@ -105,28 +105,12 @@ def build_views(
     """The views of several houses, in ``house_seeds`` order, cached per house as
     ``house_SEED.npz`` in ``cache_dir`` (one folder per config) when given; ``on_house(done,
     total)`` reports progress."""
-    by_seed: dict[int, SegmenterViews] = {}
-    if cache_dir is not None:
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        for seed in house_seeds:
-            path = cache_dir / f"house_{seed:05d}.npz"
-            if path.is_file():
-                by_seed[seed] = SegmenterViews.from_npz(path)
-    total = len(house_seeds)
-
-    def finished(job, result) -> None:
-        seed, views = result
-        by_seed[seed] = views
-        if cache_dir is not None:
-            atomic_write_bytes(cache_dir / f"house_{seed:05d}.npz", views.to_npz_bytes())
-        if on_house:
-            on_house(len(by_seed), total)
-
-    if on_house:
-        on_house(len(by_seed), total)
-    jobs = [(seed, world, config) for seed in house_seeds if seed not in by_seed]
-    run_jobs(_job, jobs, workers, finished)
-    return SegmenterViews.concatenate([by_seed[seed] for seed in house_seeds])
+    jobs = {seed: (seed, world, config) for seed in house_seeds}
+    where = HouseJobs(workers=workers)
+    views = cached_per_house(
+        jobs, _job, SegmenterViews.from_npz, house_file, cache_dir, where, on_house
+    )
+    return SegmenterViews.concatenate(views)
 
 
 __all__ = ["SegmenterDataConfig", "SegmenterViews", "build_views", "house_views"]

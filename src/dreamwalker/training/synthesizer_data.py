@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..parallel import run_jobs
-from ..paths import atomic_write_bytes
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from ..world_model.projection import ViewEquirectMap
 from ..world_model.synthesizer import EquirectBatch
 from .configs import SynthesizerDataConfig
+from .house_cache import cached_per_house, house_file
+from .run_options import HouseJobs
 
 
 @dataclass(frozen=True)
@@ -161,28 +161,12 @@ def build_panoramas(
 ) -> PanoramaStore:
     """The panoramas of several houses, in ``house_seeds`` order, cached per house in
     ``cache_dir`` (one folder per config) when given; ``on_house(done, total)`` reports."""
-    by_seed: dict[int, PanoramaStore] = {}
-    if cache_dir is not None:
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        for seed in house_seeds:
-            path = cache_dir / f"house_{seed:05d}.npz"
-            if path.is_file():
-                by_seed[seed] = PanoramaStore.from_npz(path)
-    total = len(house_seeds)
-
-    def finished(job, result) -> None:
-        seed, store = result
-        by_seed[seed] = store
-        if cache_dir is not None:
-            atomic_write_bytes(cache_dir / f"house_{seed:05d}.npz", store.to_npz_bytes())
-        if on_house:
-            on_house(len(by_seed), total)
-
-    if on_house:
-        on_house(len(by_seed), total)
-    jobs = [(seed, world, config, height_px) for seed in house_seeds if seed not in by_seed]
-    run_jobs(_job, jobs, workers, finished)
-    return PanoramaStore.concatenate([by_seed[seed] for seed in house_seeds])
+    jobs = {seed: (seed, world, config, height_px) for seed in house_seeds}
+    where = HouseJobs(workers=workers)
+    stores = cached_per_house(
+        jobs, _job, PanoramaStore.from_npz, house_file, cache_dir, where, on_house
+    )
+    return PanoramaStore.concatenate(stores)
 
 
 class WalkSampler:

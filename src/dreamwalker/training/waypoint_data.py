@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..parallel import run_jobs
-from ..paths import atomic_write_bytes
 from ..perception.waypoint_targets import true_neighbours, waypoint_target
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .configs import WaypointDataConfig
+from .house_cache import cached_per_house, house_file
+from .run_options import HouseJobs
 
 
 @dataclass(frozen=True)
@@ -209,31 +209,14 @@ def build_samples(
     instead of rendered on the next call (the cache is keyed by the folder: use one folder per
     config). ``on_house(done, total)`` reports progress.
     """
-    by_seed: dict[int, WaypointSamples] = {}
-    if cache_dir is not None:
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        for seed in house_seeds:
-            path = cache_dir / f"house_{seed:05d}.npz"
-            if path.is_file():
-                by_seed[seed] = WaypointSamples.from_npz(path)
-    total = len(house_seeds)
-
-    def finished(seed: int, samples: WaypointSamples) -> None:
-        by_seed[seed] = samples
-        if cache_dir is not None:
-            atomic_write_bytes(cache_dir / f"house_{seed:05d}.npz", samples.to_npz_bytes())
-        if on_house:
-            on_house(len(by_seed), total)
-
-    if on_house:
-        on_house(len(by_seed), total)
-    jobs = [
-        (seed, world, config, headings_per_node, off_graph_per_node)
-        for seed in house_seeds
-        if seed not in by_seed
-    ]
-    run_jobs(_job, jobs, workers, lambda job, result: finished(*result))
-    return WaypointSamples.concatenate([by_seed[seed] for seed in house_seeds])
+    jobs = {
+        seed: (seed, world, config, headings_per_node, off_graph_per_node) for seed in house_seeds
+    }
+    where = HouseJobs(workers=workers)
+    samples = cached_per_house(
+        jobs, _job, WaypointSamples.from_npz, house_file, cache_dir, where, on_house
+    )
+    return WaypointSamples.concatenate(samples)
 
 
 __all__ = [
