@@ -41,13 +41,7 @@ NO_TRAINING = ("perception", "world_model", "planning", "evaluation")
 
 # Circles (the modules of one strongly connected component, sorted) known and being fixed on other
 # branches. Shrink at merge.
-ALLOWED_CIRCLES: dict[tuple[str, ...], str] = {
-    (
-        "dreamwalker.evaluation.results_file",
-        "dreamwalker.evaluation.runner",
-    ): "EvalConfig lives in runner beside the helpers that need it (results_file imports it for "
-    "its types); moved out on the evaluation/runner branch",
-}
+ALLOWED_CIRCLES: dict[tuple[str, ...], str] = {}
 
 # Layer breaks (importer, module reached) known and being fixed on other branches. Shrink at merge.
 # (``config`` imports the training modules for their config dataclasses, but nothing in a layer

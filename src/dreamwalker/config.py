@@ -1,7 +1,7 @@
 """Typed configuration and its presets: ``paper``, ``cpu`` (the default) and ``test`` (tiny).
 
 Each part owns its config dataclass next to its code (``HouseConfig`` in ``world/house_config.py`` and
-so on); the training runs' configs live together in ``training/configs.py``, which imports no
+so on); the training runs' configs live together in ``training_configs.py``, which imports no
 training code, so building a ``Config`` (as ``dreamwalker eval`` does) loads no trainer. A
 ``Config`` bundles them. Presets differ in sizes, never in rules: the ``paper`` preset
 renders 224-pixel views as the paper does, ``cpu`` 64-pixel views that a laptop CPU handles, and
@@ -26,7 +26,7 @@ from .perception.waypoints import WaypointPredictorConfig
 from .planning.distance import DistanceNetConfig
 from .planning.distance_model import DistanceFunctionConfig
 from .planning.mcts import SearchConfig
-from .training.configs import (
+from .training_configs import (
     PAPER_LEARNING_RATE,
     DaggerConfig,
     DistanceDataConfig,

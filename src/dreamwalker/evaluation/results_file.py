@@ -16,15 +16,13 @@ import json
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..errors import OutputFolderError
 from .errors import EvaluationError
+from .run_config import EvalConfig
 from .run_identity import RunIdentity, identity_difference
 from .tables import results_table_markdown
-
-if TYPE_CHECKING:
-    from .runner import EvalConfig
 
 EPISODES_FILE = "episodes.jsonl"
 SUMMARY_JSON = "summary.json"

@@ -20,7 +20,7 @@ from ..checkpoint_kinds import load
 from ..config import Config
 from ..data.schema import Episode, Vocabulary
 from ..planning.distance_model import DistanceFunction
-from .configs import DaggerConfig, DistanceTrainingConfig
+from ..training_configs import DaggerConfig, DistanceTrainingConfig
 from .distance import (
     evaluate_distance_function,
     label_mean,

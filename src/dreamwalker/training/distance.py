@@ -38,8 +38,8 @@ from ..planning.distance_model import (
     DistanceFunction,
     distribution_targets,
 )
+from ..training_configs import PAPER_LEARNING_RATE, DistanceTrainingConfig, SiblingRankingConfig
 from .checkpoint import save_trained
-from .configs import PAPER_LEARNING_RATE, DistanceTrainingConfig, SiblingRankingConfig
 from .distance_data import DistanceSamples
 from .loop import train
 

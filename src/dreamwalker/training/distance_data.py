@@ -47,9 +47,9 @@ from ..errors import OffNavigableError
 from ..geometry import quaternion_to_heading
 from ..perception.node_features import observed_node_features
 from ..perception.waypoints import WaypointPredictor, predict_waypoints
+from ..training_configs import DistanceDataConfig
 from ..world_model.graph import EnvironmentGraph, GraphArrays, StartFrame
 from ..world_model.imagination import facing
-from .configs import DistanceDataConfig
 from .distance_samples import DistanceSamples
 from .house_cache import cached_per_house, scene_file
 from .run_options import Checkpoints, HouseJobs

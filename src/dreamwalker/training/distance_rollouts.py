@@ -37,8 +37,8 @@ from ..errors import OffNavigableError
 from ..metrics import SUCCESS_DISTANCE_M
 from ..planning.agents import GreedyAgent
 from ..planning.waypoint_agent import Decision
+from ..training_configs import DaggerConfig
 from ..world_model.graph import EnvironmentGraph, GraphArrays
-from .configs import DaggerConfig
 from .distance_data import cached_house_samples, path_rng
 from .distance_samples import DistanceSamples
 from .run_options import Checkpoints, HouseJobs

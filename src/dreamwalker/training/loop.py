@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from ..errors import CheckpointError
-from .configs import OptimConfig
+from ..training_configs import OptimConfig
 
 
 def epoch_generator(seed: int, epoch: int) -> torch.Generator:

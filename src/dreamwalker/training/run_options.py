@@ -1,4 +1,4 @@
-"""How and where a training run works, as opposed to what it computes (``training.configs``).
+"""How and where a training run works, as opposed to what it computes (``training_configs``).
 
 Nothing here changes a run's weights: the run folder and checkpoint paths, the worker processes
 (or Ray workers) per-house jobs run on, the checkpoints a run reads, the command line its card

@@ -30,9 +30,9 @@ from ..perception.segmenter import (
     predict_views,
     prepare_inputs,
 )
+from ..training_configs import RowDepthPriorConfig, SegmenterTrainingConfig
 from ..world.semantics import SEMANTIC_CLASSES
 from .checkpoint import save_trained
-from .configs import RowDepthPriorConfig, SegmenterTrainingConfig
 from .loop import train
 from .segmenter_data import SegmenterViews
 

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry import NUM_VIEWS
+from ..training_configs import SegmenterDataConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
-from .configs import SegmenterDataConfig
 from .house_cache import cached_per_house, house_file
 from .run_options import HouseJobs
 

@@ -23,6 +23,7 @@ import torch
 import torch.nn.functional as F
 
 from ..checkpoint_kinds import KINDS
+from ..training_configs import SynthesizerTrainingConfig
 from ..world_model.synthesizer import (
     EquirectBatch,
     SceneSynthesizer,
@@ -30,7 +31,6 @@ from ..world_model.synthesizer import (
     guidance_panorama,
 )
 from .checkpoint import save_trained
-from .configs import SynthesizerTrainingConfig
 from .loop import train
 from .synthesizer_data import PanoramaStore, WalkSampler
 

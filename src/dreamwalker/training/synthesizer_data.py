@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..training_configs import SynthesizerDataConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from ..world_model.panorama_store import PanoramaStore
 from ..world_model.projection import ViewEquirectMap
-from .configs import SynthesizerDataConfig
 from .house_cache import cached_per_house, house_file
 from .run_options import HouseJobs
 

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from ..perception.waypoint_targets import true_neighbours, waypoint_target
+from ..training_configs import WaypointDataConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
-from .configs import WaypointDataConfig
 from .house_cache import cached_per_house, house_file
 from .run_options import HouseJobs
 

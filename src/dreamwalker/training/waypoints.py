@@ -30,9 +30,9 @@ from ..perception.waypoints import (
     check_free_space,
     predict_waypoints,
 )
+from ..training_configs import WaypointTrainingConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .checkpoint import save_trained
-from .configs import WaypointTrainingConfig
 from .loop import train
 from .waypoint_data import WaypointSamples
 

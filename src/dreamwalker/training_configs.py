@@ -11,15 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..geometry import NUM_VIEWS
-from ..perception.depth_baseline import DepthBaselineConfig
-from ..perception.node_features import NodeFeatureConfig
-from ..perception.segmenter import SegmenterConfig
-from ..perception.waypoint_targets import WaypointTargetConfig
-from ..perception.waypoints import WaypointPredictorConfig
-from ..planning.distance_model import DistanceFunctionConfig
-from ..world_model.graph import GraphConfig
-from ..world_model.synthesizer import SynthesizerConfig
+from .geometry import NUM_VIEWS
+from .perception.depth_baseline import DepthBaselineConfig
+from .perception.node_features import NodeFeatureConfig
+from .perception.segmenter import SegmenterConfig
+from .perception.waypoint_targets import WaypointTargetConfig
+from .perception.waypoints import WaypointPredictorConfig
+from .planning.distance_model import DistanceFunctionConfig
+from .world_model.graph import GraphConfig
+from .world_model.synthesizer import SynthesizerConfig
 
 PAPER_LEARNING_RATE = 2.5e-5
 """The supplement's AdamW learning rate for ``F_d``."""
