@@ -9,7 +9,9 @@ The layers, lowest first: ``world`` -> ``data`` -> ``perception`` -> ``world_mod
    it), and a package's ``__init__`` for a module outside the package that imports from it.
 2. ``world`` reaches nothing above it, not even through a top-level module (``protocols``,
    ``parallel``, ...); ``perception``, ``world_model``, ``planning`` and ``evaluation`` reach no
-   ``training`` module, directly or through others.
+   ``training`` module, directly or through others; and no layer below the command line
+   (``world`` up to ``evaluation`` and ``training``) reaches ``commands``, ``cli``,
+   ``visualization`` or ``experiments``.
 
 Nothing is imported or run: the test reads the files, so it also sees imports on paths no test
 takes. The allow-lists name the known exceptions that other branches are removing, each with
@@ -35,9 +37,15 @@ ABOVE_WORLD = (
     "evaluation",
     "training",
     "commands",
+    "visualization",
+    "experiments",
 )
 # Layers that must not import ``training``.
 NO_TRAINING = ("perception", "world_model", "planning", "evaluation")
+# What only the command line may use: the library never imports its adapters, and the pictures
+# and results pages are drawn from it, never the other way round.
+TOP_LAYERS = ("commands", "cli", "visualization", "experiments")
+NOT_TOP = ("world", "data", "perception", "world_model", "planning", "evaluation", "training")
 
 # Circles (the modules of one strongly connected component, sorted) known and being fixed on other
 # branches. Shrink at merge.
@@ -166,6 +174,8 @@ def circles(graph: dict[str, set[str]]) -> list[tuple[str, ...]]:
 def _layer(module: str) -> str:
     """``world`` for ``dreamwalker.world.env``; ``""`` for top-level modules and packages."""
     parts = module.split(".")
+    if module == f"{PACKAGE}.cli":
+        return "cli"
     return parts[1] if len(parts) > 2 else ""
 
 
@@ -199,6 +209,8 @@ def chain(via: dict[str, str], start: str, end: str) -> str:
 def _forbidden(importer: str, target: str) -> bool:
     if _layer(importer) == "world" and _layer(target) in ABOVE_WORLD:
         return True
+    if _layer(importer) in NOT_TOP and _layer(target) in TOP_LAYERS:
+        return True
     return _layer(importer) in NO_TRAINING and _layer(target) == "training"
 
 
@@ -206,7 +218,7 @@ def layer_breaks(graph: dict[str, set[str]]) -> dict[tuple[str, str], str]:
     """(importer, forbidden module it reaches) -> the import chain, for every break of rule 2."""
     breaks = {}
     for importer in sorted(graph):
-        if _layer(importer) not in ("world", *NO_TRAINING):
+        if _layer(importer) not in ("world", *NO_TRAINING, *NOT_TOP):
             continue
         via = reached(graph, importer)
         for target in via:
