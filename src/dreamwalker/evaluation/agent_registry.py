@@ -112,7 +112,7 @@ def _build_greedy(env, setting: AgentConfig, preset: str) -> Agent:
 
 
 def _build_dreamwalker(env, setting: AgentConfig, preset: str) -> Agent:
-    from ..planning.dreamwalker_agent import DreamwalkerAgent
+    from ..planning.dreamwalker_agent import DreamwalkerAgent, DreamwalkerRules
     from .scene_access import build_imagination
 
     predictor = _waypoint_predictor(setting, preset)
@@ -125,9 +125,7 @@ def _build_dreamwalker(env, setting: AgentConfig, preset: str) -> Agent:
         setting.loop,
         true_distance_fraction=setting.true_distance_fraction,
         env=env if probe else None,  # the probe alone reads the simulator
-        patience=setting.patience,
-        stop_probability=setting.stop_probability,
-        arrival_reuse_m=setting.arrival_reuse_m,
+        rules=DreamwalkerRules(setting.patience, setting.stop_probability, setting.arrival_reuse_m),
     )
 
 

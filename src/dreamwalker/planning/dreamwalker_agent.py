@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -37,6 +37,16 @@ from .dream_world import DreamWorld, WorldState
 from .mcts import SearchConfig, SearchResult, search
 from .true_distance_mix import TrueDistanceMix
 from .waypoint_agent import Decision, ProgressWatch, WaypointAgent, WaypointAgentConfig
+
+
+@dataclass(frozen=True)
+class DreamwalkerRules:
+    """Dreamwalker's rules beyond the paper, all off by default: ``patience``,
+    ``stop_probability`` and ``arrival_reuse_m`` (``DreamwalkerAgent``'s docstring)."""
+
+    patience: int | None = None
+    stop_probability: float | None = None
+    arrival_reuse_m: float | None = None
 
 
 class DreamwalkerAgent(WaypointAgent):
@@ -56,14 +66,15 @@ class DreamwalkerAgent(WaypointAgent):
             is privileged (it reads the goal) and needs ``env``.
         env: the environment, for the probe's geodesics; refused without the probe, so a
             non-privileged agent holds no handle on the simulator.
-        patience: beyond the paper: when set, after this many decisions in a row without
+        rules: the rules beyond the paper (``DreamwalkerRules``, each off when None):
+        patience: when set, after this many decisions in a row without
             ``D(s0)`` (the least ``F_d`` of a real visited node) falling, go to that node and
             stop, whatever the search says (the greedy agent's rule 2).
-        stop_probability: beyond the paper: when set and ``F_d`` has a stop head, before each
+        stop_probability: when set and ``F_d`` has a stop head, before each
             search, if the visited node with the highest ``P(d < 3 m)`` on the real graph has at
             least this probability, walk there and stop without searching (the greedy agent's
             stop rule; the search still chooses every move).
-        arrival_reuse_m: beyond the paper, off by default: at a real arrival where the last
+        arrival_reuse_m: at a real arrival where the last
             search imagined the agent, candidates take that search's panoramas within this many
             metres instead of being imagined anew (``DreamWorld``'s module docstring).
     """
@@ -79,11 +90,11 @@ class DreamwalkerAgent(WaypointAgent):
         reuse: bool = True,
         true_distance_fraction: float = 0.0,
         env: NavigationEnv | None = None,
-        patience: int | None = None,
-        stop_probability: float | None = None,
-        arrival_reuse_m: float | None = None,
+        rules: DreamwalkerRules | None = None,
     ):
         config = config or WaypointAgentConfig()
+        rules = rules or DreamwalkerRules()
+        patience, stop_probability = rules.patience, rules.stop_probability
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
         self.distance = distance
         self.imagination = imagination
@@ -96,7 +107,7 @@ class DreamwalkerAgent(WaypointAgent):
         if stop_probability is not None and not 0.0 < stop_probability <= 1.0:
             raise ValueError(f"stop_probability must be in (0, 1], got {stop_probability}")
         self.stop_probability = stop_probability
-        self.arrival_reuse_m = arrival_reuse_m
+        self.arrival_reuse_m = rules.arrival_reuse_m
         self._expected: tuple[int, DreamState] | None = None
         self.reused_on_arrival: list[int] = []
         """Per decision, the root candidates served from the last search's imagination
