@@ -82,6 +82,24 @@ def test_non_privileged_agents_never_touch_goals_paths_or_the_simulator(
         assert steps >= 1
 
 
+def test_the_registry_says_who_is_privileged_and_every_other_agent_is_guarded_here():
+    """Every agent the registry calls non-privileged in its default setting is run above, and
+    each setting run above is one the registry calls non-privileged; what makes an agent
+    privileged is said there once."""
+    from dreamwalker.evaluation.agent_registry import AGENTS
+
+    default = agent_settings()
+    plain = {name for name, spec in AGENTS.items() if not spec.privileged(default)}
+    assert plain == {name for name, _ in NON_PRIVILEGED}
+    for name, options in NON_PRIVILEGED:
+        assert not AGENTS[name].privileged(agent_settings(*options)), (name, options)
+    dreamwalker = AGENTS["dreamwalker"]
+    assert dreamwalker.privileged(agent_settings("imagination=perfect"))
+    assert dreamwalker.privileged(agent_settings("true_distance_fraction=0.5"))
+    assert AGENTS["greedy"].privileged(agent_settings("semantics=ground-truth"))
+    assert AGENTS["oracle"].privileged(default) and AGENTS["perfect-distance"].privileged(default)
+
+
 def test_the_guard_catches_a_privileged_agent(tiny_benchmark, test_config):
     """The same harness fails the oracle, which reads the goal and the simulator."""
     env = VLNCEEnv(test_config.world, test_config.env)
