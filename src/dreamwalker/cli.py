@@ -1,6 +1,8 @@
-"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, compare, probe, bench, docs.
+"""The ``dreamwalker`` command: demo, world, episodes, data check, eval, verify, compare, probe,
+report, train, experiments, bench, docs.
 
-Every command takes ``--preset`` (paper, cpu, test). Errors a user can fix are printed as one
+The commands that generate, train or evaluate take ``--preset`` (paper, cpu, test); those that
+read a results folder use the setting it recorded. Errors a user can fix are printed as one
 line (``error: ...``) with exit code 2, never as a traceback.
 """
 
