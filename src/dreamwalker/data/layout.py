@@ -3,7 +3,7 @@
 Public files follow R2R-CE's layout: ``{split}/{split}.json.gz`` and ``{split}/{split}_gt.json.gz``.
 A held-out split (``test``) publishes only its episodes without goals; its goals and ground
 truth live in ``scoring/{split}/``, a folder that only the scorer reads
-(``commands.evaluate.split_episodes``), never an agent.
+(``evaluation.session.split_episodes``), never an agent.
 """
 
 from __future__ import annotations
