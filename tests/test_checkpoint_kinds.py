@@ -127,6 +127,25 @@ def test_fresh_models_are_independent_of_the_cached_one(tmp_path):
         assert torch.equal(tensor, before[name]), name
 
 
+def test_a_fresh_copy_does_not_read_the_file_again(tmp_path):
+    """Checked once per process: a fresh model is a copy of the cached one, so bytes changed
+    behind the cache's back (same size, times and inode) are not read again."""
+    import os
+
+    weights = copy_shipped("distance_test", tmp_path)
+    shared = load("distance", weights)
+    stat = weights.stat()
+    data = bytearray(weights.read_bytes())
+    data[-200:] = bytes(200)
+    with open(weights, "r+b") as handle:  # in place: the inode stays
+        handle.write(data)
+    os.utime(weights, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    own = load("distance", weights, fresh=True)
+    assert own is not shared
+    for name, tensor in shared.state_dict().items():
+        assert torch.equal(own.state_dict()[name], tensor), name
+
+
 def test_the_cache_keeps_the_last_few_models_and_one_per_file(tmp_path):
     cache = ModelCache(size=2)
     made = []

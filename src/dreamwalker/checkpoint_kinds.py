@@ -26,6 +26,7 @@ Nothing here imports training code: loading for inference never does.
 
 from __future__ import annotations
 
+import copy
 import os
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
@@ -257,16 +258,16 @@ def load(
     shipped one of ``preset``), in eval mode.
 
     The model is shared: a second load of the same unchanged file returns the same object, so
-    it must not be changed. ``fresh=True`` reads the file again into a model of the caller's
-    own (to train, or to swap parts of) and leaves the cache as it is. Raises a one-line
+    it must not be changed. ``fresh=True`` gives a copy of the caller's own (to train, or to
+    swap parts of) and leaves the cached one as it is; either way the file is read and checked
+    once per process while it is unchanged. Raises a one-line
     ``CheckpointError`` naming the file when it is missing, corrupt, of another kind, does not
     fit the config on its card or is not the file its card's digest records.
     """
     spec = get_kind(kind)
     path = resolve(spec, setting, preset)
-    if fresh:
-        return read_model(spec, path)
-    return MODELS.get(cache_key(spec, path), lambda: read_model(spec, path))
+    model = MODELS.get(cache_key(spec, path), lambda: read_model(spec, path))
+    return copy.deepcopy(model) if fresh else model
 
 
 __all__ = [
