@@ -73,11 +73,19 @@ def test_episodes_then_check_then_eval_with_resume(tmp_path):
     first = invoke(*args, "--max-episodes", 2)
     assert first.exit_code == 0, first.output
     assert len(load_results(out)) == 2
-    second = invoke(*args)
+    lines = (out / "episodes.jsonl").read_text().splitlines(keepends=True)
+    (out / "episodes.jsonl").write_text(lines[0])  # as if killed after one episode
+    second = invoke(*args, "--max-episodes", 2)
     assert second.exit_code == 0 and "oracle" in second.output
-    ids = [row["episode_id"] for row in load_results(out)]
+    assert len(load_results(out)) == 2
+    # Every episode is another selection, so another run: refused in one line.
+    refused = invoke(*args)
+    assert refused.exit_code == 2 and "identity.selection.count is 2 there" in refused.output
+    everything = invoke(*args[:-6], "--out", tmp_path / "all", "--workers", 1, "--preset", "test")
+    assert everything.exit_code == 0, everything.output
+    ids = [row["episode_id"] for row in load_results(tmp_path / "all")]
     assert len(ids) == len(set(ids)) == 6
-    summary = json.loads((out / "summary.json").read_text())
+    summary = json.loads((tmp_path / "all" / "summary.json").read_text())
     assert summary["metrics"]["sr"] >= 0.99
 
 

@@ -63,7 +63,10 @@ def test_semantics_experiment_runs_both_ways_judges_and_resumes(tiny_benchmark, 
     # Finished runs made with another setting are refused, not reused.
     changed = [*args[:-1], "agent.search.horizon=2"]
     result = CliRunner().invoke(app, changed)
-    assert result.exit_code == 2 and "agent.search.horizon is 1 there, 2 here" in result.output
+    assert (
+        result.exit_code == 2
+        and "identity.setting.search.horizon is 1 there, 2 here" in result.output
+    )
 
 
 def test_a_partial_page_names_what_is_missing(tiny_benchmark):

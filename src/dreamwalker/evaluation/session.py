@@ -124,10 +124,10 @@ def resolved_checkpoints(spec: AgentSpec, setting: AgentConfig, preset: str) -> 
     preset's shipped one (by its bare name, which holds no machine's path), so the run's
     workers and its record read the same file."""
     from ..checkpoint_io import portable_name
-    from ..checkpoint_kinds import KINDS
+    from ..checkpoint_kinds import resolve
 
-    named = {
-        kind: getattr(setting.checkpoints, kind) or portable_name(KINDS[kind].shipped_path(preset))
+    named = {  # a missing shipped one fails here, naming the command that trains it
+        kind: getattr(setting.checkpoints, kind) or portable_name(resolve(kind, None, preset))
         for kind in spec.checkpoints(setting)
     }
     return replace(setting, checkpoints=replace(setting.checkpoints, **named))
@@ -198,8 +198,8 @@ def prepare(request: EvalRequest) -> PreparedRun:
     world, the selected episodes, every scene and checkpoint (each a one-line error), and the
     run's identity."""
     spec = agent_spec(request.agent)  # an unknown name fails here
-    config = with_benchmark_world(request.config, request.data)
-    config = replace(config, agent=resolved_checkpoints(spec, config.agent, config.preset))
+    asked = with_benchmark_world(request.config, request.data)
+    config = replace(asked, agent=resolved_checkpoints(spec, asked.agent, asked.preset))
     path = split_episodes_file(request.data, request.split)
     episodes = select_episodes(list(read_episodes(path).episodes), request.selection)
     if not episodes:
@@ -218,7 +218,7 @@ def prepare(request: EvalRequest) -> PreparedRun:
             "scene_dir": None if request.scene_dir is None else str(request.scene_dir),
             "preset": config.preset,
         },
-        config=json.loads(config.to_json()),
+        config=json.loads(asked.to_json()),  # as asked: the identity names the weights
     )
     return PreparedRun(config, episodes, eval_config)
 
