@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +33,6 @@ from .house_cache import cached_per_house, house_file
 from .run_options import HouseJobs
 
 
-@dataclass(frozen=True)
 def house_panoramas(
     house_seed: int, world: WorldConfig, config: SynthesizerDataConfig, height_px: int
 ) -> PanoramaStore:
