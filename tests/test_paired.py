@@ -132,7 +132,7 @@ def test_mismatched_episode_sets_raise_naming_both_runs():
 
 
 def test_paired_section_lists_each_claim_with_its_number(tmp_path):
-    from dreamwalker.commands.paired_section import ClaimedPair, paired_section
+    from dreamwalker.experiments.paired_section import ClaimedPair, paired_section
 
     houses = [f"house/{i % 4}" for i in range(24)]
     a, b = runs_of([1.0] * 24, [0.0] * 24, houses)

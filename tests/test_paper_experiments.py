@@ -11,20 +11,21 @@ import pytest
 from typer.testing import CliRunner
 
 from dreamwalker.cli import app
-from dreamwalker.commands.paper_comparisons import judged, plan_comparisons
-from dreamwalker.commands.paper_experiments import (
-    PAPER_EXPERIMENTS,
-    PaperExperimentsConfig,
-    plan_runs,
-    run_order,
-    run_paper_experiments,
-)
-from dreamwalker.commands.paper_findings import findings
 from dreamwalker.config import preset
 from dreamwalker.evaluation.errors import EvaluationError
 from dreamwalker.evaluation.paired import PairingError
 from dreamwalker.evaluation.session import load_run, split_episodes, spread_episodes
+from dreamwalker.experiments.paper import run_paper_experiments
+from dreamwalker.experiments.paper_comparisons import judged, plan_comparisons
+from dreamwalker.experiments.paper_findings import findings
+from dreamwalker.experiments.paper_plan import (
+    PAPER_EXPERIMENTS,
+    PaperExperimentsConfig,
+    plan_runs,
+    run_order,
+)
 from dreamwalker.planning.true_distance_mix import TrueDistanceMix
+from page_digests import assert_page_digests
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -180,6 +181,9 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
     assert len(stored["runs"]) == total
     default = plan["table2"][0]
     assert stored["runs"][default.key]["s_per_step"] > 0  # planning time was recorded
+    # Golden actions: every run's digest, on the page and in its JSON, is its summary's.
+    digests = {key: run["actions_digest"] for key, run in stored["runs"].items()}
+    assert_page_digests(markdown, digests, {key: runs / key for key in stored["runs"]})
     # Every claimed comparison is judged and stored, and its sentence is on the page.
     claimed = plan_comparisons(plan, 4, 2)
     assert len(stored["comparisons"]) == sum(len(cs) for cs in claimed.values())
@@ -282,7 +286,7 @@ def test_table2_runs_the_phase_of_f_d_the_agent_does_not_use_and_claims_the_seco
     Table 2 adds the first phase alone, claimed lower. An agent on the first phase gets the
     second, claimed higher."""
     from dreamwalker.checkpoint_io import SHIPPED_DIR, checkpoint_path
-    from dreamwalker.commands.paper_experiments import other_phase_distance
+    from dreamwalker.experiments.paper_plan import other_phase_distance
 
     assert preset("cpu").agent.checkpoints.distance == "distance_cpu_imagined"
     assert (

@@ -10,12 +10,9 @@ from pathlib import Path
 import pytest
 
 from dreamwalker.checkpoint_kinds import KINDS
-from dreamwalker.commands.planning_experiment import (
-    DistanceLever,
-    checkpoint_paths,
-    planning_rows,
-    run_planning_experiment,
-)
+from dreamwalker.experiments.planning import run_planning_experiment
+from dreamwalker.experiments.planning_plan import DistanceLever, checkpoint_paths, planning_rows
+from page_digests import assert_page_digests
 
 
 def test_each_lever_is_paired_with_the_row_before():
@@ -125,3 +122,5 @@ def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_p
     assert set(stored["runs"]) == {"greedy_regression", "greedy_round_1"}
     probe = stored["runs"]["greedy_regression"]["probe"]
     assert probe["decisions"] > 0 and probe["nodes"] > 0
+    digests = {key: run["actions_digest"] for key, run in stored["runs"].items()}
+    assert_page_digests(markdown, digests, {key: tmp_path / "runs" / key for key in digests})

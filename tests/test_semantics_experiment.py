@@ -9,11 +9,12 @@ import json
 from typer.testing import CliRunner
 
 from dreamwalker.cli import app
-from dreamwalker.commands.semantics_experiment import (
+from dreamwalker.experiments.semantics import (
     plan_semantics_runs,
     run_config,
     semantics_markdown,
 )
+from page_digests import assert_page_digests
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -53,6 +54,8 @@ def test_semantics_experiment_runs_both_ways_judges_and_resumes(tiny_benchmark, 
             assert line.rstrip(".").rsplit(": ", 1)[1] in VERDICTS
     stored = json.loads(out.with_suffix(".json").read_text())
     assert len(stored["runs"]) == 4 and stored["missing"] == []
+    digests = {key: run["actions_digest"] for key, run in stored["runs"].items()}
+    assert_page_digests(markdown, digests, {folder.name: folder for folder in folders})
     assert [(c["metric"], c["claim"]) for c in stored["comparisons"]] == [
         ("sr", "greater"), ("spl", "greater")] * 2  # fmt: skip
     # A second call reruns nothing and writes the same page.
@@ -63,7 +66,10 @@ def test_semantics_experiment_runs_both_ways_judges_and_resumes(tiny_benchmark, 
     # Finished runs made with another setting are refused, not reused.
     changed = [*args[:-1], "agent.search.horizon=2"]
     result = CliRunner().invoke(app, changed)
-    assert result.exit_code == 2 and "agent.search.horizon is 1 there, 2 here" in result.output
+    assert (
+        result.exit_code == 2
+        and "identity.setting.search.horizon is 1 there, 2 here" in result.output
+    )
 
 
 def test_a_partial_page_names_what_is_missing(tiny_benchmark):
