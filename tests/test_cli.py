@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from dreamwalker.cli import app
 from dreamwalker.evaluation.runner import load_results
+from page_digests import assert_page_digests
 
 runner = CliRunner()
 
@@ -149,6 +150,10 @@ def test_experiments_baselines_writes_a_table_per_split(tmp_path, tiny_benchmark
     for split in ("val_seen", "val_unseen", "test"):
         assert f"## {split}" in text
     assert text.count("| oracle | ") == 3 and text.count("| random | ") == 3
+    stored = json.loads(out.with_suffix(".json").read_text())
+    assert len(stored["runs"]) == 12 and stored["runs"]["oracle_test"]["agent"] == "oracle"
+    digests = {key: run["actions_digest"] for key, run in stored["runs"].items()}
+    assert_page_digests(text, digests, {key: tmp_path / "runs" / key for key in digests})
     assert invoke(*args).exit_code == 0, "a second run resumes from the saved runs"
     assert out.read_text() == text
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import json
 
-from dreamwalker.commands.distance_report import CLAIMS, run_distance_report
+from dreamwalker.experiments.distance_page import AGENT_RUNS, CLAIMS, run_distance_report
+from page_digests import assert_page_digests
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
@@ -34,3 +35,11 @@ def test_distance_report_judges_the_benchmark_claims(tiny_benchmark, tmp_path):
             assert r["low"] <= r["difference"] <= r["high"]
     assert markdown.count("(claimed higher)") == 2 * len(CLAIMS)
     assert "greedy \u2212 greedy, swapped instructions (claimed higher)" in markdown
+    # Golden actions: each agent row records its run's digest, listed at the page's end.
+    digests, folders = {}, {}
+    for split in ("val_seen", "val_unseen"):
+        for label, agent, swap in AGENT_RUNS:
+            key = f"{agent}_swapped_{split}" if swap else f"{agent}_{split}"
+            digests[key] = stored["agents"][split][label]["actions_digest"]
+            folders[key] = tmp_path / "runs" / key
+    assert_page_digests(markdown, digests, folders)

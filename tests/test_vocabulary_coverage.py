@@ -12,12 +12,12 @@ import pytest
 
 from dreamwalker.checkpoint_io import SHIPPED_DIR
 from dreamwalker.commands.data_check import reader_vocabulary, run_data_check
-from dreamwalker.commands.docs import benchmark_markdown
 from dreamwalker.data.check import ReaderVocabulary, check_file, format_report
 from dreamwalker.data.coverage import vocabulary_coverage
 from dreamwalker.data.io import write_episodes
 from dreamwalker.data.schema import Episode, EpisodeSet, Goal, Instruction, Vocabulary
 from dreamwalker.data.vocab import build_vocabulary, encode
+from dreamwalker.experiments.docs_tables import benchmark_markdown
 from test_cli import invoke
 
 TEXTS = (

@@ -12,40 +12,10 @@ from __future__ import annotations
 from rich.console import Console
 
 from ..config import preset as get_preset
+from ..experiments.score_tables import format_value, waypoint_scores_table
 from ..training.house_runs import train_waypoints_run
 from ..training.run_options import RunOptions
 from .progress import RichProgress
-
-
-def format_value(value, scale: float, unit: str) -> str:
-    """``value`` as a percentage (``unit`` "%", times ``scale``) or with ``unit``; "-" for a
-    missing or NaN value."""
-    if value is None or value != value:
-        return "-"
-    return f"{scale * value:.1f} %" if unit == "%" else f"{value:.2f} {unit}"
-
-
-def waypoint_scores_table(metrics: dict) -> str:
-    """Markdown table: learned vs depth baseline, the issue's three numbers."""
-    rows = [
-        "| predictor | true neighbours hit within 1 m | mean distance to nearest true neighbour | predictions on navigable area |",
-        "|---|---|---|---|",
-    ]
-    labels = (
-        ("learned_raw", "learned, raw NMS candidates"),
-        ("learned", "learned + free-space check (what agents use)"),
-        ("baseline", "depth baseline"),
-    )
-    for name, label in labels:
-        if name not in metrics:
-            continue
-        m = metrics[name]
-        rows.append(
-            f"| {label} | {format_value(m['recall_within_1m'], 100, '%')} "
-            f"| {format_value(m['mean_nearest_distance_m'], 1, 'm')} "
-            f"| {format_value(m['navigable_share'], 100, '%')} |"
-        )
-    return "\n".join(rows) + "\n"
 
 
 def run_train_waypoints(preset: str, options: RunOptions) -> dict:

@@ -16,12 +16,12 @@ from rich.console import Console
 
 from ..config import apply_overrides
 from ..evaluation.session import benchmark_config
+from ..experiments.score_tables import distance_table
 from ..ray_backend import check_backend
 from ..training.distance_pipeline import DistanceInputs, ensure_benchmark, train_distance_run
 from ..training.run_options import RunOptions
 from ..training.runs import run_paths
 from .progress import RichProgress
-from .train import format_value
 
 
 def distance_flags(
@@ -37,27 +37,6 @@ def distance_flags(
         "distance.data.imagined_fraction": imagined_fraction,
     }
     return [f"{field}={value!r}" for field, value in flags.items() if value is not None]
-
-
-def distance_table(metrics: dict) -> str:
-    """Markdown table of the headline numbers of a ``DistanceEvaluation`` dict."""
-    rows = [
-        "| | value |",
-        "|---|---|",
-        f"| mean absolute error | {format_value(metrics['mae_m'], 1, 'm')} |",
-        f"| ... of visited nodes | {format_value(metrics['visited_mae_m'], 1, 'm')} |",
-        f"| ... of candidate nodes | {format_value(metrics['candidate_mae_m'], 1, 'm')} |",
-        f"| mean signed error, visited / candidate | {metrics['visited_bias_m']:+.2f} m / "
-        f"{metrics['candidate_bias_m']:+.2f} m |",
-        f"| predicting the training mean | {format_value(metrics['mean_baseline_mae_m'], 1, 'm')} |",
-        f"| with another path's instruction | {format_value(metrics['swapped_mae_m'], 1, 'm')} |",
-        f"| 'within 3 m' verdict right | {format_value(metrics['within_3m_accuracy'], 100, '%')} |",
-        f"| 'within 3 m' AUROC / balanced accuracy | "
-        f"{metrics.get('within_3m_auroc', float('nan')):.3f} / "
-        f"{format_value(metrics.get('within_3m_balanced_accuracy', float('nan')), 100, '%')} |",
-        f"| nodes / graphs | {metrics['nodes']} / {metrics['graphs']} |",
-    ]
-    return "\n".join(rows) + "\n"
 
 
 def phase_two_table(phase_two: dict) -> str:
