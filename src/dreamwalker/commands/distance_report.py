@@ -1,42 +1,21 @@
 """``dreamwalker experiments distance``: how good ``F_d`` is, and what greedy selection with it
 achieves (``docs/results/distance.md`` with a plot).
 
-The adapter: the graphs, the runs and the page are ``experiments.distance_page``; this shows
-the progress on the terminal.
+The adapter: the graphs, the runs and the page are ``experiments.distance_page``; the command
+runs it with progress bars on the terminal.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from functools import partial
 
 from rich.console import Console
 
 from ..experiments import distance_page
 from .progress import RichProgress
 
-
-def run_distance_report(
-    *,
-    data: Path,
-    preset: str,
-    distance: Path | None,
-    out: Path,
-    images: Path,
-    runs: Path,
-    workers: int,
-) -> str:
-    """``experiments.distance_page.run_distance_report`` with progress bars; return the
-    markdown."""
-    return distance_page.run_distance_report(
-        data=data,
-        preset=preset,
-        distance=distance,
-        out=out,
-        images=images,
-        runs=runs,
-        workers=workers,
-        progress=RichProgress(Console()),
-    )
-
+run_distance_report = partial(distance_page.run_distance_report, progress=RichProgress(Console()))
+"""``experiments.distance_page.run_distance_report`` (the same keyword arguments), reporting on the
+terminal."""
 
 __all__ = ["run_distance_report"]

@@ -1,24 +1,20 @@
 """``dreamwalker experiments baselines``: the baseline agents on every split, resumable.
 
-The adapter: the runs and the page are ``experiments.baselines``; this says which run goes.
+The adapter: the runs, the page and ``baselines.json`` are ``experiments.baselines``; the
+command runs it naming each run on the terminal.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from functools import partial
 
 from rich.console import Console
 
 from ..experiments import baselines
+from .progress import RichProgress
 
-
-def run_baselines(*, data: Path, out: Path, runs: Path, workers: int, preset: str) -> str:
-    """``experiments.baselines.run_baselines``, naming each run as it goes; return the
-    markdown (``baselines.json`` is written beside ``out``)."""
-    console = Console()
-    return baselines.run_baselines(
-        data=data, out=out, runs=runs, workers=workers, preset=preset, say=console.print
-    )
-
+run_baselines = partial(baselines.run_baselines, progress=RichProgress(Console()))
+"""``experiments.baselines.run_baselines`` (the same keyword arguments), reporting on the
+terminal."""
 
 __all__ = ["run_baselines"]

@@ -1,49 +1,23 @@
 """``dreamwalker experiments imagination``: fidelity of the imagined panoramas against the
 prediction step (the paper's Fig. 5), as a table, a plot and pictures.
 
-The adapter: the rendering, the scores and the page are ``experiments.imagination_page``; this
-prints what goes and what was written.
+The adapter: the rendering, the scores and the page are ``experiments.imagination_page``; the
+command runs it reporting on the terminal.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from functools import partial
 
 from rich.console import Console
 
 from ..experiments import imagination_page
 from .progress import RichProgress
 
-
-def run_imagination_report(
-    *,
-    data: Path,
-    preset: str,
-    split: str,
-    synthesizer: Path | None,
-    out: Path,
-    images: Path,
-    max_steps: int = 6,
-    max_paths: int | None = None,
-    example_path: int = 0,
-) -> dict:
-    """``experiments.imagination_page.run_imagination_report``, saying what goes and what was
-    written; return the scores."""
-    console = Console()
-    result = imagination_page.run_imagination_report(
-        data=data,
-        preset=preset,
-        split=split,
-        synthesizer=synthesizer,
-        out=out,
-        images=images,
-        max_steps=max_steps,
-        max_paths=max_paths,
-        example_path=example_path,
-        progress=RichProgress(console),
-    )
-    console.print(f"wrote {out}, {out.with_suffix('.json')} and pictures in {images}")
-    return result
-
+run_imagination_report = partial(
+    imagination_page.run_imagination_report, progress=RichProgress(Console())
+)
+"""``experiments.imagination_page.run_imagination_report`` (the same keyword arguments), reporting on the
+terminal."""
 
 __all__ = ["run_imagination_report"]

@@ -8,13 +8,13 @@ Runs live under ``runs`` (one folder per agent and split, ``AGENT_SPLIT``, share
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 from ..config import preset as preset_config
 from ..evaluation.session import EvalRequest, evaluate
 from ..evaluation.tables import results_table_markdown
 from ..execution import ExecutionConfig
+from ..training.run_options import QuietProgress, RunProgress
 from .run_digests import digests_section, run_digest
 from .sweep_page import write_page
 
@@ -45,9 +45,9 @@ def run_baselines(
     runs: Path,
     workers: int,
     preset: str,
-    say: Callable[[str], None] = print,
+    progress: RunProgress = QuietProgress(),
 ) -> str:
-    """Evaluate every baseline on every split of ``data`` (``say`` names each run); write the
+    """Evaluate every baseline on every split of ``data`` (``progress`` notes each run); write the
     markdown to ``out`` and ``baselines.json`` beside it; return the markdown."""
     sections = [GENERATED, "# Baselines on the generated benchmark\n", introduction(data, preset)]
     stored: dict[str, dict] = {}
@@ -56,7 +56,7 @@ def run_baselines(
             continue
         rows = {}
         for agent in BASELINE_AGENTS:
-            say(f"{agent} on {split}")
+            progress.note(f"{agent} on {split}")
             folder = runs / f"{agent}_{split}"
             request = EvalRequest(data, split, agent, folder, preset_config(preset))
             summary = evaluate(request, ExecutionConfig(workers=workers))

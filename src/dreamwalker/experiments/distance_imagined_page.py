@@ -70,7 +70,7 @@ def run_distance_imagined_report(
     progress: RunProgress = QuietProgress(),
 ) -> dict:
     """Score both checkpoints on both kinds of graphs; write the page and its JSON and return
-    the results. ``progress`` shows the graphs growing."""
+    the results. ``progress`` shows the graphs growing, then the page and where it went."""
     before = Path(before) if before else KINDS["distance"].shipped_path(preset)
     synthesizer = Path(synthesizer) if synthesizer else KINDS["synthesizer"].shipped_path(preset)
     models = {
@@ -115,6 +115,8 @@ def run_distance_imagined_report(
     atomic_write_bytes(out, markdown.encode())
     result = {"names": names, "fraction": fraction, "graphs": counts, "scores": scores}
     atomic_write_bytes(out.with_suffix(".json"), json.dumps(result, indent=2).encode())
+    progress.note(markdown)
+    progress.note(f"wrote {out} and {out.with_suffix('.json')}")
     return result
 
 

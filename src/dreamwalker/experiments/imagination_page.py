@@ -170,7 +170,7 @@ def run_imagination_report(
     progress: RunProgress = QuietProgress(),
 ) -> dict:
     """Score imagination along ``split``'s paths; write the page, the plot and the pictures;
-    return the scores. ``progress`` says what is rendered."""
+    return the scores. ``progress`` says what is rendered and what was written."""
     weights = resolve("synthesizer", synthesizer, preset)
     model = load("synthesizer", weights)
     config = benchmark_config(data, preset)
@@ -191,6 +191,7 @@ def run_imagination_report(
     atomic_write_bytes(out, markdown.encode())
     result = {"split": split, "synthesizer": weights.name, "paths": len(chosen), "scores": table}
     atomic_write_bytes(out.with_suffix(".json"), json.dumps(result, indent=2).encode())
+    progress.note(f"wrote {out}, {out.with_suffix('.json')} and pictures in {images}")
     return result
 
 

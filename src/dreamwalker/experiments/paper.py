@@ -41,12 +41,13 @@ minutes on two cores).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
 from ..evaluation.runner import load_results
 from ..evaluation.session import split_episodes
+from ..training.run_options import QuietProgress, RunProgress
 from .paper_comparisons import judged, plan_comparisons
 from .paper_plan import (
     PAPER_EXPERIMENTS,
@@ -73,12 +74,13 @@ def run_paper_experiments(
     experiments: PaperExperimentsConfig | None = None,
     only: Sequence[str] | None = None,
     write_only: bool = False,
-    say: Callable[[str], None] = print,
+    progress: RunProgress = QuietProgress(),
 ) -> str:
     """Run what is not done yet (all tables, or the ``only`` ones), rewriting the page
     (``out``, with ``paper.json`` beside it and the plots in ``images``) after every run;
     return the markdown. With ``write_only``, run nothing: write the page from the runs
-    already finished (the others show as not run). ``say`` reports each run started."""
+    already finished (the others show as not run). ``progress`` notes each run started and
+    what was written."""
     experiments = experiments or PAPER_EXPERIMENTS[preset]
     ablation_size = len(split_episodes(data, experiments.ablation_split))
     plan = plan_runs(experiments, ablation_size, other_phase_distance(preset))
@@ -122,8 +124,12 @@ def run_paper_experiments(
         return markdown
 
     if write_only:
-        return rewrite()
-    return sweep.run(rewrite, workers, say=say)
+        markdown = rewrite()
+        progress.note(f"wrote {out} from the finished runs (ran nothing)")
+        return markdown
+    markdown = sweep.run(rewrite, workers, say=progress.note)
+    progress.note(f"wrote {out}, {out.with_suffix('.json')} and the plots in {images}")
+    return markdown
 
 
 __all__ = ["run_paper_experiments"]

@@ -35,7 +35,7 @@ The page ends with every finished run's actions digest (``run_digests``).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,7 @@ from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
 from ..evaluation.session import eval_config
 from ..evaluation.tables import Column, results_table_markdown
+from ..training.run_options import QuietProgress, RunProgress
 from .ablation_subset import ablation_subset
 from .paired_section import paired_section
 from .planning_plan import (
@@ -150,10 +151,11 @@ def run_planning_experiment(
     workers: int,
     only: Sequence[str] = (),
     levers: Sequence[DistanceLever] = (),
-    say: Callable[[str], None] = print,
+    progress: RunProgress = QuietProgress(),
 ) -> str:
     """Run what is not done yet (of ``only``, row keys, when given), rewriting the page and its
-    JSON after each run; return the markdown. ``say`` reports each run started."""
+    JSON after each run; return the markdown. ``progress`` notes each run started and what
+    was written."""
     subset = ablation_subset(data, preset)
     search = preset_config(preset).agent.search
     rows = planning_rows(rounds, search.step_cost_per_m, search.horizon, levers)
@@ -210,7 +212,10 @@ def run_planning_experiment(
         write_page(out, markdown, stored)
         return markdown
 
-    return sweep.run(rewrite, workers, [row.key for row in todo] if only else None, say)
+    keys = [row.key for row in todo] if only else None
+    markdown = sweep.run(rewrite, workers, keys, progress.note)
+    progress.note(f"wrote {out} and {out.with_suffix('.json')}")
+    return markdown
 
 
 def _clean(value):

@@ -19,7 +19,7 @@ val_unseen is a development split (docs/protocol.md), so the verdicts are develo
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,6 +30,7 @@ from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
 from ..evaluation.session import eval_config
 from ..evaluation.tables import Column, results_table_markdown
+from ..training.run_options import QuietProgress, RunProgress
 from .ablation_subset import ablation_subset
 from .paired_section import ClaimedPair, paired_section
 from .run_digests import digests_section, run_digests
@@ -190,12 +191,12 @@ def run_semantics_experiment(
     workers: int,
     agents: Sequence[str] = AGENTS,
     assignments: Sequence[str] = (),
-    say: Callable[[str], None] = print,
+    progress: RunProgress = QuietProgress(),
 ) -> str:
     """Run what is not done yet of ``agents`` × {predicted, ground-truth}, rewriting the page
     and its JSON after each run; return the markdown. ``assignments`` (``"field=value"``, as
-    ``dreamwalker eval --set``) change every run's config, e.g. a smaller search. ``say``
-    reports each run started."""
+    ``dreamwalker eval --set``) change every run's config, e.g. a smaller search.
+    ``progress`` notes each run started and what was written."""
     subset = ablation_subset(data, preset)
     plan = plan_semantics_runs(agents, subset.split, subset.count)
     configs = {run.key: run_config(preset, run, assignments) for run in plan}
@@ -236,7 +237,9 @@ def run_semantics_experiment(
         write_page(out, markdown, stored)
         return markdown
 
-    return sweep.run(rewrite, workers, say=say)
+    markdown = sweep.run(rewrite, workers, say=progress.note)
+    progress.note(f"wrote {out} and {out.with_suffix('.json')}")
+    return markdown
 
 
 def _houses(folder: Path) -> int:
