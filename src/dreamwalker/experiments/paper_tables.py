@@ -306,16 +306,25 @@ def _probe_part(heading: str, text: str, header: Sequence[str], rows, finding: s
     )
 
 
+def _probe_rows(specs, done, comparisons, results: Results, lead, trail) -> list[list[str]]:
+    """A probe table's rows: ``lead(spec)`` cells, the metrics, the paired cell, then
+    ``trail(metrics)`` cells (``metrics`` is ``None`` before the run is done)."""
+    rows = []
+    for s in specs:
+        metrics = done.get(s.key)
+        paired = paired_cell(s, comparisons, results)
+        rows.append([*lead(s), *_cells(metrics), paired, *trail(metrics)])
+    return rows
+
+
 def stop_section(plan, done, comparisons, results: Results) -> str:
     """The stop radius against 3 m, with the stopped and out-of-actions shares."""
     stop = comparisons.get("stop", [])
-    rows = []
-    for s in plan.get("stop", []):
-        metrics = done.get(s.key)
-        radius = 3.0 if s.stop_radius_m is None else s.stop_radius_m
-        rows.append(
-            [f"{radius:g}", *_cells(metrics), paired_cell(s, stop, results), *_stop_cells(metrics)]
-        )
+
+    def radius(s) -> list[str]:
+        return [f"{3.0 if s.stop_radius_m is None else s.stop_radius_m:g}"]
+
+    rows = _probe_rows(plan.get("stop", []), done, stop, results, radius, _stop_cells)
     if not rows:
         return ""
     header = ["radius (m)", *HEADER[1:], paired_header(stop, "3 m"), *STOP_HEADER]
@@ -333,11 +342,11 @@ def stop_section(plan, done, comparisons, results: Results) -> str:
 def rollout_section(plan, done, comparisons, results: Results) -> str:
     """Imagined rollouts against fast ones, with the planning time."""
     rollout = comparisons.get("rollout", [])
-    rows = []
-    for s in plan.get("rollout", []):
-        metrics = done.get(s.key)
-        name = s.rollout or "fast"
-        rows.append([name, *_cells(metrics), paired_cell(s, rollout, results), *_runtime(metrics)])
+
+    def kind(s) -> list[str]:
+        return [s.rollout or "fast"]
+
+    rows = _probe_rows(plan.get("rollout", []), done, rollout, results, kind, _runtime)
     if not rows:
         return ""
     header = ["rollout", *HEADER[1:], paired_header(rollout, "fast"), *RUNTIME_HEADER]
@@ -355,12 +364,14 @@ def rollout_section(plan, done, comparisons, results: Results) -> str:
 def patience_section(plan, done, comparisons, results: Results) -> str:
     """Dreamwalker with the patience stop against without it, split by split."""
     patience = comparisons.get("patience", [])
-    rows = []
-    for s in plan.get("patience", []):
-        metrics = done.get(s.key)
+
+    def split_and_name(s) -> list[str]:
         name = AGENT_NAMES[s.agent] + ("" if s.patience is None else f" + patience {s.patience}")
-        cells = [*_cells(metrics), paired_cell(s, patience, results), *_stop_cells(metrics)]
-        rows.append([s.split, name, *cells])
+        return [s.split, name]
+
+    rows = _probe_rows(
+        plan.get("patience", []), done, patience, results, split_and_name, _stop_cells
+    )
     if not rows:
         return ""
     header = ["split", *HEADER, paired_header(patience, "Dreamwalker"), *STOP_HEADER]
