@@ -11,7 +11,12 @@ import pytest
 
 from dreamwalker.checkpoint_kinds import KINDS
 from dreamwalker.experiments.planning import run_planning_experiment
-from dreamwalker.experiments.planning_plan import DistanceLever, checkpoint_paths, planning_rows
+from dreamwalker.experiments.planning_plan import (
+    DistanceLever,
+    PlanningDistances,
+    checkpoint_paths,
+    planning_rows,
+)
 from page_digests import assert_page_digests
 
 
@@ -109,9 +114,7 @@ def test_greedy_rows_run_and_the_page_says_what_is_missing(tiny_benchmark, tmp_p
         preset="test",
         runs=tmp_path / "runs",
         out=out,
-        distance_run=distance_run,
-        regression=KINDS["distance"].shipped_path("test"),
-        rounds=1,
+        distances=PlanningDistances(distance_run, KINDS["distance"].shipped_path("test"), 1),
         workers=1,
         only=("greedy_regression", "greedy_round_1"),
     )

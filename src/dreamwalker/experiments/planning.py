@@ -49,7 +49,7 @@ from ..training.run_options import QuietProgress, RunProgress
 from .ablation_subset import ablation_subset
 from .paired_section import paired_section
 from .planning_plan import (
-    DistanceLever,
+    PlanningDistances,
     PlanningRow,
     checkpoint_paths,
     claimed_pairs,
@@ -145,17 +145,16 @@ def run_planning_experiment(
     preset: str,
     runs: Path,
     out: Path,
-    distance_run: Path,
-    regression: Path,
-    rounds: int,
+    distances: PlanningDistances,
     workers: int,
     only: Sequence[str] = (),
-    levers: Sequence[DistanceLever] = (),
     progress: RunProgress = QuietProgress(),
 ) -> str:
     """Run what is not done yet (of ``only``, row keys, when given), rewriting the page and its
-    JSON after each run; return the markdown. ``progress`` notes each run started and what
-    was written."""
+    JSON after each run; return the markdown. ``distances``: where each row's ``F_d`` comes
+    from. ``progress`` notes each run started and what was written."""
+    distance_run, regression = distances.distance_run, distances.regression
+    rounds, levers = distances.rounds, distances.levers
     subset = ablation_subset(data, preset)
     search = preset_config(preset).agent.search
     rows = planning_rows(rounds, search.step_cost_per_m, search.horizon, levers)

@@ -33,6 +33,18 @@ class DistanceLever:
 
 
 @dataclass(frozen=True)
+class PlanningDistances:
+    """Where the rows' ``F_d`` come from: ``round_K.safetensors`` (K = 0 .. ``rounds``) of the
+    ``dreamwalker train distance`` run folder ``distance_run``, the regression checkpoint
+    ``regression`` (the paper's), and the ``levers`` beyond them, in order."""
+
+    distance_run: Path
+    regression: Path
+    rounds: int
+    levers: tuple[DistanceLever, ...] = ()
+
+
+@dataclass(frozen=True)
 class PlanningRow:
     """One run: ``agent`` with ``F_d`` ``distance`` (a key of the checkpoints given) and the
     ``settings`` (``--set`` assignments); paired with the run ``versus`` (a key)."""
@@ -239,6 +251,7 @@ __all__ = [
     "PAPER",
     "PAPER_HORIZON",
     "DistanceLever",
+    "PlanningDistances",
     "PlanningRow",
     "checkpoint_paths",
     "claimed_pairs",
