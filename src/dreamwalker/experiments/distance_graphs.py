@@ -10,11 +10,11 @@ from pathlib import Path
 from typing import Any
 
 from ..data.schema import Episode
-from ..training.configs import DistanceDataConfig
 from ..training.distance_data import build_distance_samples
 from ..training.distance_samples import DistanceSamples
 from ..training.run_options import Checkpoints, HouseJobs, QuietProgress, RunProgress
 from ..training.runs import check_data_folder
+from ..training_configs import DistanceDataConfig
 from ..world.scene import WorldConfig
 
 
