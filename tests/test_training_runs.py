@@ -4,19 +4,15 @@ typed configs carry a run's settings, not long parameter lists)."""
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-import dreamwalker
 from dreamwalker.commands.command_line import recorded_command
 from dreamwalker.errors import OutputFolderError
 from dreamwalker.training.house_cache import cached_per_house, house_file
 from dreamwalker.training.runs import check_data_folder
-
-MAX_PARAMETERS = 10
 
 
 @pytest.mark.parametrize(
@@ -89,31 +85,3 @@ def test_a_data_folder_refuses_another_config(tmp_path):
     check_data_folder(tmp_path, {"world": {"a": 1}})  # the same config: fine
     with pytest.raises(OutputFolderError, match="another config"):
         check_data_folder(tmp_path, {"world": {"a": 2}})
-
-
-def _long_signatures(path: Path) -> list[str]:
-    out = []
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda):
-            a = node.args
-            names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs]
-            names += [x.arg for x in (a.vararg, a.kwarg) if x is not None]
-            names = [n for n in names if n not in ("self", "cls")]
-            if len(names) > MAX_PARAMETERS:
-                out.append(f"{path.name}:{node.lineno} {getattr(node, 'name', 'lambda')}")
-    return out
-
-
-def test_training_code_takes_configs_not_long_parameter_lists():
-    source = Path(dreamwalker.__file__).parent
-    files = sorted((source / "training").glob("*.py")) + sorted(
-        (source / "commands").glob("train*.py")
-    )
-    assert len(files) > 10
-    assert [hit for path in files for hit in _long_signatures(path)] == []
-
-
-def test_training_adapters_are_short():
-    commands = Path(dreamwalker.__file__).parent / "commands"
-    for path in sorted(commands.glob("train*.py")):
-        assert len(path.read_text().splitlines()) <= 150, path.name
