@@ -1,7 +1,7 @@
 """``dreamwalker data check FILE``: validate an episode file and say what ``F_d`` will not read.
 
-The words are counted against the vocabulary of the ``F_d`` that would read the file: the
-shipped one of ``--preset`` by default, or ``--distance CHECKPOINT`` (``checkpoint_kinds``
+The words are counted against the vocabulary of the ``F_d`` that would read the file: the one
+the agent of ``--preset`` plans with by default, or ``--distance CHECKPOINT`` (``checkpoint_kinds``
 resolves either; only the card is read, not the weights). When that checkpoint cannot be read
 the check still runs and says why the words were not counted.
 """
@@ -19,10 +19,13 @@ from ..planning.distance_model import card_vocabulary
 
 
 def reader_vocabulary(distance: str | Path | None, preset: str) -> ReaderVocabulary:
-    """The vocabulary of the ``F_d`` checkpoint ``distance`` (None: the shipped one of
-    ``preset``), named ``F_d NAME`` after the checkpoint; a one-line ``CheckpointError`` naming
-    the file when it is missing or its card has no usable vocabulary."""
-    path = resolve("distance", distance, preset)
+    """The vocabulary of the ``F_d`` checkpoint ``distance`` (None: the one the agent of
+    ``preset`` plans with), named ``F_d NAME`` after the checkpoint; a one-line
+    ``CheckpointError`` naming the file when it is missing or its card has no usable
+    vocabulary."""
+    from ..config import preset as preset_config
+
+    path = resolve("distance", distance or preset_config(preset).agent.checkpoints.distance, preset)
     card = load_card("distance", path)
     try:
         vocabulary = card_vocabulary(card)

@@ -3,7 +3,7 @@
 ``docs/world_tables.md`` comes from the semantic-class and room-type tables; with ``--data``,
 ``docs/benchmark.md`` gets the statistics of each split of a generated benchmark (and of a real
 R2R-CE split with ``--real``), and how many of each split's instruction words the ``F_d`` that
-reads them does not know (the preset's shipped one, or ``--distance``): the files' own
+reads them does not know (the one the preset's agent plans with, or ``--distance``): the files' own
 vocabularies cover their own words, so their unknown-token counts cannot say that. Nothing in
 these files is typed by hand.
 
@@ -27,7 +27,7 @@ def run_docs(
     distance: str | Path | None = None,
 ) -> list[Path]:
     """Write the generated pages to ``out``; returns their paths. Unknown words are counted
-    against ``distance`` (default: the shipped ``F_d`` of ``preset``); a checkpoint that cannot
+    against ``distance`` (default: the ``F_d`` the agent of ``preset`` plans with); a checkpoint that cannot
     be read is a ``CheckpointError`` naming it."""
     from .data_check import reader_vocabulary
 
