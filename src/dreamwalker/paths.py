@@ -28,6 +28,14 @@ def ensure_output_dir(path: str | Path) -> Path:
     return folder
 
 
+def ensure_output_dirs(*paths: str | Path | None) -> None:
+    """``ensure_output_dir`` of each path that is not None: a command checks every folder it
+    will write to before it starts its work, so a bad one fails in one line at once."""
+    for path in paths:
+        if path is not None:
+            ensure_output_dir(path)
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder, fsync and a
     rename, so readers never see a half-written file and an old file survives a failed write.

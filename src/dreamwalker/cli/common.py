@@ -35,7 +35,7 @@ def friendly_errors(command):
     def wrapper(*args, **kwargs):
         try:
             return command(*args, **kwargs)
-        except (DreamwalkerError, ValueError, FileNotFoundError, PermissionError) as error:
+        except (DreamwalkerError, ValueError, OSError) as error:  # OSError: a path it cannot use
             # Escaped: a message's own brackets ("dreamwalker[ray]", paths) are not markup.
             console.print(
                 f"[bold red]error:[/] {escape(str(error))}", highlight=False, soft_wrap=True

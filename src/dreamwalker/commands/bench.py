@@ -15,6 +15,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..machine import machine_description
+from ..paths import ensure_output_dirs
 
 
 def find_benchmarks() -> Path:
@@ -88,6 +89,9 @@ def recorded_results(path: Path) -> dict[str, dict[str, str]]:
 
 
 def run_bench(*, quick: bool, out: Path | None, only: str | None) -> dict[str, dict]:
+    """Run the benchmarks (those whose name holds ``only``), print their table and write it to
+    ``out`` (checked writable before any benchmark runs)."""
+    ensure_output_dirs(None if out is None else Path(out).parent)
     console = Console()
     folder = find_benchmarks()
     results: dict[str, dict] = {}

@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..experiments.docs_tables import benchmark_markdown, world_tables_markdown
+from ..paths import ensure_output_dirs
 
 
 def run_docs(
@@ -29,6 +30,7 @@ def run_docs(
     """Write the generated pages to ``out``; returns their paths. Unknown words are counted
     against ``distance`` (default: the ``F_d`` the agent of ``preset`` plans with); a checkpoint that cannot
     be read is a ``CheckpointError`` naming it."""
+    ensure_output_dirs(out)  # fail in one line before any work
     from .data_check import reader_vocabulary
 
     out.mkdir(parents=True, exist_ok=True)

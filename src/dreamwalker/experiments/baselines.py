@@ -14,6 +14,7 @@ from ..config import preset as preset_config
 from ..evaluation.session import EvalRequest, evaluate
 from ..evaluation.tables import results_table_markdown
 from ..execution import ExecutionConfig
+from ..paths import ensure_output_dirs
 from ..training.run_options import QuietProgress, RunProgress
 from .run_digests import digests_section, run_digest
 from .sweep_page import write_page
@@ -49,6 +50,7 @@ def run_baselines(
 ) -> str:
     """Evaluate every baseline on every split of ``data`` (``progress`` notes each run); write the
     markdown to ``out`` and ``baselines.json`` beside it; return the markdown."""
+    ensure_output_dirs(out.parent, runs)  # fail in one line before any work
     sections = [GENERATED, "# Baselines on the generated benchmark\n", introduction(data, preset)]
     stored: dict[str, dict] = {}
     for split in BASELINE_SPLITS:

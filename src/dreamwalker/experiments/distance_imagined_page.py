@@ -14,7 +14,7 @@ from ..checkpoint_io import portable_name
 from ..checkpoint_kinds import KINDS, load
 from ..evaluation.session import benchmark_config, split_episodes
 from ..parallel import torch_threads
-from ..paths import atomic_write_bytes
+from ..paths import atomic_write_bytes, ensure_output_dirs
 from ..training.checkpoint import read_card
 from ..training.distance import KIND, evaluate_distance_function
 from ..training.run_options import Checkpoints, QuietProgress, RunProgress
@@ -71,6 +71,7 @@ def run_distance_imagined_report(
 ) -> dict:
     """Score both checkpoints on both kinds of graphs; write the page and its JSON and return
     the results. ``progress`` shows the graphs growing, then the page and where it went."""
+    ensure_output_dirs(out.parent, runs)  # fail in one line before any work
     before = Path(before) if before else KINDS["distance"].shipped_path(preset)
     synthesizer = Path(synthesizer) if synthesizer else KINDS["synthesizer"].shipped_path(preset)
     models = {

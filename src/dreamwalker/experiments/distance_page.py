@@ -36,7 +36,7 @@ from ..evaluation.session import (
 from ..evaluation.tables import results_table_markdown
 from ..execution import ExecutionConfig
 from ..parallel import torch_threads
-from ..paths import atomic_write_bytes
+from ..paths import atomic_write_bytes, ensure_output_dirs
 from ..training.checkpoint import read_card
 from ..training.distance import (
     KIND,
@@ -127,6 +127,7 @@ def run_distance_report(
 ) -> str:
     """Score ``F_d`` and the greedy agent; write and return the markdown. ``progress`` shows
     the graphs growing and says which run goes."""
+    ensure_output_dirs(out.parent, images, runs)  # fail in one line before any work
     weights = Path(distance) if distance else KINDS["distance"].shipped_path(preset)
     model = load("distance", weights, preset)
     card = read_card(weights, KIND)

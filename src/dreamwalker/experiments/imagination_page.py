@@ -20,7 +20,7 @@ from ..checkpoint_kinds import load, resolve
 from ..evaluation.imagination_fidelity import render_paths
 from ..evaluation.session import benchmark_config, split_episodes
 from ..parallel import torch_threads
-from ..paths import atomic_write_bytes
+from ..paths import atomic_write_bytes, ensure_output_dirs
 from ..training.run_options import QuietProgress, RunProgress
 from ..training.synthesizer import VARIANTS, fidelity_by_step
 from ..world.render import depth_colormap, semantic_colormap
@@ -171,6 +171,7 @@ def run_imagination_report(
 ) -> dict:
     """Score imagination along ``split``'s paths; write the page, the plot and the pictures;
     return the scores. ``progress`` says what is rendered and what was written."""
+    ensure_output_dirs(out.parent, images)  # fail in one line before any work
     weights = resolve("synthesizer", synthesizer, preset)
     model = load("synthesizer", weights)
     config = benchmark_config(data, preset)

@@ -47,6 +47,7 @@ from pathlib import Path
 
 from ..evaluation.runner import load_results
 from ..evaluation.session import split_episodes
+from ..paths import ensure_output_dirs
 from ..training.run_options import QuietProgress, RunProgress
 from .paper_comparisons import judged, plan_comparisons
 from .paper_plan import (
@@ -81,6 +82,7 @@ def run_paper_experiments(
     return the markdown. With ``write_only``, run nothing: write the page from the runs
     already finished (the others show as not run). ``progress`` notes each run started and
     what was written."""
+    ensure_output_dirs(out.parent, images, runs)  # fail in one line before any work
     experiments = experiments or PAPER_EXPERIMENTS[preset]
     ablation_size = len(split_episodes(data, experiments.ablation_split))
     plan = plan_runs(experiments, ablation_size, other_phase_distance(preset))

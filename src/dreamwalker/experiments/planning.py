@@ -45,6 +45,7 @@ from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
 from ..evaluation.session import eval_config
 from ..evaluation.tables import Column, results_table_markdown
+from ..paths import ensure_output_dirs
 from ..training.run_options import QuietProgress, RunProgress
 from .ablation_subset import ablation_subset
 from .paired_section import paired_section
@@ -153,6 +154,7 @@ def run_planning_experiment(
     """Run what is not done yet (of ``only``, row keys, when given), rewriting the page and its
     JSON after each run; return the markdown. ``distances``: where each row's ``F_d`` comes
     from. ``progress`` notes each run started and what was written."""
+    ensure_output_dirs(out.parent, runs)  # fail in one line before any work
     distance_run, regression = distances.distance_run, distances.regression
     rounds, levers = distances.rounds, distances.levers
     subset = ablation_subset(data, preset)

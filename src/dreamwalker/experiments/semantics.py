@@ -30,6 +30,7 @@ from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
 from ..evaluation.session import eval_config
 from ..evaluation.tables import Column, results_table_markdown
+from ..paths import ensure_output_dirs
 from ..training.run_options import QuietProgress, RunProgress
 from .ablation_subset import ablation_subset
 from .paired_section import ClaimedPair, paired_section
@@ -197,6 +198,7 @@ def run_semantics_experiment(
     and its JSON after each run; return the markdown. ``assignments`` (``"field=value"``, as
     ``dreamwalker eval --set``) change every run's config, e.g. a smaller search.
     ``progress`` notes each run started and what was written."""
+    ensure_output_dirs(out.parent, runs)  # fail in one line before any work
     subset = ablation_subset(data, preset)
     plan = plan_semantics_runs(agents, subset.split, subset.count)
     configs = {run.key: run_config(preset, run, assignments) for run in plan}

@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 from ..checkpoint_kinds import load  # noqa: E402
 from ..config import preset as get_preset  # noqa: E402
 from ..data.generate import house_seeds  # noqa: E402
-from ..paths import atomic_write_bytes  # noqa: E402
+from ..paths import atomic_write_bytes, ensure_output_dirs  # noqa: E402
 from ..perception.depth_baseline import depth_baseline_waypoints  # noqa: E402
 from ..perception.waypoints import predict_waypoints  # noqa: E402
 from ..training.run_options import QuietProgress, RunProgress  # noqa: E402
@@ -160,6 +160,7 @@ def run_waypoint_report(
     """Evaluate ``weights`` (default: the shipped checkpoint) on the preset's val_unseen houses;
     write the markdown and the pictures; return the metrics. ``progress`` shows the houses
     rendering and, at the end, the scores and what was written."""
+    ensure_output_dirs(out.parent, images)  # fail in one line before any work
     config = get_preset(preset)
     model = load("waypoints", weights, preset)
     training = config.waypoints
