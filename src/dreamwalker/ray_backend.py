@@ -32,12 +32,11 @@ from functools import partial
 from typing import Any, TypeVar
 
 from .errors import DreamwalkerError
+from .execution import BACKENDS
 
 J = TypeVar("J")
 R = TypeVar("R")
 
-BACKENDS = ("local", "ray")
-"""Where jobs can run: ``local`` (this process or a local process pool) or ``ray``."""
 
 INSTALL_HINT = "pip install 'dreamwalker[ray]'"
 
