@@ -226,8 +226,9 @@ def prepare(request: EvalRequest) -> PreparedRun:
 def evaluate(request: EvalRequest, execution: ExecutionConfig | None = None) -> EvalSummary:
     """Evaluate ``request`` (see the module doc) and return the runner's summary."""
     execution = execution or ExecutionConfig()
+    agent_spec(request.agent)  # an unknown name fails before any folder is made
+    ensure_output_dir(request.out)  # and an unwritable folder before any work
     prepared = prepare(request)
-    ensure_output_dir(request.out)
     config = prepared.config
     make_env = partial(
         make_eval_env,
