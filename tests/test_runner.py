@@ -133,6 +133,13 @@ def test_plane_env_satisfies_protocol():
     assert isinstance(PlaneEnv(), NavigationEnv)
 
 
+def test_progress_in_a_log_file_is_plain_lines(tmp_path, capsys):
+    plane_run(EPISODES[:3], RANDOM, tmp_path, progress=True)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith("eval 0/3 episodes") and lines[-1].startswith("eval 3/3 episodes")
+    assert all("\x1b" not in line for line in lines)  # no terminal control codes
+
+
 def test_serial_run_writes_every_file(tmp_path, serial_random):
     summary = plane_run(EPISODES, RANDOM, tmp_path, progress=True, agent="random")
     assert summary.count == len(EPISODES) and summary.run == len(EPISODES)

@@ -246,12 +246,13 @@ def _execute(
 
 @contextmanager
 def _progress(enabled: bool, total: int):
-    """Yield ``show(done, tally, new, start)``: a rich bar on a terminal, else a plain line
-    every ``PLAIN_PROGRESS_S`` seconds and at the end (for log files)."""
+    """Yield ``show(done, tally, new, start)``: a rich bar when the output is a terminal, else
+    a plain line on stderr at the start, every ``PLAIN_PROGRESS_S`` seconds and at the end
+    (for log files)."""
     if not enabled:
         yield lambda *args: None
         return
-    if sys.stderr.isatty():
+    if sys.stdout.isatty():
         with _progress_bar(True) as bar:
             job = bar.add_task("eval", total=total, completed=0, sr="–", rate="–")
 
