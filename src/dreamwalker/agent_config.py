@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .actions import SUCCESS_DISTANCE_M
 from .planning.mcts import SearchConfig
 from .planning.waypoint_agent import WaypointAgentConfig
 
@@ -40,7 +41,7 @@ class CheckpointsConfig:
 class GreedyConfig:
     """The greedy-selection agent's stop rules (``planning.agents.GreedyAgent``)."""
 
-    stop_radius_m: float = 3.0
+    stop_radius_m: float = SUCCESS_DISTANCE_M
     """Go to the best node and stop once its ``F_d`` is within this (metres)."""
     patience: int = 2
     """Decisions in a row without ``F_d`` progress before stopping."""

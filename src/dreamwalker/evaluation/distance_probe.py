@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import SUCCESS_DISTANCE_M
 from ..errors import OffNavigableError
 
 SIBLING_SLACK_M = 0.5
@@ -115,7 +116,9 @@ def balanced_accuracy(verdict: np.ndarray, positive: np.ndarray) -> float:
     return float(0.5 * (verdict[positive].mean() + (~verdict[~positive]).mean()))
 
 
-def probe_metrics(records: Sequence[Mapping[str, Any]], radius_m: float = 3.0) -> dict[str, Any]:
+def probe_metrics(
+    records: Sequence[Mapping[str, Any]], radius_m: float = SUCCESS_DISTANCE_M
+) -> dict[str, Any]:
     """The summary of ``distance_probe`` over a run's episode records (module docstring)."""
     kinds = {"visited": [], "candidate": [], "imagined": []}
     stop_scores, stop_truth, has_stop = [], [], True

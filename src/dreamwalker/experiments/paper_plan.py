@@ -12,13 +12,13 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..actions import SUCCESS_DISTANCE_M
 from ..checkpoint_io import checkpoint_path
 from ..config import Config
 from ..config import preset as preset_config
 from ..evaluation.session import eval_config
-from ..planning.mcts import SearchConfig
 
-STOP_RADIUS_M = SearchConfig().stop_radius_m
+STOP_RADIUS_M = SUCCESS_DISTANCE_M
 
 
 @dataclass(frozen=True)

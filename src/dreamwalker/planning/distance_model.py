@@ -34,6 +34,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from ..actions import SUCCESS_DISTANCE_M
 from ..data.schema import Vocabulary
 from ..nn_modes import eval_mode
 from ..perception.node_features import NodeFeatureConfig
@@ -65,7 +66,7 @@ class DistanceFunctionConfig:
     bin_width_m: float = 0.5
     label_sigma_m: float = 0.5
     """Standard deviation (m) of the Gaussian that smears each training label over the bins."""
-    stop_radius_m: float = 3.0
+    stop_radius_m: float = SUCCESS_DISTANCE_M
     """The stop probability's radius (m); a bin edge."""
 
     def __post_init__(self) -> None:

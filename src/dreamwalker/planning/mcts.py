@@ -79,6 +79,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..actions import SUCCESS_DISTANCE_M
+
 ROLLOUTS = ("fast", "imagined")
 
 
@@ -94,7 +96,7 @@ class SearchConfig:
     """UCT's constant C."""
     rollout_temperature_m: float = 1.0
     """Temperature (metres) of the rollout softmax over ``-F_d``."""
-    stop_radius_m: float = 3.0
+    stop_radius_m: float = SUCCESS_DISTANCE_M
     """A stop is rewarded within this radius (m) of the goal: the radius test on ``F_d``, or
     the radius of the stop probabilities ``P(d < r)`` (the agent passes it to the model)."""
     stop_reward: float = 5.0

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from ..actions import SUCCESS_DISTANCE_M
 from ..checkpoint_kinds import KINDS
 from ..data.schema import Vocabulary
 from ..planning.distance import GraphBatch, collate_graphs
@@ -44,7 +45,7 @@ from .distance_data import DistanceSamples
 from .loop import train
 
 KIND = KINDS["distance"].card_kind
-STOP_RADIUS_M = 3.0
+STOP_RADIUS_M = SUCCESS_DISTANCE_M
 
 
 @dataclass(frozen=True)
