@@ -1,11 +1,12 @@
 """Every kind of checkpoint the package loads, and the one way to find and load them.
 
 A ``CheckpointKind`` says what a kind's files are called, what its card's ``kind`` is, which
-config class its card's ``config`` rebuilds and how to build the (untrained) model from the card;
-the build functions live beside their models (``perception.segmenter.segmenter_from_card``,
-...). ``KINDS`` holds the four: ``segmenter``, ``waypoints``, ``synthesizer`` and ``distance``,
-the names of their shipped files (``distance_cpu``) and of their training commands
-(``dreamwalker train distance``).
+config class its card's ``config`` rebuilds and how to build the (untrained) model from the card:
+the segmenter, waypoint predictor and synthesizer need nothing but the rebuilt ``config``
+(``from_config``); ``F_d`` reads more of its card
+(``planning.distance_model.distance_function_from_card``). ``KINDS`` holds the four:
+``segmenter``, ``waypoints``, ``synthesizer`` and ``distance``, the names of their shipped files
+(``distance_cpu``) and of their training commands (``dreamwalker train distance``).
 
 ``resolve(kind, setting, preset)`` is the file a setting names: ``None`` is the preset's shipped
 checkpoint, a bare name (no folder, no suffix) another shipped one, anything else a path. A
@@ -48,10 +49,10 @@ from .checkpoint_io import (
     read_card,
 )
 from .errors import CheckpointError
-from .perception.segmenter import SegmenterConfig, segmenter_from_card
-from .perception.waypoints import WaypointPredictorConfig, waypoint_predictor_from_card
+from .perception.segmenter import SegmenterConfig, SemanticSegmenter
+from .perception.waypoints import WaypointPredictor, WaypointPredictorConfig
 from .planning.distance_model import DistanceFunctionConfig, distance_function_from_card
-from .world_model.synthesizer import SynthesizerConfig, synthesizer_from_card
+from .world_model.synthesizer import SceneSynthesizer, SynthesizerConfig
 
 
 @dataclass(frozen=True)
@@ -92,24 +93,40 @@ class CheckpointKind:
         return sorted(p.stem for p in SHIPPED_DIR.glob(f"{self.name}_*.safetensors"))
 
 
+def from_config(
+    model_class: Callable[[Any], nn.Module],
+) -> Callable[[dict[str, Any], Any], nn.Module]:
+    """The ``build`` of a kind whose card needs nothing beyond its ``config``: the (untrained)
+    ``model_class(config)``, the config already rebuilt from the card's ``config`` field."""
+
+    def build(card: dict[str, Any], config: Any) -> nn.Module:
+        return model_class(config)
+
+    return build
+
+
 KINDS: Mapping[str, CheckpointKind] = MappingProxyType(
     {
         "segmenter": CheckpointKind(
-            "segmenter", "semantic_segmenter", "segmenter", SegmenterConfig, segmenter_from_card
+            "segmenter",
+            "semantic_segmenter",
+            "segmenter",
+            SegmenterConfig,
+            from_config(SemanticSegmenter),
         ),
         "waypoints": CheckpointKind(
             "waypoints",
             "waypoint_predictor",
             "waypoint",
             WaypointPredictorConfig,
-            waypoint_predictor_from_card,
+            from_config(WaypointPredictor),
         ),
         "synthesizer": CheckpointKind(
             "synthesizer",
             "scene_synthesizer",
             "synthesizer",
             SynthesizerConfig,
-            synthesizer_from_card,
+            from_config(SceneSynthesizer),
         ),
         "distance": CheckpointKind(
             "distance",
@@ -278,6 +295,7 @@ __all__ = [
     "ModelCache",
     "Setting",
     "cache_key",
+    "from_config",
     "get_kind",
     "load",
     "load_card",

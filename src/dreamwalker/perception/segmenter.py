@@ -197,17 +197,10 @@ def predict_panorama(model: SemanticSegmenter, rgb: np.ndarray, depth: np.ndarra
     return predict_views(model, rgb, depth)
 
 
-def segmenter_from_card(card: dict, config: SegmenterConfig) -> SemanticSegmenter:
-    """The (untrained) segmenter a checkpoint's card describes: ``config`` is its ``config``
-    field already rebuilt; the rest of the card is not needed (``checkpoint_kinds``)."""
-    return SemanticSegmenter(config)
-
-
 __all__ = [
     "DEPTH_CHANNELS",
     "SegmenterConfig",
     "SemanticSegmenter",
-    "segmenter_from_card",
     "predict_panorama",
     "predict_view",
     "predict_views",

@@ -163,12 +163,6 @@ def predict_waypoints(
     ]
 
 
-def waypoint_predictor_from_card(card: dict, config: WaypointPredictorConfig) -> WaypointPredictor:
-    """The (untrained) predictor a checkpoint's card describes: ``config`` is its ``config``
-    field already rebuilt; the rest of the card is not needed (``checkpoint_kinds``)."""
-    return WaypointPredictor(config)
-
-
 __all__ = [
     "NUM_ANGLE_BINS",
     "WaypointPrediction",
@@ -177,5 +171,4 @@ __all__ = [
     "WaypointPredictorConfig",
     "neighbour_attention_mask",
     "predict_waypoints",
-    "waypoint_predictor_from_card",
 ]

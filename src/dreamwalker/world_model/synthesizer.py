@@ -351,12 +351,6 @@ class SceneSynthesizer(nn.Module):
         return self.imagined(self(inputs), inputs, target_position, target_heading)
 
 
-def synthesizer_from_card(card: dict, config: SynthesizerConfig) -> SceneSynthesizer:
-    """The (untrained) synthesizer a checkpoint's card describes: ``config`` is its ``config``
-    field already rebuilt; the rest of the card is not needed (``checkpoint_kinds``)."""
-    return SceneSynthesizer(config)
-
-
 __all__ = [
     "EquirectBatch",
     "PanoramaUNet",
@@ -365,7 +359,6 @@ __all__ = [
     "SynthesizerInputs",
     "SynthesizerOutput",
     "guidance_panorama",
-    "synthesizer_from_card",
 ]
 
 
