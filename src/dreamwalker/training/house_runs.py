@@ -13,11 +13,15 @@ from __future__ import annotations
 import time
 from contextlib import nullcontext
 from dataclasses import replace
+from typing import Any
+
+from torch import nn
 
 from ..config import Config
 from ..machine import machine_description
 from ..parallel import torch_threads
-from .run_options import QuietProgress, RunOptions, RunProgress
+from .checkpoint import save_trained
+from .run_options import QuietProgress, RunOptions, RunPaths, RunProgress
 from .runs import (
     TrainedRun,
     finish_run,
@@ -27,22 +31,33 @@ from .runs import (
     run_paths,
     world_and_data,
 )
-from .segmenter import evaluate_segmenter, fit_baseline, train_segmenter, write_segmenter_checkpoint
+from .segmenter import KIND as SEGMENTER_KIND
+from .segmenter import evaluate_segmenter, fit_baseline, train_segmenter
 from .segmenter_data import build_views
-from .synthesizer import (
-    fidelity_by_step,
-    held_out_pairs,
-    train_synthesizer,
-    write_synthesizer_checkpoint,
-)
+from .synthesizer import KIND as SYNTHESIZER_KIND
+from .synthesizer import fidelity_by_step, held_out_pairs, train_synthesizer
 from .synthesizer_data import build_panoramas
 from .waypoint_data import build_samples
-from .waypoints import (
-    evaluate_predictor,
-    navigators_for,
-    train_waypoint_predictor,
-    write_waypoint_checkpoint,
-)
+from .waypoints import KIND as WAYPOINTS_KIND
+from .waypoints import evaluate_predictor, navigators_for, train_waypoint_predictor
+
+
+def _finish(
+    paths: RunPaths,
+    options: RunOptions,
+    kind: str,
+    model: nn.Module,
+    history: list[dict[str, float]],
+    training: Any,
+    data: dict[str, Any],
+    metrics: dict[str, Any],
+    started: float,
+) -> TrainedRun:
+    """Write ``model`` as the checkpoint of ``kind`` with its card (``save_trained``: the
+    ``training`` config, ``data``, ``metrics``, ``history``, the command) and
+    ``RUN_DIR/metrics.json``; ``started`` is the run's ``time.perf_counter`` start."""
+    save_trained(paths.weights, model, kind, training, data, metrics, history, options.command)
+    return finish_run(paths.run_dir, paths.weights, metrics, started)
 
 
 def train_waypoints_run(
@@ -79,10 +94,8 @@ def train_waypoints_run(
         "train_panoramas": len(train),
         "val_unseen_panoramas": len(held_out),
     }
-    write_waypoint_checkpoint(
-        paths.weights, model, training, evaluation, history, data, options.command
-    )
-    return finish_run(paths.run_dir, paths.weights, {"val_unseen": evaluation.to_dict()}, started)
+    metrics = {"val_unseen": evaluation.to_dict()}
+    return _finish(paths, options, WAYPOINTS_KIND, model, history, training, data, metrics, started)
 
 
 def train_segmenter_run(
@@ -125,10 +138,8 @@ def train_segmenter_run(
         "torch_threads": threads,
         "machine": machine_description(),
     }
-    write_segmenter_checkpoint(
-        paths.weights, model, training, evaluation, history, data, options.command
-    )
-    return finish_run(paths.run_dir, paths.weights, {"val_unseen": evaluation.to_dict()}, started)
+    metrics = {"val_unseen": evaluation.to_dict()}
+    return _finish(paths, options, SEGMENTER_KIND, model, history, training, data, metrics, started)
 
 
 def train_synthesizer_run(
@@ -183,10 +194,9 @@ def _synthesizer_run(config: Config, options: RunOptions, progress: RunProgress)
         "val_unseen_panoramas": len(held_out),
     }
     metrics = {"val_unseen_one_step": scores}
-    write_synthesizer_checkpoint(
-        paths.weights, model, training, metrics, history, data, options.command
+    return _finish(
+        paths, options, SYNTHESIZER_KIND, model, history, training, data, metrics, started
     )
-    return finish_run(paths.run_dir, paths.weights, metrics, started)
 
 
 __all__ = ["train_segmenter_run", "train_synthesizer_run", "train_waypoints_run"]

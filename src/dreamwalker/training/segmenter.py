@@ -32,7 +32,6 @@ from ..perception.segmenter import (
 )
 from ..training_configs import RowDepthPriorConfig, SegmenterTrainingConfig
 from ..world.semantics import SEMANTIC_CLASSES
-from .checkpoint import save_trained
 from .loop import train
 from .segmenter_data import SegmenterViews
 
@@ -241,21 +240,6 @@ def train_segmenter(
     return model, history
 
 
-def write_segmenter_checkpoint(
-    weights: Path,
-    model: SemanticSegmenter,
-    config: SegmenterTrainingConfig,
-    evaluation: SegmenterEvaluation,
-    history: list[dict[str, float]],
-    data: dict[str, Any],
-    command: str,
-) -> Path:
-    """Save the segmenter with its card (config, data seeds, metrics, history, command)."""
-    return save_trained(
-        weights, model, KIND, config, data, {"val_unseen": evaluation.to_dict()}, history, command
-    )
-
-
 __all__ = [
     "KIND",
     "RowDepthPrior",
@@ -270,5 +254,4 @@ __all__ = [
     "score_segmentation",
     "segmentation_loss",
     "train_segmenter",
-    "write_segmenter_checkpoint",
 ]

@@ -16,7 +16,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
@@ -30,7 +29,6 @@ from ..world_model.synthesizer import (
     SynthesizerOutput,
     guidance_panorama,
 )
-from .checkpoint import save_trained
 from .loop import train
 from .synthesizer_data import PanoramaStore, WalkSampler
 
@@ -256,19 +254,6 @@ def train_synthesizer(
     return model, history
 
 
-def write_synthesizer_checkpoint(
-    weights: Path,
-    model: SceneSynthesizer,
-    config: SynthesizerTrainingConfig,
-    metrics: dict[str, Any],
-    history: list[dict[str, float]],
-    data: dict[str, Any],
-    command: str,
-) -> Path:
-    """Save the synthesizer with its card (config, data seeds, metrics, history, command)."""
-    return save_trained(weights, model, KIND, config, data, metrics, history, command)
-
-
 __all__ = [
     "KIND",
     "VARIANTS",
@@ -284,5 +269,4 @@ __all__ = [
     "train_synthesizer",
     "training_batches",
     "walk_loss",
-    "write_synthesizer_checkpoint",
 ]

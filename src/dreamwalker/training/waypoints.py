@@ -32,7 +32,6 @@ from ..perception.waypoints import (
 )
 from ..training_configs import WaypointTrainingConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
-from .checkpoint import save_trained
 from .loop import train
 from .waypoint_data import WaypointSamples
 
@@ -242,21 +241,6 @@ def train_waypoint_predictor(
     return model, history
 
 
-def write_waypoint_checkpoint(
-    weights: Path,
-    model: WaypointPredictor,
-    config: WaypointTrainingConfig,
-    evaluation: WaypointEvaluation,
-    history: list[dict[str, float]],
-    data: dict[str, Any],
-    command: str,
-) -> Path:
-    """Save the predictor with its card (config, data seeds, metrics, history, command)."""
-    return save_trained(
-        weights, model, KIND, config, data, {"val_unseen": evaluation.to_dict()}, history, command
-    )
-
-
 __all__ = [
     "KIND",
     "WaypointEvaluation",
@@ -272,5 +256,4 @@ __all__ = [
     "predict_heatmaps",
     "score_samples",
     "train_waypoint_predictor",
-    "write_waypoint_checkpoint",
 ]
