@@ -7,7 +7,17 @@ from pathlib import Path
 
 import typer
 
-from .common import PRESET_HELP, app, console, data_app, friendly_errors
+from .common import (
+    PRESET_HELP,
+    Address,
+    Preset,
+    Workers,
+    app,
+    backend_option,
+    console,
+    data_app,
+    friendly_errors,
+)
 
 
 @app.command()
@@ -18,7 +28,7 @@ def world(
     up_axis: str = typer.Option("y", help="Up axis of --glb: y or z."),
     out: Path = typer.Option(Path("out/world"), help="Folder for the pictures."),
     export_glb: bool = typer.Option(False, help="Also write the scene as scene.glb."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    preset: Preset = "cpu",
 ):
     """Build a house (or load a mesh) and write its top-down map and a panorama."""
     from ..commands.world import run_world
@@ -30,17 +40,13 @@ def world(
 @friendly_errors
 def episodes(
     out: Path = typer.Argument(..., help="Folder to write the benchmark into."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    preset: Preset = "cpu",
     seed: int = typer.Option(0, help="Benchmark seed."),
     workers: int = typer.Option(
         2, help="Worker processes, one house each at a time (with --backend ray: Ray workers)."
     ),
-    backend: str = typer.Option(
-        "local", help="Where houses are generated: local (processes here) or ray (Ray workers)."
-    ),
-    address: str | None = typer.Option(
-        None, help="Ray cluster address, e.g. HEAD:6379 (default: a local Ray instance)."
-    ),
+    backend: str = backend_option("houses are generated"),
+    address: Address = None,
     record_canonical: bool = typer.Option(
         False,
         "--record-canonical",
@@ -89,7 +95,7 @@ def data_check(
 def demo(
     out: Path = typer.Option(Path("out/demo"), help="Folder for the benchmark, runs, pictures."),
     episodes: int = typer.Option(10, help="Episodes per agent."),
-    workers: int = typer.Option(2, help="Worker processes."),
+    workers: Workers = 2,
 ):
     """From nothing: build a tiny benchmark, run Dreamwalker, greedy, oracle, perfect-distance,
     forward and random agents, write a results table, pictures and a planning report."""

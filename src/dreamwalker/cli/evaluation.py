@@ -8,7 +8,17 @@ from pathlib import Path
 import typer
 
 from ..evaluation.agent_registry import agents_help
-from .common import PRESET_HELP, app, console, friendly_errors
+from .common import (
+    Address,
+    Preset,
+    WaypointsCheckpoint,
+    Workers,
+    app,
+    backend_option,
+    console,
+    friendly_errors,
+    set_option,
+)
 
 
 @app.command("eval")
@@ -19,22 +29,16 @@ def evaluate(
     agent: str = typer.Option("oracle", help="Agent: " + agents_help() + "."),
     out: Path | None = typer.Option(None, help="Results folder (default runs/AGENT_SPLIT)."),
     workers: int = typer.Option(2, help="Worker processes (with --backend ray: Ray workers)."),
-    backend: str = typer.Option(
-        "local", help="Where episodes run: local (processes here) or ray (Ray workers)."
-    ),
-    address: str | None = typer.Option(
-        None, help="Ray cluster address, e.g. HEAD:6379 (default: a local Ray instance)."
-    ),
+    backend: str = backend_option("episodes run"),
+    address: Address = None,
     resume: bool = typer.Option(True, help="Skip episodes already in the results folder."),
     max_episodes: int | None = typer.Option(
         None, help="Evaluate only the first N episodes (N >= 1)."
     ),
     seed: int | None = typer.Option(None, help="Agent seed (default: the config's, 0)."),
     scene_dir: Path | None = typer.Option(None, help="Folder that mesh scene ids are under."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
-    waypoints: Path | None = typer.Option(
-        None, help="Waypoint predictor checkpoint (default: the shipped one of the preset)."
-    ),
+    preset: Preset = "cpu",
+    waypoints: WaypointsCheckpoint = None,
     distance: Path | None = typer.Option(
         None, help="Distance function checkpoint for greedy (default: the shipped one)."
     ),
@@ -74,11 +78,9 @@ def evaluate(
     segmenter: Path | None = typer.Option(
         None, help="Segmenter checkpoint for predicted semantics (default: the shipped one)."
     ),
-    set_fields: list[str] = typer.Option(
-        [],
-        "--set",
-        help="Override any field of the preset's config, e.g. --set agent.search.gamma=0.95 "
-        "(repeatable; applied after the flags above).",
+    set_fields: list[str] = set_option(
+        "Override any field of the preset's config, e.g. --set agent.search.gamma=0.95 "
+        "(repeatable; applied after the flags above)."
     ),
 ):
     """Run an agent over a split; write per-episode JSON lines and a summary table. The agent's
@@ -168,7 +170,7 @@ def verify(
     episodes: int | None = typer.Option(
         None, help="Recompute only the first N episodes (N >= 1; default: all)."
     ),
-    workers: int = typer.Option(2, help="Worker processes."),
+    workers: Workers = 2,
 ):
     """Golden actions: rerun a finished run (or its first N episodes) and say whether every
     episode took the same actions as recorded (exit code 1 when any moved)."""

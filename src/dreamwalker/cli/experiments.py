@@ -7,15 +7,31 @@ from pathlib import Path
 
 import typer
 
-from .common import PRESET_HELP, console, experiments_app, friendly_errors
+from .common import (
+    Benchmark,
+    BenchmarkOrPreset,
+    EpisodesBenchmark,
+    Markdown,
+    Pictures,
+    Preset,
+    RenderWorkers,
+    RunResults,
+    ShippedCheckpoint,
+    Workers,
+    console,
+    experiments_app,
+    friendly_errors,
+    results_option,
+    set_option,
+)
 
 
 @experiments_app.command("segmenter")
 @friendly_errors
 def experiments_segmenter(
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
-    weights: Path | None = typer.Option(None, help="Checkpoint (default: the shipped one)."),
-    out: Path = typer.Option(Path("docs/results/segmenter.md"), help="Markdown to write."),
+    preset: Preset = "cpu",
+    weights: ShippedCheckpoint = None,
+    out: Markdown = Path("docs/results/segmenter.md"),
 ):
     """Per-class IoU of the segmenter against the row-and-depth baseline on unseen houses,
     from its checkpoint card."""
@@ -27,11 +43,11 @@ def experiments_segmenter(
 @experiments_app.command("waypoints")
 @friendly_errors
 def experiments_waypoints(
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
-    weights: Path | None = typer.Option(None, help="Checkpoint (default: the shipped one)."),
-    out: Path = typer.Option(Path("docs/results/waypoints.md"), help="Markdown to write."),
-    images: Path = typer.Option(Path("docs/images"), help="Folder for the pictures."),
-    workers: int = typer.Option(2, help="Worker processes for rendering."),
+    preset: Preset = "cpu",
+    weights: ShippedCheckpoint = None,
+    out: Markdown = Path("docs/results/waypoints.md"),
+    images: Pictures = Path("docs/images"),
+    workers: RenderWorkers = 2,
 ):
     """Score the waypoint predictor against the depth baseline on unseen houses; draw it."""
     from ..commands.waypoint_report import run_waypoint_report
@@ -42,13 +58,13 @@ def experiments_waypoints(
 @experiments_app.command("distance")
 @friendly_errors
 def experiments_distance(
-    data: Path = typer.Option(..., help="Benchmark folder."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: Benchmark,
+    preset: Preset = "cpu",
     distance: Path | None = typer.Option(None, help="F_d checkpoint (default: the shipped one)."),
-    out: Path = typer.Option(Path("docs/results/distance.md"), help="Markdown to write."),
+    out: Markdown = Path("docs/results/distance.md"),
     images: Path = typer.Option(Path("docs/images"), help="Folder for the plot."),
-    runs: Path = typer.Option(Path("runs/baselines"), help="Folder for the per-run results."),
-    workers: int = typer.Option(2, help="Worker processes."),
+    runs: RunResults = Path("runs/baselines"),
+    workers: Workers = 2,
 ):
     """F_d's error on val_unseen, and greedy selection (with own and swapped instructions)
     beside random, forward and perfect-distance on val_seen and val_unseen (resumable)."""
@@ -69,14 +85,14 @@ def experiments_distance(
 @experiments_app.command("imagination")
 @friendly_errors
 def experiments_imagination(
-    data: Path = typer.Option(..., help="Benchmark folder (from `dreamwalker episodes`)."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: EpisodesBenchmark,
+    preset: Preset = "cpu",
     split: str = typer.Option("val_unseen", help="Split whose paths are imagined along."),
     synthesizer: Path | None = typer.Option(
         None, help="Synthesizer checkpoint (default: the shipped one of the preset)."
     ),
-    out: Path = typer.Option(Path("docs/results/imagination.md"), help="Markdown to write."),
-    images: Path = typer.Option(Path("docs/images"), help="Folder for the pictures."),
+    out: Markdown = Path("docs/results/imagination.md"),
+    images: Pictures = Path("docs/images"),
     max_steps: int = typer.Option(6, help="Imagined steps along each path."),
     max_paths: int | None = typer.Option(None, help="Use only the first N paths."),
 ):
@@ -98,15 +114,15 @@ def experiments_imagination(
 @experiments_app.command("distance-imagined")
 @friendly_errors
 def experiments_distance_imagined(
-    data: Path = typer.Option(..., help="Benchmark folder (from `dreamwalker episodes`)."),
+    data: EpisodesBenchmark,
     after: Path = typer.Option(..., help="F_d after the second phase (train distance --init)."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    preset: Preset = "cpu",
     before: Path | None = typer.Option(None, help="F_d before it (default: the shipped one)."),
     synthesizer: Path | None = typer.Option(
         None, help="Scene synthesizer (default: the shipped one of the preset)."
     ),
     fraction: float = typer.Option(0.5, help="Share of visits imagined in the imagined graphs."),
-    out: Path = typer.Option(Path("docs/results/distance_imagined.md"), help="Markdown to write."),
+    out: Markdown = Path("docs/results/distance_imagined.md"),
     runs: Path = typer.Option(Path("runs"), help="Folder for the grown graphs (cached)."),
     workers: int = typer.Option(2, help="Worker processes for growing graphs."),
 ):
@@ -129,11 +145,11 @@ def experiments_distance_imagined(
 @experiments_app.command("baselines")
 @friendly_errors
 def experiments_baselines(
-    data: Path = typer.Option(..., help="Benchmark folder."),
-    out: Path = typer.Option(Path("docs/results/baselines.md"), help="Markdown to write."),
-    runs: Path = typer.Option(Path("runs/baselines"), help="Folder for the per-run results."),
-    workers: int = typer.Option(2, help="Worker processes."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
+    data: Benchmark,
+    out: Markdown = Path("docs/results/baselines.md"),
+    runs: RunResults = Path("runs/baselines"),
+    workers: Workers = 2,
+    preset: Preset = "cpu",
 ):
     """Random, forward and oracle on val_seen, val_unseen and test (resumable)."""
     from ..commands.experiments import run_baselines
@@ -157,17 +173,12 @@ def benchmark_folder(data: Path | None, preset: str, workers: int) -> Path:
 @experiments_app.command("paper")
 @friendly_errors
 def experiments_paper(
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
-    data: Path | None = typer.Option(
-        None,
-        help="Benchmark folder (default runs/bench_PRESET; generated there first if missing).",
-    ),
-    runs: Path | None = typer.Option(
-        None, help="Folder for the per-run results (default runs/paper_PRESET)."
-    ),
-    out: Path = typer.Option(Path("docs/results/paper.md"), help="Markdown to write."),
+    preset: Preset = "cpu",
+    data: BenchmarkOrPreset = None,
+    runs: Path | None = results_option("paper"),
+    out: Markdown = Path("docs/results/paper.md"),
     images: Path = typer.Option(Path("docs/images"), help="Folder for the plots."),
-    workers: int = typer.Option(2, help="Worker processes."),
+    workers: Workers = 2,
     only: list[str] | None = typer.Option(
         None, help="Run only these tables (table1-4, fig3, stop, rollout, patience); repeatable."
     ),
@@ -194,21 +205,16 @@ def experiments_paper(
 @experiments_app.command("semantics")
 @friendly_errors
 def experiments_semantics(
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
-    data: Path | None = typer.Option(
-        None,
-        help="Benchmark folder (default runs/bench_PRESET; generated there first if missing).",
-    ),
-    runs: Path | None = typer.Option(
-        None, help="Folder for the per-run results (default runs/semantics_PRESET)."
-    ),
-    out: Path = typer.Option(Path("docs/results/semantics.md"), help="Markdown to write."),
-    workers: int = typer.Option(2, help="Worker processes."),
+    preset: Preset = "cpu",
+    data: BenchmarkOrPreset = None,
+    runs: Path | None = results_option("semantics"),
+    out: Markdown = Path("docs/results/semantics.md"),
+    workers: Workers = 2,
     agents: list[str] | None = typer.Option(
         None, help="greedy and/or dreamwalker (default both); repeatable."
     ),
-    set_fields: list[str] = typer.Option(
-        [], "--set", help="Override a config field of every run, e.g. agent.search.iterations=10."
+    set_fields: list[str] = set_option(
+        "Override a config field of every run, e.g. agent.search.iterations=10."
     ),
 ):
     """Greedy and Dreamwalker with predicted and with ground-truth semantics on the ablation
@@ -230,11 +236,8 @@ def experiments_semantics(
 @experiments_app.command("planning")
 @friendly_errors
 def experiments_planning(
-    preset: str = typer.Option("cpu", help=PRESET_HELP),
-    data: Path | None = typer.Option(
-        None,
-        help="Benchmark folder (default runs/bench_PRESET; generated there first if missing).",
-    ),
+    preset: Preset = "cpu",
+    data: BenchmarkOrPreset = None,
     distance_run: Path = typer.Option(
         ..., help="A `dreamwalker train distance` run folder with round_K.safetensors."
     ),
@@ -242,11 +245,9 @@ def experiments_planning(
         ..., help="A regression F_d checkpoint trained on reference graphs (the paper's)."
     ),
     rounds: int = typer.Option(2, help="DAgger rounds of the distance run."),
-    runs: Path | None = typer.Option(
-        None, help="Folder for the per-run results (default runs/planning_PRESET)."
-    ),
-    out: Path = typer.Option(Path("docs/results/planning.md"), help="Markdown to write."),
-    workers: int = typer.Option(2, help="Worker processes."),
+    runs: Path | None = results_option("planning"),
+    out: Markdown = Path("docs/results/planning.md"),
+    workers: Workers = 2,
     only: list[str] | None = typer.Option(
         None, help="Run only these rows (keys such as dw_paper); repeatable."
     ),
