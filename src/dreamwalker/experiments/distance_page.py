@@ -46,6 +46,7 @@ from ..training.distance import (
 )
 from ..training.run_options import Checkpoints, QuietProgress, RunProgress
 from .distance_graphs import grow_graphs
+from .figures import save_figure
 from .paired_section import ClaimedPair, paired_section
 from .run_digests import digests_section, run_digest
 from .score_tables import distance_table
@@ -107,11 +108,7 @@ def draw_error_plot(labels: np.ndarray, predicted: np.ndarray, swapped: np.ndarr
         title="error against true distance",
     )
     right.legend()
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def run_distance_report(
