@@ -10,7 +10,8 @@ yet"; a claim is judged only once its runs are done. The plots are in ``paper_pl
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -317,80 +318,111 @@ def _probe_rows(specs, done, comparisons, results: Results, lead, trail) -> list
     return rows
 
 
-def stop_section(plan, done, comparisons, results: Results) -> str:
-    """The stop radius against 3 m, with the stopped and out-of-actions shares."""
-    stop = comparisons.get("stop", [])
+@dataclass(frozen=True)
+class _Probe:
+    """One table beyond the paper: the runs of ``plan[key]``, paired by ``comparisons[key]``."""
 
-    def radius(s) -> list[str]:
-        return [f"{3.0 if s.stop_radius_m is None else s.stop_radius_m:g}"]
+    key: str
+    heading: str
+    """``{split}`` is the split of its first run."""
+    text: str
+    lead_header: tuple[str, ...]
+    lead: Callable[[Any], list[str]]
+    """The cells before the metrics of a run (its spec)."""
+    reference: str
+    """The paired column's name when no comparison is claimed yet."""
+    trail_header: tuple[str, ...]
+    trail: Callable[[Mapping[str, Any] | None], list[str]]
+    """The cells after the paired one (the run's metrics, ``None`` before it is done)."""
+    finding: str
+    """The name ``probe_finding`` gives its verdict."""
 
-    rows = _probe_rows(plan.get("stop", []), done, stop, results, radius, _stop_cells)
-    if not rows:
-        return ""
-    header = ["radius (m)", *HEADER[1:], paired_header(stop, "3 m"), *STOP_HEADER]
-    return _probe_part(
-        f"the stop radius ({plan['stop'][0].split})",
+
+def _radius(s) -> list[str]:
+    return [f"{3.0 if s.stop_radius_m is None else s.stop_radius_m:g}"]
+
+
+def _rollout_kind(s) -> list[str]:
+    return [s.rollout or "fast"]
+
+
+def _split_and_name(s) -> list[str]:
+    name = AGENT_NAMES[s.agent] + ("" if s.patience is None else f" + patience {s.patience}")
+    return [s.split, name]
+
+
+PROBES = (
+    _Probe(
+        "stop",
+        "the stop radius ({split})",
         "The stop reward is +5 when `F_d` at the node is within this radius, else −5 (the "
         "paper: 3 m). The hypothesis tested: a larger radius raises SR (docs/distance.md "
         "measured `F_d` overestimating short distances).",
-        header,
-        rows,
-        probe_finding("Stop radius", stop, results),
-    )
-
-
-def rollout_section(plan, done, comparisons, results: Results) -> str:
-    """Imagined rollouts against fast ones, with the planning time."""
-    rollout = comparisons.get("rollout", [])
-
-    def kind(s) -> list[str]:
-        return [s.rollout or "fast"]
-
-    rows = _probe_rows(plan.get("rollout", []), done, rollout, results, kind, _runtime)
-    if not rows:
-        return ""
-    header = ["rollout", *HEADER[1:], paired_header(rollout, "fast"), *RUNTIME_HEADER]
-    return _probe_part(
-        f"fast or imagined rollouts ({plan['rollout'][0].split})",
+        ("radius (m)", *HEADER[1:]),
+        _radius,
+        "3 m",
+        tuple(STOP_HEADER),
+        _stop_cells,
+        "Stop radius",
+    ),
+    _Probe(
+        "rollout",
+        "fast or imagined rollouts ({split})",
         "Fast rollouts (the default) walk the leaf's graph by `F_d` and imagine nothing; "
         "imagined ones imagine every rollout step, as the tree's steps are. The hypothesis "
         "tested: imagined rollouts raise SR.",
-        header,
-        rows,
-        probe_finding("Rollout kind", rollout, results),
-    )
-
-
-def patience_section(plan, done, comparisons, results: Results) -> str:
-    """Dreamwalker with the patience stop against without it, split by split."""
-    patience = comparisons.get("patience", [])
-
-    def split_and_name(s) -> list[str]:
-        name = AGENT_NAMES[s.agent] + ("" if s.patience is None else f" + patience {s.patience}")
-        return [s.split, name]
-
-    rows = _probe_rows(
-        plan.get("patience", []), done, patience, results, split_and_name, _stop_cells
-    )
-    if not rows:
-        return ""
-    header = ["split", *HEADER, paired_header(patience, "Dreamwalker"), *STOP_HEADER]
-    return _probe_part(
+        ("rollout", *HEADER[1:]),
+        _rollout_kind,
+        "fast",
+        tuple(RUNTIME_HEADER),
+        _runtime,
+        "Rollout kind",
+    ),
+    _Probe(
+        "patience",
         "a patience stop",
         "Dreamwalker stops only where the search's answer is a visited node, which needs "
         "`F_d` ≤ 3 m there. With patience, it also stops at the visited node of least `F_d` "
         "after two decisions in a row that did not lower it, as the greedy agent does. The "
         "hypothesis tested: patience raises SR (on the development splits only).",
+        ("split", *HEADER),
+        _split_and_name,
+        "Dreamwalker",
+        tuple(STOP_HEADER),
+        _stop_cells,
+        "Patience stop",
+    ),
+)
+"""The three tables beyond the paper: the stop radius against 3 m (with the stopped and
+out-of-actions shares), imagined rollouts against fast ones (with the planning time), and
+Dreamwalker with the patience stop against without it, split by split."""
+
+
+def probe_section(probe: _Probe, plan, done, comparisons, results: Results) -> str:
+    """``probe``'s table with the verdict of its hypothesis ("" before any of its runs)."""
+    compared = comparisons.get(probe.key, [])
+    specs = plan.get(probe.key, [])
+    rows = _probe_rows(specs, done, compared, results, probe.lead, probe.trail)
+    if not rows:
+        return ""
+    header = [
+        *probe.lead_header,
+        paired_header(compared, probe.reference),
+        *probe.trail_header,
+    ]
+    return _probe_part(
+        probe.heading.format(split=plan[probe.key][0].split),
+        probe.text,
         header,
         rows,
-        probe_finding("Patience stop", patience, results),
+        probe_finding(probe.finding, compared, results),
     )
 
 
 def probe_sections(plan, done, comparisons, results: Results) -> list[str]:
     """The three tables beyond the paper, each with the verdict of its hypothesis."""
-    sections = (stop_section, rollout_section, patience_section)
-    return [part for section in sections if (part := section(plan, done, comparisons, results))]
+    sections = (probe_section(probe, plan, done, comparisons, results) for probe in PROBES)
+    return [part for part in sections if part]
 
 
 def paper_markdown(
