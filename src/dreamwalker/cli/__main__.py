@@ -1,0 +1,5 @@
+"""``python -m dreamwalker.cli``: the ``dreamwalker`` command."""
+
+from . import main
+
+main()
