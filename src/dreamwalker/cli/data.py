@@ -72,11 +72,13 @@ def episodes(
 def data_check(
     path: Path = typer.Argument(..., help="An R2R-CE {split}.json.gz or {split}_gt.json.gz."),
     max_errors: int = typer.Option(20, help="Show at most this many errors."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP + " Its shipped F_d reads the words."),
+    preset: str = typer.Option(
+        "cpu", help=PRESET_HELP + " The F_d its agent plans with reads the words."
+    ),
     distance: str | None = typer.Option(
         None,
         help="The F_d checkpoint whose vocabulary the words are counted against: a path or a "
-        "shipped name such as distance_cpu_imagined (default: the preset's shipped one).",
+        "shipped name such as distance_cpu_imagined (default: the one the preset's agent plans with).",
     ),
 ):
     """Validate an episode or ground-truth file and print its statistics or first errors, and
@@ -123,11 +125,13 @@ def docs(
     out: Path = typer.Option(Path("docs"), help="Docs folder."),
     data: Path | None = typer.Option(None, help="A benchmark folder to write statistics of."),
     real: Path | None = typer.Option(None, help="A real R2R-CE split to compare with."),
-    preset: str = typer.Option("cpu", help=PRESET_HELP + " Its shipped F_d reads the words."),
+    preset: str = typer.Option(
+        "cpu", help=PRESET_HELP + " The F_d its agent plans with reads the words."
+    ),
     distance: str | None = typer.Option(
         None,
         help="The F_d checkpoint whose vocabulary unknown words are counted against: a path or "
-        "a shipped name (default: the preset's shipped one).",
+        "a shipped name (default: the one the preset's agent plans with).",
     ),
 ):
     """Regenerate the generated tables in docs/ (world tables, benchmark statistics)."""
