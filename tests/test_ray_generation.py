@@ -20,8 +20,9 @@ from dreamwalker.cli import app
 from dreamwalker.data.digest import digest_benchmark, split_files
 from dreamwalker.data.generate import write_benchmark
 from dreamwalker.evaluation.session import split_episodes
+from dreamwalker.execution import ExecutionConfig
 from dreamwalker.training.distance_data import build_distance_samples
-from dreamwalker.training.run_options import Checkpoints, HouseJobs
+from dreamwalker.training.run_options import Checkpoints
 
 RAY_CPUS = 2
 TORCH_THREADS = 1
@@ -134,7 +135,7 @@ def test_distance_graphs_grown_on_ray_are_those_of_the_local_pool(
     for backend in ("local", "ray"):
         grown[backend] = build_distance_samples(
             episodes, test_config.world, test_config.distance.data, Checkpoints("test"),
-            cache_dir=tmp_path / backend, where=HouseJobs(2, backend),
+            cache_dir=tmp_path / backend, where=ExecutionConfig(2, backend),
         )  # fmt: skip
     assert ray_jobs == [("_job", 2, 2, "_worker_init")]  # one torch thread per Ray worker
     assert len(list((tmp_path / "ray").glob("*.npz"))) == 2  # one file per house

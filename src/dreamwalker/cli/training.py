@@ -24,13 +24,14 @@ from .common import (
 )
 
 if TYPE_CHECKING:
-    from ..training.run_options import HouseJobs, RunOptions
+    from ..execution import ExecutionConfig
+    from ..training.run_options import RunOptions
 
 
 def _run_options(
-    run_dir: Path | None, weights: Path | None, jobs: HouseJobs, threads: int | None = None
+    run_dir: Path | None, weights: Path | None, jobs: ExecutionConfig, threads: int | None = None
 ) -> RunOptions:
-    """The ``RunOptions`` of a training command: its folders, ``jobs`` (``HouseJobs``), the
+    """The ``RunOptions`` of a training command: its folders, ``jobs`` (``ExecutionConfig``), the
     command line as typed and the torch threads."""
     from ..commands.command_line import recorded_command
     from ..training.run_options import RunOptions
@@ -48,9 +49,9 @@ def train_waypoints(
 ):
     """Train the waypoint predictor (panorama -> 120 x 12 heatmap) and write its checkpoint."""
     from ..commands.train import run_train_waypoints
-    from ..training.run_options import HouseJobs
+    from ..execution import ExecutionConfig
 
-    run_train_waypoints(preset, _run_options(run_dir, weights, HouseJobs(workers)))
+    run_train_waypoints(preset, _run_options(run_dir, weights, ExecutionConfig(workers)))
 
 
 @train_app.command("distance")
@@ -89,10 +90,10 @@ def train_distance(
 ):
     """Train the distance function F_d (instruction + environment graph -> metres to the goal)."""
     from ..commands.train_distance import distance_flags, run_train_distance
+    from ..execution import ExecutionConfig
     from ..training.distance_pipeline import DistanceInputs
-    from ..training.run_options import HouseJobs
 
-    options = _run_options(run_dir, weights, HouseJobs(workers, backend, address))
+    options = _run_options(run_dir, weights, ExecutionConfig(workers, backend, address))
     inputs = DistanceInputs(data, waypoints, init, synthesizer)
     flags = distance_flags(learning_rate, epochs, imagined_fraction)
     run_train_distance(preset, options, inputs, [*set_fields, *flags])
@@ -114,9 +115,9 @@ def train_synthesizer(
 ):
     """Train the scene synthesizer (panorama at one pose -> imagined panorama at a neighbour)."""
     from ..commands.train_synthesizer import run_train_synthesizer
-    from ..training.run_options import HouseJobs
+    from ..execution import ExecutionConfig
 
-    options = _run_options(run_dir, weights, HouseJobs(workers), threads)
+    options = _run_options(run_dir, weights, ExecutionConfig(workers), threads)
     flags = [] if epochs is None else [f"synthesizer.optim.epochs={epochs}"]
     run_train_synthesizer(preset, options, [*set_fields, *flags])
 
@@ -132,7 +133,7 @@ def train_segmenter(
 ):
     """Train the semantic segmenter (RGB-D view -> per-pixel class) and write its checkpoint."""
     from ..commands.train_segmenter import run_train_segmenter
-    from ..training.run_options import HouseJobs
+    from ..execution import ExecutionConfig
 
-    options = _run_options(run_dir, weights, HouseJobs(workers), threads)
+    options = _run_options(run_dir, weights, ExecutionConfig(workers), threads)
     run_train_segmenter(preset, options)

@@ -10,9 +10,10 @@ from pathlib import Path
 from typing import Any
 
 from ..data.schema import Episode
+from ..execution import ExecutionConfig
 from ..training.distance_data import build_distance_samples
 from ..training.distance_samples import DistanceSamples
-from ..training.run_options import Checkpoints, HouseJobs, QuietProgress, RunProgress
+from ..training.run_options import Checkpoints, QuietProgress, RunProgress
 from ..training.runs import check_data_folder
 from ..training_configs import DistanceDataConfig
 from ..world.scene import WorldConfig
@@ -48,7 +49,7 @@ def grow_graphs(
             grow,
             checkpoints,
             cache_dir=cache,
-            where=HouseJobs(workers),
+            where=ExecutionConfig(workers),
             on_house=advance,
         )
 

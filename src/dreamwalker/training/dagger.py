@@ -19,6 +19,7 @@ from typing import Any
 from ..checkpoint_kinds import load
 from ..config import Config
 from ..data.schema import Episode, Vocabulary
+from ..execution import ExecutionConfig
 from ..planning.distance_model import DistanceFunction
 from ..training_configs import DaggerConfig, DistanceTrainingConfig
 from .distance import (
@@ -29,7 +30,7 @@ from .distance import (
 )
 from .distance_rollouts import build_rollout_samples
 from .distance_samples import DistanceSamples
-from .run_options import Checkpoints, HouseJobs, RunProgress
+from .run_options import Checkpoints, RunProgress
 
 SCORED = ("mae_m", "within_3m_accuracy", "within_3m_auroc", "within_3m_balanced_accuracy")
 """The scores of a round's summary (``DistanceEvaluation.to_dict`` keys)."""
@@ -44,7 +45,7 @@ class DistanceRunSetting:
     config: Config
     run_dir: Path
     checkpoints: Checkpoints
-    where: HouseJobs
+    where: ExecutionConfig
     command: str
 
 

@@ -44,6 +44,7 @@ import numpy as np
 
 from ..data.schema import Episode
 from ..errors import OffNavigableError
+from ..execution import ExecutionConfig
 from ..geometry import quaternion_to_heading
 from ..perception.node_features import observed_node_features
 from ..perception.waypoints import WaypointPredictor, predict_waypoints
@@ -52,7 +53,7 @@ from ..world_model.graph import EnvironmentGraph, GraphArrays, StartFrame
 from ..world_model.imagination import facing
 from .distance_samples import DistanceSamples
 from .house_cache import cached_per_house, scene_file
-from .run_options import Checkpoints, HouseJobs
+from .run_options import Checkpoints
 
 
 def path_rng(data_seed: int, path_id) -> np.random.Generator:
@@ -284,7 +285,7 @@ def build_distance_samples(
     *,
     scene_dir: Path | None = None,
     cache_dir: Path | None = None,
-    where: HouseJobs = HouseJobs(),
+    where: ExecutionConfig = ExecutionConfig(),
     on_house: Callable[[int, int], None] | None = None,
 ) -> DistanceSamples:
     """The recorded graphs of all ``episodes``, grouped by scene in first-seen order.
@@ -309,7 +310,7 @@ def cached_house_samples(
     jobs: dict[str, tuple],
     job: Callable[[tuple], tuple[str, DistanceSamples]],
     cache_dir: Path | None,
-    where: HouseJobs,
+    where: ExecutionConfig,
     on_house: Callable[[int, int], None] | None,
 ) -> DistanceSamples:
     """Run ``job`` (``args -> (scene_id, samples)``, in workers with one torch thread each, on

@@ -31,6 +31,7 @@ from ..data.io import read_episodes
 from ..data.layout import episodes_file
 from ..data.schema import Episode
 from ..errors import EpisodeFormatError
+from ..execution import ExecutionConfig
 from ..parallel import torch_threads
 from ..paths import ensure_output_dir
 from ..planning.distance_model import DistanceFunction
@@ -43,7 +44,7 @@ from .distance import (
 )
 from .distance_data import build_distance_samples
 from .distance_samples import DistanceSamples
-from .run_options import Checkpoints, HouseJobs, QuietProgress, RunOptions, RunProgress
+from .run_options import Checkpoints, QuietProgress, RunOptions, RunProgress
 from .runs import TrainedRun, check_data_folder, finish_run, run_paths
 
 
@@ -67,7 +68,7 @@ def file_sha256(path: Path) -> str:
 
 
 def ensure_benchmark(
-    data: Path | None, run_dir: Path, preset: str, where: HouseJobs, progress: RunProgress
+    data: Path | None, run_dir: Path, preset: str, where: ExecutionConfig, progress: RunProgress
 ) -> Path:
     """The benchmark folder to train on: ``data``, or the preset's benchmark generated into
     ``run_dir/benchmark`` once (deterministic, so it equals ``dreamwalker episodes``)."""

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..data.schema import Episode
 from ..errors import OffNavigableError
+from ..execution import ExecutionConfig
 from ..metrics import SUCCESS_DISTANCE_M
 from ..planning.agents import GreedyAgent
 from ..planning.waypoint_agent import Decision
@@ -41,7 +42,7 @@ from ..training_configs import DaggerConfig
 from ..world_model.graph import EnvironmentGraph, GraphArrays
 from .distance_data import cached_house_samples, path_rng
 from .distance_samples import DistanceSamples
-from .run_options import Checkpoints, HouseJobs
+from .run_options import Checkpoints
 
 if TYPE_CHECKING:
     from ..config import Config
@@ -205,7 +206,7 @@ def build_rollout_samples(
     *,
     scene_dir: Path | None = None,
     cache_dir: Path | None = None,
-    where: HouseJobs = HouseJobs(),
+    where: ExecutionConfig = ExecutionConfig(),
     on_house: Callable[[int, int], None] | None = None,
 ) -> DistanceSamples:
     """Round ``round_index``'s graphs: the chosen training episodes walked in ``run``'s world

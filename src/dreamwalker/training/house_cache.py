@@ -13,9 +13,9 @@ from collections.abc import Callable, Hashable
 from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
+from ..execution import ExecutionConfig
 from ..parallel import run_jobs
 from ..paths import atomic_write_bytes
-from .run_options import HouseJobs
 
 
 class NpzStored(Protocol):
@@ -34,7 +34,7 @@ def cached_per_house(
     load: Callable[[Path], Stored],
     file_name: Callable[[Key], str],
     cache_dir: Path | None,
-    where: HouseJobs = HouseJobs(),
+    where: ExecutionConfig = ExecutionConfig(),
     on_house: Callable[[int, int], None] | None = None,
     initializer: Callable[[], None] | None = None,
 ) -> list[Stored]:

@@ -1,7 +1,7 @@
 """How and where a training run works, as opposed to what it computes (``training_configs``).
 
-Nothing here changes a run's weights: the run folder and checkpoint paths, the worker processes
-(or Ray workers) per-house jobs run on, the checkpoints a run reads, the command line its card
+Nothing here changes a run's weights: the run folder and checkpoint paths, where per-house jobs run
+(``execution.ExecutionConfig``), the checkpoints a run reads, the command line its card
 records, and how it reports progress. The module imports no training code.
 """
 
@@ -13,18 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-
-@dataclass(frozen=True)
-class HouseJobs:
-    """Where per-house jobs (rendering, growing graphs, walking episodes) run; the results do
-    not depend on it (``parallel.run_jobs``)."""
-
-    workers: int = 1
-    """Worker processes (with ``backend`` ``ray``: Ray workers); 1 runs in this process."""
-    backend: str = "local"
-    """``local`` (processes here) or ``ray``."""
-    address: str | None = None
-    """Ray cluster address, e.g. ``HEAD:6379`` (``None``: a local Ray instance)."""
+from ..execution import ExecutionConfig
 
 
 @dataclass(frozen=True)
@@ -52,7 +41,9 @@ class RunOptions:
     a rerun in the same folder resumes."""
     weights: Path | None = None
     """The checkpoint to write (default ``RUN_DIR/PART_PRESET.safetensors``)."""
-    jobs: HouseJobs = field(default_factory=HouseJobs)
+    jobs: ExecutionConfig = field(default_factory=ExecutionConfig)
+    """Where its per-house jobs (rendering, growing graphs, walking episodes) run; the
+    results do not depend on it."""
     command: str = ""
     """The command line the checkpoint's card records (``commands.command_line``)."""
     threads: int | None = None
@@ -103,4 +94,4 @@ class QuietProgress:
         return None
 
 
-__all__ = ["Checkpoints", "HouseJobs", "QuietProgress", "RunOptions", "RunPaths", "RunProgress"]
+__all__ = ["Checkpoints", "QuietProgress", "RunOptions", "RunPaths", "RunProgress"]

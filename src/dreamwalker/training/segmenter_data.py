@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..execution import ExecutionConfig
 from ..geometry import NUM_VIEWS
 from ..training_configs import SegmenterDataConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .house_cache import cached_per_house, house_file
-from .run_options import HouseJobs
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ def build_views(
     ``house_SEED.npz`` in ``cache_dir`` (one folder per config) when given; ``on_house(done,
     total)`` reports progress."""
     jobs = {seed: (seed, world, config) for seed in house_seeds}
-    where = HouseJobs(workers=workers)
+    where = ExecutionConfig(workers=workers)
     views = cached_per_house(
         jobs, _job, SegmenterViews.from_npz, house_file, cache_dir, where, on_house
     )

@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..execution import ExecutionConfig
 from ..training_configs import SynthesizerDataConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from ..world_model.panorama_store import PanoramaStore
 from ..world_model.projection import ViewEquirectMap
 from .house_cache import cached_per_house, house_file
-from .run_options import HouseJobs
 
 
 def house_panoramas(
@@ -89,7 +89,7 @@ def build_panoramas(
     """The panoramas of several houses, in ``house_seeds`` order, cached per house in
     ``cache_dir`` (one folder per config) when given; ``on_house(done, total)`` reports."""
     jobs = {seed: (seed, world, config, height_px) for seed in house_seeds}
-    where = HouseJobs(workers=workers)
+    where = ExecutionConfig(workers=workers)
     stores = cached_per_house(
         jobs, _job, PanoramaStore.from_npz, house_file, cache_dir, where, on_house
     )

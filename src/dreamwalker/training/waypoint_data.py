@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..execution import ExecutionConfig
 from ..perception.waypoint_targets import true_neighbours, waypoint_target
 from ..training_configs import WaypointDataConfig
 from ..world.scene import WorldConfig, house_scene_id, load_scene
 from .house_cache import cached_per_house, house_file
-from .run_options import HouseJobs
 
 
 @dataclass(frozen=True)
@@ -212,7 +212,7 @@ def build_samples(
     jobs = {
         seed: (seed, world, config, headings_per_node, off_graph_per_node) for seed in house_seeds
     }
-    where = HouseJobs(workers=workers)
+    where = ExecutionConfig(workers=workers)
     samples = cached_per_house(
         jobs, _job, WaypointSamples.from_npz, house_file, cache_dir, where, on_house
     )
