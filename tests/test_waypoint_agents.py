@@ -88,7 +88,7 @@ def test_weak_candidates_are_added_only_when_the_graph_runs_dry(tiny_benchmark, 
     re-reads the heatmap at the low threshold: without it the agent can only stop at once."""
     from dreamwalker.planning.waypoint_agent import WaypointAgentConfig
 
-    model = load("waypoints", None, "test")
+    model = load("waypoints", None, "test", fresh=True)  # its config is changed below
     model.config = replace(model.config, nms=replace(model.config.nms, min_score=1.01))
     episode = next(
         iter(read_episodes(tiny_benchmark / "val_unseen" / "val_unseen.json.gz").episodes)
