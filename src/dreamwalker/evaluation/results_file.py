@@ -21,7 +21,7 @@ from typing import Any
 from ..errors import OutputFolderError
 from .errors import EvaluationError
 from .run_config import EvalConfig
-from .run_identity import RunIdentity, identity_difference
+from .run_identity import RunIdentity, identity_difference, plain_json
 from .tables import results_table_markdown
 
 EPISODES_FILE = "episodes.jsonl"
@@ -183,7 +183,7 @@ def _setting_defaults(agent: str) -> dict[str, Any]:
     from ..agent_config import AgentConfig
     from .agent_registry import AGENTS
 
-    defaults = json.loads(_to_json(asdict(AgentConfig())))
+    defaults = plain_json(asdict(AgentConfig()))
     spec = AGENTS.get(agent)
     read = spec.fields_read if spec is not None else frozenset(defaults)
     return {k: v for k, v in defaults.items() if k in read}

@@ -24,14 +24,14 @@ RUN_ID_LENGTH = 16
 """Hex digits of a run id."""
 
 
-def _plain(value: Any) -> Any:
-    """``value`` as plain JSON data (dataclasses as dicts, tuples as lists)."""
+def plain_json(value: Any) -> Any:
+    """``value`` as plain JSON data (tuples as lists, what JSON cannot hold as its repr)."""
     return json.loads(json.dumps(value, default=repr))
 
 
 def canonical_digest(value: Any) -> str:
     """SHA-256 (hex) of ``value``'s canonical JSON (sorted keys, no spaces)."""
-    text = json.dumps(_plain(value), sort_keys=True, separators=(",", ":"))
+    text = json.dumps(plain_json(value), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -76,7 +76,7 @@ class RunIdentity:
 
     def as_dict(self) -> dict[str, Any]:
         """The identity as plain JSON data (what ``config.json`` records)."""
-        return _plain(asdict(self))
+        return plain_json(asdict(self))
 
     @property
     def run_id(self) -> str:
@@ -118,6 +118,7 @@ def identity_difference(
 
 __all__ = [
     "EpisodeSelection",
+    "plain_json",
     "RunIdentity",
     "canonical_digest",
     "identity_difference",

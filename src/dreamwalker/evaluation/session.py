@@ -35,7 +35,7 @@ from . import language_check
 from .agent_registry import AgentSpec, agent_spec
 from .agents import agent_factory, build_agent, make_eval_env
 from .errors import EvaluationError
-from .run_identity import EpisodeSelection, RunIdentity
+from .run_identity import EpisodeSelection, RunIdentity, plain_json
 from .runner import EvalConfig, EvalSummary, run_evaluation
 
 
@@ -158,16 +158,12 @@ def checkpoint_digests(spec: AgentSpec, setting: AgentConfig, preset: str) -> di
 # --- identity and the run -----------------------------------------------------------------------
 
 
-def _plain(value: Any) -> Any:
-    return json.loads(json.dumps(value, default=repr))
-
-
 def run_identity(request: EvalRequest, config: Config, episodes_path: Path) -> RunIdentity:
     """The identity of the run ``request`` asks for, with ``config`` its resolved setting
     (benchmark world, named checkpoints) and ``episodes_path`` the episodes file read."""
     spec = agent_spec(request.agent)
     read = spec.fields_read - {"checkpoints"}  # the weights count by digest, not by name
-    setting = {k: v for k, v in _plain(asdict(config.agent)).items() if k in read}
+    setting = {k: v for k, v in plain_json(asdict(config.agent)).items() if k in read}
     truth = ground_truth_file(request.data, request.split)
     return RunIdentity(
         split=request.split,
@@ -177,7 +173,7 @@ def run_identity(request: EvalRequest, config: Config, episodes_path: Path) -> R
         benchmark=recorded_digest(request.data),
         episodes_file=data_file_digest(episodes_path),
         ground_truth_file=data_file_digest(truth) if truth.is_file() else None,
-        world=_plain({"world": asdict(config.world), "env": asdict(config.env)}),
+        world=plain_json({"world": asdict(config.world), "env": asdict(config.env)}),
         swap_instructions=request.swap_instructions,
         selection=request.selection,
     )
