@@ -22,8 +22,6 @@ from ..protocols import Agent
 Builder = Callable[..., Agent]
 """``build(env, setting: AgentConfig, preset: str) -> Agent``."""
 
-CHECKPOINT_KINDS = ("waypoints", "distance", "synthesizer", "segmenter")
-"""The kinds of checkpoint an agent may load (the fields of ``agent_config.CheckpointsConfig``)."""
 
 _ALL_FIELDS = frozenset(f.name for f in fields(AgentConfig))
 _WAYPOINT_LOOP = frozenset({"seed", "semantics", "checkpoints", "loop", "engine"})
@@ -36,7 +34,7 @@ class AgentSpec:
     name: what ``--agent`` takes. summary: one line for help texts. build: the builder.
     fields_read: the ``AgentConfig`` fields its behaviour depends on; a results folder is the
     same run as another setting when these agree (a change to Dreamwalker's search does not
-    make a greedy folder stale). checkpoints: the checkpoint kinds it loads for a setting.
+    make a greedy folder stale). checkpoints: the checkpoint kinds it loads for a setting (``checkpoint_kinds.KINDS``).
     privileged: whether, with that setting, it reads what a real agent cannot (the scene,
     geodesic distances, ground-truth semantics).
     """
@@ -247,7 +245,6 @@ __all__ = [
     "AGENTS",
     "AGENT_NAMES",
     "AgentSpec",
-    "CHECKPOINT_KINDS",
     "agent_spec",
     "agents_help",
     "fields_read_by",

@@ -6,10 +6,15 @@ Output folder layout:
   (``episode_id, scene_id, stopped, metrics, trajectory`` (positions in metres rounded to mm),
   ``actions, seconds``, and the agent's ``agent_info`` if it has one). The parent process is
   its only writer; with several workers the lines come in completion order.
-- ``config.json``: the resolved ``EvalConfig``.
-- ``summary.json``: aggregate metrics over the requested episodes, their count, split, agent
-  and config.
+  Every record carries the folder's ``run_id``.
+- ``config.json``: the split, agent, ``run_id``, the run's identity (``run_identity``), where
+  the episodes came from and the whole resolved config (``results_file.recorded_config``).
+- ``summary.json``: aggregate metrics over the requested episodes, their count, split, agent,
+  identity and the digest of their actions (``results_file.actions_digest``).
 - ``summary.md``: the same as a markdown table (NE, TL, SR, OR, SPL, nDTW, SDTW, steps).
+
+A folder holding another run (any field of its identity differs) is refused before an episode
+runs, and so is one with records of another run.
 
 A killed run resumes where it stopped: the lines already in ``episodes.jsonl`` are kept, a last
 line without its newline (a process killed mid-write) is cut off, and only the episodes not yet
@@ -23,7 +28,8 @@ environment and agent once and reuses them for all its episodes. With ``backend=
 workers are Ray actors on a cluster (``address``) or a local Ray instance (``ray_backend``);
 the parent still writes every line, so resuming works the same.
 
-This module is the entry point (``run_evaluation``, ``run_from_config``) and shows progress;
+This module is the entry point (``run_evaluation``, ``run_from_config``; a benchmark split is
+evaluated through ``session.evaluate``) and shows progress;
 one episode is driven in ``episode_run``, the folder's files are read and written in
 ``results_file`` and the serial and worker execution is in ``workers``.
 """

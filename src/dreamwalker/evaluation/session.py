@@ -144,15 +144,19 @@ def check_checkpoints(spec: AgentSpec, setting: AgentConfig, preset: str) -> Non
 
 def checkpoint_digests(spec: AgentSpec, setting: AgentConfig, preset: str) -> dict[str, str]:
     """The SHA-256 (16 hex digits) of every checkpoint file the agent loads, by kind (empty
-    for agents without learned parts)."""
-    from ..checkpoint_io import file_digest
-    from ..checkpoint_kinds import resolve
+    for agents without learned parts): the digest its card records, which every load checks
+    (``check_checkpoints`` runs first), or the file's own for a card from before digests."""
+    from ..checkpoint_io import DIGEST_FIELD, file_digest
+    from ..checkpoint_kinds import load_card, resolve
 
     checkpoints: CheckpointsConfig = setting.checkpoints
-    return {
-        kind: file_digest(resolve(kind, getattr(checkpoints, kind), preset))[:16]
-        for kind in spec.checkpoints(setting)
-    }
+    found = {}
+    for kind in spec.checkpoints(setting):
+        path = resolve(kind, getattr(checkpoints, kind), preset)
+        # Loading checked the file against its card's digest; an older card has none.
+        recorded = load_card(kind, path).get(DIGEST_FIELD)
+        found[kind] = (recorded or file_digest(path))[:16]
+    return found
 
 
 # --- identity and the run -----------------------------------------------------------------------
