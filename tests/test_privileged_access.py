@@ -59,6 +59,7 @@ NON_PRIVILEGED = [
     ("random", ()),
     ("forward", ()),
     ("greedy", ()),
+    ("tuned-greedy", ("tuned_greedy.patience=none", "tuned_greedy.scope=frontier")),
     ("dreamwalker", ("imagination=learned", *SEARCH)),
     ("dreamwalker", ("imagination=copy_memory", *SEARCH)),
 ]

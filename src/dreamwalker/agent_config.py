@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from .actions import SUCCESS_DISTANCE_M
 from .planning.mcts import SearchConfig
-from .planning.waypoint_agent import WaypointAgentConfig
+from .planning.waypoint_agent import SCOPES, WaypointAgentConfig
 
 ENGINES = ("auto", "torch", "onnxruntime")
 """What may run the networks (``dreamwalker.onnx_engine``)."""
@@ -43,10 +43,20 @@ class GreedyConfig:
 
     stop_radius_m: float = SUCCESS_DISTANCE_M
     """Go to the best node and stop once its ``F_d`` is within this (metres)."""
-    patience: int = 2
-    """Decisions in a row without ``F_d`` progress before stopping."""
+    patience: int | None = 2
+    """Decisions in a row without ``F_d`` progress before stopping (``None``: never by this
+    rule)."""
     stop_probability: float = 0.5
     """With a stop head: stop once the best visited node's ``P(d < 3 m)`` reaches this."""
+    scope: str = "neighbours"
+    """Where it chooses: ``neighbours`` (the current node's candidates, else the frontier) or
+    ``frontier`` (every selectable candidate, as Dreamwalker's search)."""
+    final_stop: bool = True
+    """The loop's final stop (``WaypointAgentConfig.final_stop``) for this agent."""
+
+    def __post_init__(self) -> None:
+        if self.scope not in SCOPES:
+            raise ValueError(f"greedy scope must be one of {', '.join(SCOPES)}, got {self.scope!r}")
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,10 @@ class AgentConfig:
     imagination: str = "learned"
     """Dreamwalker's imagination: ``learned``, ``copy_memory`` or the oracle ``perfect``."""
     greedy: GreedyConfig = field(default_factory=GreedyConfig)
+    """Greedy selection as shipped (``--agent greedy``)."""
+    tuned_greedy: GreedyConfig = field(default_factory=GreedyConfig)
+    """Greedy selection with its rules tuned on the preset's development split
+    (``--agent tuned-greedy``; docs/protocol.md lists the choices)."""
     patience: int | None = None
     """Dreamwalker, beyond the paper: stop after this many decisions without ``F_d``
     progress (``None``: never)."""
@@ -78,9 +92,16 @@ class AgentConfig:
     """Dreamwalker, beyond the paper: at a real arrival, serve candidates from the last
     search's imagined panoramas within this many metres (``planning.dream_world``; ``None``:
     imagine them anew from the real panorama, the paper's way)."""
+    scope: str = "frontier"
+    """Dreamwalker, beyond the paper: the search's moves, ``frontier`` (every candidate of a
+    state's graph, the paper's) or ``neighbours`` (the candidates next to the state's current
+    node when there are any: greedy selection's scope)."""
     true_distance_fraction: float = 0.0
     """Dreamwalker, the Fig. 3 probe (privileged): share of places whose ``F_d`` is replaced
     by the true geodesic distance."""
+    true_distance_stop: bool = True
+    """The probe: a replaced place's stop probability ``P(d < 3 m)`` is the truth too (1 or 0);
+    False replaces the distances only (the probe before 2026-12-22)."""
     forward_steps: int = 40
     """The forward baseline's steps."""
     engine: str = "auto"
@@ -97,5 +118,7 @@ class AgentConfig:
             raise ValueError(
                 f"imagination must be one of {', '.join(IMAGINATIONS)}, got {self.imagination!r}"
             )
+        if self.scope not in SCOPES:
+            raise ValueError(f"scope must be one of {', '.join(SCOPES)}, got {self.scope!r}")
         if self.engine not in ENGINES:
             raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")

@@ -1,5 +1,5 @@
-"""Running agents and reading results folders: ``eval``, ``verify``, ``compare``, ``probe``
-and ``report``."""
+"""Running agents and reading results folders: ``eval``, ``verify``, ``compare``,
+``divergence``, ``probe`` and ``report``."""
 
 from __future__ import annotations
 
@@ -160,6 +160,22 @@ def compare(
 
     _, line = run_compare(run_a=run_a, run_b=run_b, metric=metric, claim=claim, out=out)
     console.print(line, highlight=False, soft_wrap=True)
+    console.print(f"wrote {out}")
+
+
+@app.command()
+@friendly_errors
+def divergence(
+    run_a: Path = typer.Argument(..., help="Results folder of agent A."),
+    run_b: Path = typer.Argument(..., help="Results folder of agent B (the same episodes)."),
+    out: Path = typer.Option(Path("divergence.md"), help="Page to write (and .json beside)."),
+):
+    """Where two waypoint agents part: in the episodes one solves and the other does not, the
+    first decision at which their choices differ, with the true distance of each choice and
+    the search's Q and N (scorer-side)."""
+    from ..commands.divergence import run_divergence
+
+    console.print(run_divergence(run_a=run_a, run_b=run_b, out=out), highlight=False)
     console.print(f"wrote {out}")
 
 

@@ -16,14 +16,18 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 
-from ..agent_config import AgentConfig
+from ..agent_config import AgentConfig, GreedyConfig
 from ..protocols import Agent
 
 Builder = Callable[..., Agent]
 """``build(env, setting: AgentConfig, preset: str) -> Agent``."""
 
 
-_ALL_FIELDS = frozenset(f.name for f in fields(AgentConfig))
+_DREAMWALKER_FIELDS = frozenset(f.name for f in fields(AgentConfig)) - {
+    "greedy",
+    "tuned_greedy",
+    "forward_steps",
+}
 _WAYPOINT_LOOP = frozenset({"seed", "semantics", "checkpoints", "loop", "engine"})
 
 
@@ -95,18 +99,26 @@ def _build_perfect_distance(env, setting: AgentConfig, preset: str) -> Agent:
     return PerfectDistanceAgent(env, _waypoint_predictor(setting, preset), setting.loop)
 
 
-def _build_greedy(env, setting: AgentConfig, preset: str) -> Agent:
+def _greedy_with(rules: GreedyConfig, setting: AgentConfig, preset: str) -> Agent:
     from ..planning.agents import GreedyAgent
 
-    rules = setting.greedy
     return GreedyAgent(
         _distance_function(setting, preset),
         _waypoint_predictor(setting, preset),
-        setting.loop,
+        replace(setting.loop, final_stop=rules.final_stop),
         stop_radius_m=rules.stop_radius_m,
         patience=rules.patience,
         stop_probability=rules.stop_probability,
+        scope=rules.scope,
     )
+
+
+def _build_greedy(env, setting: AgentConfig, preset: str) -> Agent:
+    return _greedy_with(setting.greedy, setting, preset)
+
+
+def _build_tuned_greedy(env, setting: AgentConfig, preset: str) -> Agent:
+    return _greedy_with(setting.tuned_greedy, setting, preset)
 
 
 def _build_dreamwalker(env, setting: AgentConfig, preset: str) -> Agent:
@@ -123,7 +135,13 @@ def _build_dreamwalker(env, setting: AgentConfig, preset: str) -> Agent:
         setting.loop,
         true_distance_fraction=setting.true_distance_fraction,
         env=env if probe else None,  # the probe alone reads the simulator
-        rules=DreamwalkerRules(setting.patience, setting.stop_probability, setting.arrival_reuse_m),
+        rules=DreamwalkerRules(
+            setting.patience,
+            setting.stop_probability,
+            setting.arrival_reuse_m,
+            setting.scope,
+            setting.true_distance_stop,
+        ),
     )
 
 
@@ -207,10 +225,18 @@ AGENTS: dict[str, AgentSpec] = {
             _sees_ground_truth,
         ),
         AgentSpec(
+            "tuned-greedy",
+            "greedy selection by F_d, its stop rules tuned on val_unseen",
+            _build_tuned_greedy,
+            _WAYPOINT_LOOP | {"tuned_greedy"},
+            _with_segmenter(("waypoints", "distance")),
+            _sees_ground_truth,
+        ),
+        AgentSpec(
             "dreamwalker",
             "MCTS in imagination",
             _build_dreamwalker,
-            _ALL_FIELDS,
+            _DREAMWALKER_FIELDS,
             _with_segmenter(("waypoints", "distance", "synthesizer")),
             _dreamwalker_privileged,
         ),

@@ -27,7 +27,13 @@ from ..protocols import NavigationEnv
 from ..world_model.graph import EnvironmentGraph
 from .distance_model import DistanceFunction
 from .distance_trace import DistanceTrace
-from .waypoint_agent import Decision, ProgressWatch, WaypointAgent, WaypointAgentConfig
+from .waypoint_agent import (
+    SCOPES,
+    Decision,
+    ProgressWatch,
+    WaypointAgent,
+    WaypointAgentConfig,
+)
 
 
 class PerfectDistanceAgent(WaypointAgent):
@@ -111,8 +117,12 @@ class GreedyAgent(WaypointAgent):
        one, and the test is that it reaches ``stop_probability``);
     2. if the last ``patience`` decisions in a row each went to a candidate and none of them
        lowered ``D`` (once visited, the candidates were no nearer than the best place already
-       visited), or there is no choice: go to ``v*`` and stop there;
+       visited), or there is no choice: go to ``v*`` and stop there (``patience=None``: never
+       by this rule);
     3. otherwise go to the choice with the smallest ``F_d``.
+
+    ``scope="frontier"`` makes every selectable candidate of the graph a choice at every
+    decision (Dreamwalker's search's scope), not only those next to the current node.
 
     Going to ``v*`` walks back through the graph when ``v*`` is not where the agent stands.
 
@@ -129,9 +139,11 @@ class GreedyAgent(WaypointAgent):
         predictor: the waypoint predictor.
         config: loop rules (its node features are set to ``distance``'s).
         stop_radius_m: the stop radius.
-        patience: decisions without progress before stopping.
+        patience: decisions without progress before stopping (None: no such rule).
         stop_probability: with a stop head, stop once the best visited node's ``P(d < 3 m)``
             reaches this.
+        scope: ``neighbours`` (the candidates next to the current node, else the frontier) or
+            ``frontier`` (every selectable candidate).
     """
 
     def __init__(
@@ -140,17 +152,21 @@ class GreedyAgent(WaypointAgent):
         predictor: WaypointPredictor,
         config: WaypointAgentConfig | None = None,
         stop_radius_m: float = SUCCESS_DISTANCE_M,
-        patience: int = 2,
+        patience: int | None = 2,
         stop_probability: float = 0.5,
+        scope: str = "neighbours",
     ):
         config = config or WaypointAgentConfig()
         super().__init__(predictor, replace(config, node_features=distance.config.node_features))
         self.stop_probability = float(stop_probability)
-        if patience < 1:
-            raise ValueError(f"patience must be >= 1, got {patience}")
+        if patience is not None and patience < 1:
+            raise ValueError(f"patience must be >= 1 or None, got {patience}")
+        if scope not in SCOPES:
+            raise ValueError(f"scope must be one of {', '.join(SCOPES)}, got {scope!r}")
+        self.scope = scope
         self.distance = distance
         self.stop_radius_m = float(stop_radius_m)
-        self.patience = int(patience)
+        self.patience = None if patience is None else int(patience)
         self._sentence: torch.Tensor | None = None
         self._last: tuple | None = None
         self._progress = ProgressWatch()
@@ -209,12 +225,13 @@ class GreedyAgent(WaypointAgent):
             arrived = float(stop[best_visited]) >= self.stop_probability
         else:
             arrived = best_distance <= self.stop_radius_m
-        if arrived or stalled >= self.patience:
+        if arrived or (self.patience is not None and stalled >= self.patience):
             self.distance_traces.append(DistanceTrace.of_graph(graph, predicted, stop, []))
             return Decision(best_visited, stop=True)
         selectable = self.selectable_candidates(graph)
         near = set(graph.neighbours(graph.current))
-        choices = [c for c in selectable if c in near] or selectable
+        local = [c for c in selectable if c in near]
+        choices = selectable if self.scope == "frontier" else (local or selectable)
         self.distance_traces.append(
             DistanceTrace.of_graph(graph, predicted, stop, [c for c in selectable if c in near])
         )

@@ -33,7 +33,8 @@ class DistanceTrace:
 
     xz: ``[N, 2]`` world metres; visited: ``[N]`` bool; distances / stop: ``[N]`` metres /
     probabilities (``stop`` None without a stop head); current: node id; siblings: node ids;
-    imagined_*: the same for the search's imagined first-level nodes ``[M]``.
+    imagined_*: the same for the search's imagined first-level nodes ``[M]``; chosen,
+    chosen_stop: the decision; root: the search's root statistics (Dreamwalker).
     """
 
     xz: np.ndarray
@@ -45,6 +46,13 @@ class DistanceTrace:
     imagined_xz: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     imagined_distances: np.ndarray = field(default_factory=lambda: np.zeros(0))
     imagined_stop: np.ndarray | None = None
+    chosen: int | None = None
+    """The node the decision went to (set by the decision loop)."""
+    chosen_stop: bool = False
+    """Whether it went there to stop."""
+    root: list[dict[str, Any]] | None = None
+    """Dreamwalker: the search's root actions, ``{"node", "stop", "q", "n", "reward"}`` each
+    (a stop's ``q`` is its known value, ``n`` 0)."""
 
     @staticmethod
     def of_graph(
@@ -76,6 +84,9 @@ class DistanceTrace:
             "imagined_xz": np.round(self.imagined_xz, 3).tolist(),
             "imagined_fd": _rounded(self.imagined_distances, 2),
             "imagined_stop": _rounded(self.imagined_stop, 3),
+            "chosen": self.chosen,
+            "chosen_stop": self.chosen_stop,
+            "root": self.root,
         }
 
 

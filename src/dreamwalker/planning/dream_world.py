@@ -46,6 +46,7 @@ from ..perception.node_features import NodeFeatureConfig, observed_node_features
 from ..world_model.graph import EnvironmentGraph
 from ..world_model.imagination import DreamState, Imagination
 from .distance_model import DistanceFunction
+from .waypoint_agent import SCOPES
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,10 +70,14 @@ class DreamWorld:
         reuse: cache and batch (see the module docstring); False recomputes everything.
         cache_size: imagined panoramas kept across decisions.
         adjust: ``(graph, F_d [N]) -> [N]`` applied to every ``F_d`` result (the Fig. 3 probe,
-            ``true_distance_mix.TrueDistanceMix``); None leaves ``F_d`` as it is.
+            ``true_distance_mix.TrueDistanceMix``); None leaves ``F_d`` as it is. When it also
+            has ``stops(graph, P [N]) -> [N]``, that is applied to every stop probability.
         stop_radius_m: the radius (m) of the stop probabilities ``P(d < r)`` (the search's
             ``stop_radius_m``); None: the one ``F_d`` was trained with.
         arrival_reuse_m: see the module docstring (metres; None: off).
+        scope: the moves of a state: ``frontier`` (every unexcluded candidate, the paper's) or
+            ``neighbours`` (the candidates next to the state's current node, when there are
+            any; greedy selection's scope). Stops are always offered.
     """
 
     def __init__(
@@ -86,7 +91,11 @@ class DreamWorld:
         adjust: Callable[[EnvironmentGraph, np.ndarray], np.ndarray] | None = None,
         stop_radius_m: float | None = None,
         arrival_reuse_m: float | None = None,
+        scope: str = "frontier",
     ):
+        if scope not in SCOPES:
+            raise ValueError(f"scope must be one of {', '.join(SCOPES)}, got {scope!r}")
+        self.scope = scope
         if arrival_reuse_m is not None and not arrival_reuse_m > 0:
             raise ValueError(f"arrival_reuse_m must be > 0 or None, got {arrival_reuse_m}")
         self.imagination = imagination
@@ -135,7 +144,15 @@ class DreamWorld:
     # --- mcts.SearchModel --------------------------------------------------------------------
     def actions(self, state: WorldState) -> Sequence[int]:
         graph = state.graph
-        return [n for n in range(graph.num_nodes) if graph.is_visited(n) or n not in state.excluded]
+        actions = [
+            n for n in range(graph.num_nodes) if graph.is_visited(n) or n not in state.excluded
+        ]
+        if self.scope == "frontier":
+            return actions
+        near = set(graph.neighbours(graph.current))
+        if not any(n in near and not graph.is_visited(n) for n in actions):
+            return actions
+        return [n for n in actions if graph.is_visited(n) or n in near]
 
     def is_visited(self, state: WorldState, action: int) -> bool:
         return state.graph.is_visited(action)
@@ -171,7 +188,7 @@ class DreamWorld:
             ((_, p),) = self.distance.predict_with_stop(
                 [state.graph.arrays()], self.sentence, self.stop_radius_m
             )
-            return p.astype(np.float64)
+            return self._adjusted_stops(state, p)
         if id(state) not in self._stops:
             self.distances_of([state])
         return self._stops[id(state)]
@@ -186,7 +203,7 @@ class DreamWorld:
             for s, (d, p) in zip(todo, predicted, strict=True):
                 self._keep(s)
                 self._distances[id(s)] = self._adjusted(s, d)
-                self._stops[id(s)] = None if p is None else p.astype(np.float64)
+                self._stops[id(s)] = None if p is None else self._adjusted_stops(s, p)
         return [self._distances[id(s)] for s in states]
 
     def transition(self, state: WorldState, action: int) -> WorldState:
@@ -264,6 +281,11 @@ class DreamWorld:
     def _adjusted(self, state: WorldState, d: np.ndarray) -> np.ndarray:
         d = d.astype(np.float64)
         return d if self.adjust is None else self.adjust(state.graph, d)
+
+    def _adjusted_stops(self, state: WorldState, p: np.ndarray) -> np.ndarray:
+        p = p.astype(np.float64)
+        stops = getattr(self.adjust, "stops", None)
+        return p if stops is None else stops(state.graph, p)
 
     def _keep(self, state: WorldState) -> None:
         # Cache keys are ids: keep the states alive so that an id is never reused in a search.

@@ -42,11 +42,14 @@ from .waypoint_agent import Decision, ProgressWatch, WaypointAgent, WaypointAgen
 @dataclass(frozen=True)
 class DreamwalkerRules:
     """Dreamwalker's rules beyond the paper, all off by default: ``patience``,
-    ``stop_probability`` and ``arrival_reuse_m`` (``DreamwalkerAgent``'s docstring)."""
+    ``stop_probability``, ``arrival_reuse_m`` and ``scope`` (``DreamwalkerAgent``'s docstring);
+    ``true_distance_stop`` is the Fig. 3 probe's (``TrueDistanceMix``)."""
 
     patience: int | None = None
     stop_probability: float | None = None
     arrival_reuse_m: float | None = None
+    scope: str = "frontier"
+    true_distance_stop: bool = True
 
 
 class DreamwalkerAgent(WaypointAgent):
@@ -77,6 +80,12 @@ class DreamwalkerAgent(WaypointAgent):
         arrival_reuse_m: at a real arrival where the last
             search imagined the agent, candidates take that search's panoramas within this many
             metres instead of being imagined anew (``DreamWorld``'s module docstring).
+        scope: the search's moves, ``frontier`` (every candidate of a state's graph, the
+            paper's) or ``neighbours`` (those next to the state's current node when there are
+            any, greedy selection's scope; ``DreamWorld``).
+        true_distance_stop: with the probe, a replaced node's stop probability is the truth
+            too (1 or 0), in the search and in the agent's own stop rules; False: only
+            ``F_d``'s distances are replaced.
     """
 
     def __init__(
@@ -108,6 +117,9 @@ class DreamwalkerAgent(WaypointAgent):
             raise ValueError(f"stop_probability must be in (0, 1], got {stop_probability}")
         self.stop_probability = stop_probability
         self.arrival_reuse_m = rules.arrival_reuse_m
+        self.scope = rules.scope
+        self.true_distance_stop = rules.true_distance_stop
+        self._mix: TrueDistanceMix | None = None
         self._expected: tuple[int, DreamState] | None = None
         self.reused_on_arrival: list[int] = []
         """Per decision, the root candidates served from the last search's imagination
@@ -140,15 +152,17 @@ class DreamwalkerAgent(WaypointAgent):
     def reset(self, episode: Episode) -> None:
         super().reset(episode)
         sentence = self.distance.sentence(episode.instruction.instruction_text)
+        self._mix = self._true_distance_mix(episode)
         self._world = DreamWorld(
             self.imagination,
             self.distance,
             sentence,
             self.config.node_features,
             self.reuse,
-            adjust=self._true_distance_mix(episode),
+            adjust=self._mix,
             stop_radius_m=self.search_config.stop_radius_m,
             arrival_reuse_m=self.arrival_reuse_m,
+            scope=self.scope,
         )
         self._expected = None
         self.reused_on_arrival = []
@@ -177,7 +191,10 @@ class DreamwalkerAgent(WaypointAgent):
             except OffNavigableError:
                 return math.inf
 
-        return TrueDistanceMix(self.true_distance_fraction, true_distance, self.search_config.seed)
+        radius = self.search_config.stop_radius_m if self.true_distance_stop else None
+        return TrueDistanceMix(
+            self.true_distance_fraction, true_distance, self.search_config.seed, radius
+        )
 
     def _observe(self, observations, position, heading, node: int | None) -> None:
         super()._observe(observations, position, heading, node)
@@ -265,6 +282,16 @@ class DreamwalkerAgent(WaypointAgent):
             for a, e in sorted(root.edges.items())
             if not e.stop and e.child is not None
         ]
+        trace.root = [
+            {
+                "node": int(a),
+                "stop": graph.is_visited(a),
+                "q": round(float(result.q[a]), 4),
+                "n": int(result.visits.get(a, 0)),
+                "reward": round(float(root.edges[a].reward), 4) if a in root.edges else None,
+            }
+            for a in sorted(result.q)
+        ]
         trace.imagined_xz = np.array([graph.world_position(a) for a, _ in children]).reshape(-1, 2)
         trace.imagined_distances = np.array([c.distances[a] for a, c in children], dtype=float)
         if root.stop_probabilities is not None:
@@ -288,6 +315,10 @@ class DreamwalkerAgent(WaypointAgent):
             ((d, p),) = self.distance.predict_with_stop(
                 [graph.arrays()], world.sentence, world.stop_radius_m
             )
+        if self._mix is not None and self.true_distance_stop:
+            # The probe's agent reads the same distance function in its own stop rules.
+            d = self._mix(graph, d.astype(np.float64))
+            p = None if p is None else self._mix.stops(graph, p.astype(np.float64))
         return d, p
 
     @property

@@ -82,6 +82,9 @@ import numpy as np
 from ..actions import SUCCESS_DISTANCE_M
 
 ROLLOUTS = ("fast", "imagined")
+ROOT_CHOICES = ("visits", "q", "lcb")
+"""How the non-literal search picks its root move: most visits, highest mean return, or the
+highest lower confidence bound ``Q - C sqrt(log N(s0) / N(s0, a))`` (UCT's bonus subtracted)."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,12 @@ class SearchConfig:
     step_cost_per_m: float = 0.0
     """Beyond the paper: every walk (a move, or going to a visited node to stop there) costs
     this much reward per metre of straight-line length (0: walking is free, as in the paper)."""
+    root_choice: str = "visits"
+    """Beyond the paper (non-literal only): the root move by ``ROOT_CHOICES``."""
+    root_stops: bool = True
+    """Beyond the paper (non-literal only): whether the root's stops race the chosen move by
+    their known values. False: the search always answers a move when there is one, and the
+    agent's stop comes from elsewhere (its calibrated stop probability, the final stop)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -122,6 +131,10 @@ class SearchConfig:
             raise ValueError("rollout_temperature_m must be > 0")
         if self.step_cost_per_m < 0:
             raise ValueError(f"step_cost_per_m must be >= 0, got {self.step_cost_per_m}")
+        if self.root_choice not in ROOT_CHOICES:
+            raise ValueError(
+                f"root_choice must be one of {', '.join(ROOT_CHOICES)}, got {self.root_choice!r}"
+            )
 
 
 class SearchModel(Protocol):
@@ -392,7 +405,10 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
     if config.horizon == 0:
         costs = {a: run.walk_cost(root, root.current, a) for a in actions}
         q = _greedy_scores(root, actions, stop_values, config, costs)
-        best = max(actions, key=lambda a: (q[a], -root.distances[a], -a))
+        options = actions
+        if not config.literal and not config.root_stops:
+            options = [a for a in actions if a not in stop_values] or actions
+        best = max(options, key=lambda a: (q[a], -root.distances[a], -a))
         return SearchResult(best, q, {a: 0 for a in actions}, root, 0, stop_values)
     moves = [a for a in actions if a not in stop_values]
     prefetch = getattr(model, "prefetch", None)
@@ -408,8 +424,25 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
     if config.literal:
         best = max(q, key=lambda a: (q[a], visits[a], -a))
         return SearchResult(best, q, visits, root, run.transitions, stop_values)
-    best = _robust_choice(q, visits, stop_values)
+    racing = stop_values if config.root_stops or not q else {}
+    score = _root_score(config, root.visits, q, visits)
+    best = _robust_choice(q, visits, racing, score)
     return SearchResult(best, {**stop_values, **q}, visits, root, run.transitions, stop_values)
+
+
+def _root_score(config: SearchConfig, root_visits: int, q: dict[int, float], visits):
+    """The key the root move is chosen by (``SearchConfig.root_choice``); larger is better."""
+    if config.root_choice == "q":
+        return lambda a: (q[a], visits[a], -a)
+    if config.root_choice == "lcb":
+        log_n = math.log(max(root_visits, 1))
+
+        def lower_bound(a: int) -> tuple[float, int, int]:
+            n = max(visits[a], 1)
+            return (q[a] - config.exploration * math.sqrt(log_n / n), visits[a], -a)
+
+        return lower_bound
+    return lambda a: (visits[a], q[a], -a)
 
 
 def _greedy_scores(
@@ -431,15 +464,15 @@ def _greedy_scores(
 
 
 def _robust_choice(
-    q: dict[int, float], visits: dict[int, int], stop_values: dict[int, float]
+    q: dict[int, float], visits: dict[int, int], stop_values: dict[int, float], score=None
 ) -> int:
-    """The most visited move (ties: higher Q, lower id), unless the best stop's value is at
-    least that move's Q (or there is no move)."""
+    """The best move by ``score`` (default: the most visited; ties: higher Q, lower id), unless
+    the best stop's value is at least that move's Q (or there is no move)."""
     best_stop = max(stop_values, key=lambda a: (stop_values[a], -a)) if stop_values else None
     if not q:
         assert best_stop is not None
         return best_stop
-    move = max(q, key=lambda a: (visits[a], q[a], -a))
+    move = max(q, key=score or (lambda a: (visits[a], q[a], -a)))
     if best_stop is not None and stop_values[best_stop] >= q[move]:
         return best_stop
     return move
@@ -479,6 +512,7 @@ def tree_summary(node: Node, path: tuple[int, ...] = ()) -> list[dict[str, Any]]
 
 __all__ = [
     "ROLLOUTS",
+    "ROOT_CHOICES",
     "Edge",
     "Node",
     "SearchConfig",

@@ -53,6 +53,10 @@ from ..perception.waypoints import (
 from ..world_model.graph import EnvironmentGraph, GraphConfig, StartFrame
 from .controller import ARRIVED, ControllerConfig, PathController
 
+SCOPES = ("neighbours", "frontier")
+"""Which candidates a policy may choose: those next to the node the agent stands on (the
+whole frontier when there are none), or every selectable candidate of the graph."""
+
 
 @dataclass(frozen=True)
 class WaypointAgentConfig:
@@ -351,7 +355,12 @@ class WaypointAgent(ABC):
         if final is not None:
             self.final_stops += 1
             self.took_final_stop(graph, final)
+        traced = len(self.distance_traces)
         decision = final or self.decide(graph)
+        if len(self.distance_traces) > traced:
+            # The decision this trace's F_d led to (the diagnosis of where planners part).
+            self.distance_traces[-1].chosen = int(decision.node)
+            self.distance_traces[-1].chosen_stop = bool(decision.stop)
         candidates = np.array(
             [graph.world_position(c) for c in self.selectable_candidates(graph)]
         ).reshape(-1, 2)
