@@ -1,0 +1,69 @@
+"""The planner's switches on real environment graphs: the search's candidate scope
+(``DreamWorld.actions``) and the Fig. 3 probe's true stop (``TrueDistanceMix.stops``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dreamwalker.perception.heatmap import Waypoint, polar_offset
+from dreamwalker.planning.dream_world import DreamWorld, WorldState
+from dreamwalker.planning.true_distance_mix import TrueDistanceMix
+from dreamwalker.world_model.graph import EnvironmentGraph, StartFrame
+
+FRAME = StartFrame((0.0, 0.0), 0.0)
+
+
+def _toward(xz, targets) -> list[Waypoint]:
+    return [Waypoint(*polar_offset(np.asarray(xz), 0.0, np.asarray(t))) for t in targets]
+
+
+def _walked_graph() -> EnvironmentGraph:
+    """Start at the origin with candidates 1 (2, 0) and 2 (0, 2); walk to 1, which sees 3 at
+    (4, 0): the agent stands on 1, next to 3 (and 0), with 2 on the frontier behind."""
+    feature = np.zeros(8, dtype=np.float32)
+    graph = EnvironmentGraph.start(FRAME, feature, _toward((0, 0), [(2, 0), (0, 2)]), 0.0)
+    graph, _ = graph.visit(1, graph.world_position(1), 0.0, feature, _toward((2, 0), [(4, 0)]))
+    return graph
+
+
+def _world(scope: str) -> DreamWorld:
+    # The scope reads the graph alone: no imagination or F_d is needed to list actions.
+    return DreamWorld(None, None, None, None, scope=scope)
+
+
+def test_the_neighbour_scope_offers_the_candidates_next_to_the_agent_and_every_stop():
+    graph = _walked_graph()
+    far = max(graph.candidate_ids, key=lambda c: graph.world_position(c)[1])
+    near = [c for c in graph.candidate_ids if c != far]
+    state = WorldState(graph, {})
+    assert sorted(_world("frontier").actions(state)) == list(range(graph.num_nodes))
+    offered = set(_world("neighbours").actions(state))
+    assert offered == set(graph.visited_ids) | set(near)
+    # With the neighbour excluded (the agent gave up on it) the frontier is offered again.
+    state = WorldState(graph, {}, frozenset(near))
+    assert far in _world("neighbours").actions(state)
+
+
+def test_an_unknown_scope_is_refused():
+    with pytest.raises(ValueError, match="scope"):
+        _world("everywhere")
+
+
+def _true(graph, node) -> float:
+    # The goal at (4, 0): a straight-line stand-in for the geodesic on an empty floor.
+    return float(math.dist(graph.world_position(node), (4.0, 0.0)))
+
+
+def test_the_probe_replaces_stop_probabilities_by_the_truth_when_it_has_a_radius():
+    graph = _walked_graph()
+    learned = np.full(graph.num_nodes, 0.4)
+    truth = [_true(graph, n) for n in range(graph.num_nodes)]
+    with_stop = TrueDistanceMix(1.0, _true, stop_radius_m=3.0).stops(graph, learned)
+    assert with_stop.tolist() == [1.0 if t < 3.0 else 0.0 for t in truth]
+    assert TrueDistanceMix(1.0, _true).stops(graph, learned).tolist() == learned.tolist()
+    # Nothing replaced at fraction 0, with or without the radius.
+    untouched = TrueDistanceMix(0.0, _true, stop_radius_m=3.0).stops(graph, learned)
+    assert untouched.tolist() == learned.tolist()
