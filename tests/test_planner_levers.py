@@ -10,6 +10,7 @@ import pytest
 
 from dreamwalker.perception.heatmap import Waypoint, polar_offset
 from dreamwalker.planning.dream_world import DreamWorld, WorldState
+from dreamwalker.planning.mcts import SearchConfig, search
 from dreamwalker.planning.true_distance_mix import TrueDistanceMix
 from dreamwalker.world_model.graph import EnvironmentGraph, StartFrame
 
@@ -67,3 +68,51 @@ def test_the_probe_replaces_stop_probabilities_by_the_truth_when_it_has_a_radius
     # Nothing replaced at fraction 0, with or without the radius.
     untouched = TrueDistanceMix(0.0, _true, stop_radius_m=3.0).stops(graph, learned)
     assert untouched.tolist() == learned.tolist()
+
+
+class BehindWorld:
+    """A toy search model where the best place seen lies behind: visited 0 (``F_d`` 2 m) and
+    the agent's node 1 (8 m); candidates 2 (6 m) and 3 (4 m) ahead, neither below 2 m. Walking
+    reveals nothing."""
+
+    fd = np.array([2.0, 8.0, 6.0, 4.0])
+
+    def actions(self, state):
+        return [0, 1, 2, 3]
+
+    def is_visited(self, state, action):
+        return action in state[0]
+
+    def distances(self, state):
+        return self.fd
+
+    def visited_nodes(self, state):
+        return sorted(state[0])
+
+    def current(self, state):
+        return state[1]
+
+    def transition(self, state, action):
+        return (state[0] | {action}, action)
+
+
+START = (frozenset({0, 1}), 1)
+
+
+def test_the_paper_reward_sees_no_move_worth_making_when_the_best_place_is_behind():
+    result = search(START, BehindWorld(), SearchConfig(iterations=30, horizon=0))
+    # D(s) = 2 m whatever the move: every move's reward is 0.
+    assert result.q[2] == result.q[3] == 0.0
+
+
+@pytest.mark.parametrize("horizon", [0, 1])
+def test_the_progress_reward_prefers_the_step_that_lowers_f_d_where_the_agent_stands(horizon):
+    config = SearchConfig(iterations=30, horizon=horizon, reward="progress", root_stops=False)
+    result = search(START, BehindWorld(), config)
+    assert result.action == 3
+    assert result.q[3] > result.q[2]
+
+
+def test_the_progress_reward_is_beyond_the_paper():
+    with pytest.raises(ValueError, match="literal"):
+        SearchConfig(reward="progress", literal=True)

@@ -202,6 +202,33 @@ def experiments_paper(
     )
 
 
+@experiments_app.command("levers")
+@friendly_errors
+def experiments_levers(
+    preset: Preset = "cpu",
+    data: BenchmarkOrPreset = None,
+    runs: Path | None = results_option("levers"),
+    out: Markdown = Path("docs/results/levers.md"),
+    workers: Workers = 2,
+    only: list[str] | None = typer.Option(
+        None, help="Run only these rows (keys such as greedy_off_p70 or dw_nb); repeatable."
+    ),
+):
+    """Greedy selection's stop rules tuned, the planner's levers added one at a time, and both
+    with perfect distances, on the ablation subset of val_unseen (resumable; rewrites the page
+    after every run)."""
+    from ..commands.levers_experiment import run_levers_experiment
+
+    run_levers_experiment(
+        data=benchmark_folder(data, preset, workers),
+        preset=preset,
+        runs=runs or Path("runs") / f"levers_{preset}",
+        out=out,
+        workers=workers,
+        only=only or (),
+    )
+
+
 @experiments_app.command("semantics")
 @friendly_errors
 def experiments_semantics(

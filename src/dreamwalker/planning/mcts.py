@@ -82,6 +82,8 @@ import numpy as np
 from ..actions import SUCCESS_DISTANCE_M
 
 ROLLOUTS = ("fast", "imagined")
+REWARDS = ("best", "progress")
+"""Move rewards (``SearchConfig.reward``)."""
 ROOT_CHOICES = ("visits", "q", "lcb")
 """How the non-literal search picks its root move: most visits, highest mean return, or the
 highest lower confidence bound ``Q - C sqrt(log N(s0) / N(s0, a))`` (UCT's bonus subtracted)."""
@@ -112,6 +114,11 @@ class SearchConfig:
     step_cost_per_m: float = 0.0
     """Beyond the paper: every walk (a move, or going to a visited node to stop there) costs
     this much reward per metre of straight-line length (0: walking is free, as in the paper)."""
+    reward: str = "best"
+    """The move reward (``REWARDS``): ``best``, the decrease of ``D(s)``, the least ``F_d`` of
+    a visited node (the paper's); or ``progress``, the decrease of the ``F_d`` of the node the
+    agent stands on, which also counts a step toward a goal still beyond the best place seen.
+    Beyond the paper, non-literal only."""
     root_choice: str = "visits"
     """Beyond the paper (non-literal only): the root move by ``ROOT_CHOICES``."""
     root_stops: bool = True
@@ -131,6 +138,10 @@ class SearchConfig:
             raise ValueError("rollout_temperature_m must be > 0")
         if self.step_cost_per_m < 0:
             raise ValueError(f"step_cost_per_m must be >= 0, got {self.step_cost_per_m}")
+        if self.reward not in REWARDS:
+            raise ValueError(f"reward must be one of {', '.join(REWARDS)}, got {self.reward!r}")
+        if self.reward == "progress" and self.literal:
+            raise ValueError("the progress reward is beyond the paper: set literal=False")
         if self.root_choice not in ROOT_CHOICES:
             raise ValueError(
                 f"root_choice must be one of {', '.join(ROOT_CHOICES)}, got {self.root_choice!r}"
@@ -217,6 +228,7 @@ class _Search:
         self.config = config
         self.rng = np.random.default_rng(config.seed)
         self.transitions = 0
+        self.progress = config.reward == "progress"
 
     def node(self, state, depth: int) -> Node:
         distances = np.asarray(self.model.distances(state), dtype=np.float64)
@@ -228,8 +240,16 @@ class _Search:
         node = Node(state, depth, distances, d_value, p)
         if self.config.step_cost_per_m > 0 and hasattr(self.model, "positions"):
             node.positions = np.asarray(self.model.positions(state), dtype=np.float64)
+        if (node.positions is not None or self.progress) and hasattr(self.model, "current"):
             node.current = int(self.model.current(state))
         return node
+
+    def progress_from(self, node: Node, here: int | None, target: int) -> float:
+        """The progress reward's term for walking from ``here`` to ``target`` of ``node``'s
+        graph: the fall of ``F_d`` between them (0 with the paper's reward)."""
+        if not self.progress or here is None:
+            return 0.0
+        return float(node.distances[here] - node.distances[target])
 
     def walk_cost(self, node: Node, start: int | None, action: int) -> float:
         """The step cost of walking from node ``start`` to ``action`` of ``node``'s graph."""
@@ -291,10 +311,11 @@ class _Search:
                 break
             action = self.sample(distances, options)
             cost = self.walk_cost(node, here, action)
+            gain = self.progress_from(node, here, action)
             if action in visited:
-                return total + discount * (self.stop_reward(node, action) - cost)
+                return total + discount * (self.stop_reward(node, action) + gain - cost)
             after = min(d_value, float(distances[action]))
-            total += discount * (d_value - after - cost)
+            total += discount * ((gain if self.progress else d_value - after) - cost)
             discount *= c.gamma
             d_value, here = after, action
             visited.add(action)
@@ -310,10 +331,11 @@ class _Search:
                 return total
             action = self.sample(current.distances, actions)
             cost = self.walk_cost(current, current.current, action)
+            gain = self.progress_from(current, current.current, action)
             if self.model.is_visited(current.state, action):
-                return total + discount * (self.stop_reward(current, action) - cost)
+                return total + discount * (self.stop_reward(current, action) + gain - cost)
             after = self.imagine(current, action)
-            total += discount * (current.d_value - after.d_value - cost)
+            total += discount * (self._move_reward(current, after) - cost)
             discount *= c.gamma
             current = after
         return total
@@ -348,8 +370,10 @@ class _Search:
             path.append((node, edge))
             if edge.stop:
                 if edge.child is None:
-                    edge.reward = self.stop_reward(node, edge.action) - self.walk_cost(
-                        node, node.current, edge.action
+                    edge.reward = (
+                        self.stop_reward(node, edge.action)
+                        + self.progress_from(node, node.current, edge.action)
+                        - self.walk_cost(node, node.current, edge.action)
                     )
                     edge.child = Node(None, node.depth, node.distances, node.d_value, terminal=True)
                     edge.child.visits = 0
@@ -358,7 +382,7 @@ class _Search:
             if edge.child is None:
                 child = self.imagine(node, edge.action)
                 cost = self.walk_cost(node, node.current, edge.action)
-                edge.reward = node.d_value - child.d_value - cost
+                edge.reward = self._move_reward(node, child) - cost
                 edge.child = child
                 child.rollout_value = self.rollout(child)
                 child.visits = 1
@@ -366,6 +390,13 @@ class _Search:
                 break
             node = edge.child
         self.backup(path)
+
+    def _move_reward(self, node: Node, child: Node) -> float:
+        """A move's reward before its walk cost: the fall of ``D`` (the paper's), or with the
+        progress reward the fall of ``F_d`` where the agent stands (each in its own graph)."""
+        if self.progress and node.current is not None and child.current is not None:
+            return float(node.distances[node.current] - child.distances[child.current])
+        return node.d_value - child.d_value
 
     def backup(self, path: list[tuple[Node, Edge]]) -> None:
         gamma = self.config.gamma
@@ -400,7 +431,10 @@ def search(root_state: Any, model: SearchModel, config: SearchConfig) -> SearchR
         raise ValueError("the root state has no action to choose")
     stops = [a for a in actions if model.is_visited(root_state, a)]
     stop_values = {
-        a: run.stop_reward(root, a) - run.walk_cost(root, root.current, a) for a in stops
+        a: run.stop_reward(root, a)
+        + run.progress_from(root, root.current, a)
+        - run.walk_cost(root, root.current, a)
+        for a in stops
     }
     if config.horizon == 0:
         costs = {a: run.walk_cost(root, root.current, a) for a in actions}
@@ -457,10 +491,12 @@ def _greedy_scores(
     if config.literal:
         return {a: -float(root.distances[a]) for a in actions}
     d = root.d_value
-    return {
-        a: stop_values[a] if a in stop_values else d - min(d, float(root.distances[a])) - costs[a]
-        for a in actions
-    }
+    if config.reward == "progress" and root.current is not None:
+        here = float(root.distances[root.current])
+        gains = {a: here - float(root.distances[a]) for a in actions}
+    else:
+        gains = {a: d - min(d, float(root.distances[a])) for a in actions}
+    return {a: stop_values[a] if a in stop_values else gains[a] - costs[a] for a in actions}
 
 
 def _robust_choice(
@@ -512,6 +548,7 @@ def tree_summary(node: Node, path: tuple[int, ...] = ()) -> list[dict[str, Any]]
 
 __all__ = [
     "ROLLOUTS",
+    "REWARDS",
     "ROOT_CHOICES",
     "Edge",
     "Node",
