@@ -5,16 +5,22 @@ One command runs every evaluation the tables need, one results folder per run un
 run, so a killed command resumes where it stopped (finished runs are skipped, a half-done run
 goes on from its last episode) and the page shows what is done so far.
 
-- Table 1: random, forward, greedy selection and Dreamwalker on val_seen, val_unseen and test
-  (test scored with its held-back goals): NE, TL, SR, OR, SPL.
-- Table 2: Dreamwalker, Perfect Imagination (an oracle), Copy Memory and Greedy Selection;
-  where the preset ships ``F_d`` after both of the paper's training phases
+- Table 1: on val_seen, val_unseen and test (test scored with its held-back goals): random,
+  forward, greedy selection as shipped (``greedy``), greedy selection with its stop rules tuned
+  on val_unseen (``tuned-greedy``), Dreamwalker at horizon 0 (the preset's agent with no
+  look-ahead, under its own stop rules) and Dreamwalker (the preset's agent): NE, TL, SR, OR,
+  SPL, with Dreamwalker − tuned greedy (the headline pair), Dreamwalker − Dreamwalker at
+  horizon 0 and Dreamwalker − greedy as shipped, in SR and in SPL. The paper reports one
+  greedy row (its Greedy Selection, shown as such); it has no tuned greedy or horizon 0 there.
+- Table 2: Dreamwalker, Perfect Imagination (an oracle), Copy Memory and Greedy Selection (as
+  shipped); where the preset ships ``F_d`` after both of the paper's training phases
   (``distance_PRESET_imagined``, the second on imagined observations) and after the first
   alone (``distance_PRESET``), also Dreamwalker with the one its agent does not use.
 - Tables 3 and 4: search iterations and planning horizons, with the planning time per decision
-  (``agent_info.search_seconds / decisions``, each worker on one thread). Horizon 0 is the
-  greedy selection agent: the paper's horizon-0 row is its Greedy Selection row, number for
-  number (a search that imagines nothing has no way to judge a stop but ``F_d`` alone).
+  (``agent_info.search_seconds / decisions``, each worker on one thread). Horizon 0 is
+  Dreamwalker at horizon 0 (``agent.search.horizon=0``: no look-ahead, the same stop rules),
+  the same run as Table 1's where the episodes are the same; the paper's horizon-0 numbers
+  are its own Table 4 row.
 - Fig. 3: SR as ``F_d``'s estimates are replaced by true distances with probability p
   (``planning.true_distance_mix``).
 - Beyond the paper: the stop reward's radius (``SearchConfig.stop_radius_m``), with the share
@@ -22,9 +28,10 @@ goes on from its last episode) and the page shows what is done so far.
   step; and Dreamwalker with the greedy agent's patience stop (stop at the best visited node
   after two decisions without progress), on the development splits.
 
-Every table that claims a comparison gives ``SR − reference`` on the same episodes with its
-95 % house-bootstrap interval, and the findings give each claim's verdict
-(``paper_comparisons``, ``paper_findings``, ``evaluation.paired``). The page ends with every
+Every table that claims a comparison gives ``SR − reference`` (Table 1: Dreamwalker − each
+reference, in SR and SPL) on the same episodes with its 95 % house-bootstrap interval, and
+the findings give each claim's verdict (``paper_comparisons``, ``paper_findings``,
+``evaluation.paired``). The page ends with every
 finished run's actions digest (``run_digests``).
 
 Episodes follow docs/protocol.md, chosen in terms of the split so the choice holds as the

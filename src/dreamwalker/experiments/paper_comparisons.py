@@ -4,15 +4,19 @@ Every claimed comparison is ``row − reference`` of a metric (SR unless said) o
 episodes, with a claimed sign, judged by ``evaluation.paired`` (house bootstrap,
 docs/protocol.md):
 
-- Table 1: Dreamwalker against greedy selection, on each split, in SR and in SPL (both
-  claimed higher: planning should reach more goals without walking further for them).
+- Table 1: on each split, in SR and in SPL, Dreamwalker (the preset's agent) against three
+  references, Dreamwalker claimed higher than each: tuned greedy (greedy selection with its
+  stop rules tuned on val_unseen; the headline pair), Dreamwalker at horizon 0 (the same agent
+  and stop rules with no look-ahead: what planning adds) and greedy selection as shipped (its
+  stop rules as shipped; kept as the shipped baseline, the one the paper's Greedy Selection
+  row is set beside).
 - Table 2: each variant against Dreamwalker with learned imagination; the claimed sign is the
   sign of the paper's difference (perfect higher, copy memory and greedy lower); ``F_d``
   after its second phase is claimed better than after the first alone (the paper adopts it):
   higher when the reference uses the first, lower for the first when the reference uses both.
-- Tables 3 and 4: each sweep value against the default (50 iterations, horizon 4), with the
-  sign of the paper's difference; for values the paper has no number for, the larger setting
-  is claimed higher.
+- Tables 3 and 4: each sweep value against the default (50 iterations, the preset's horizon),
+  with the sign of the paper's difference; for values the paper has no number for, the larger
+  setting is claimed higher. Table 4's horizon 0 is Dreamwalker at horizon 0.
 - Fig. 3: each share of true distances against none (claimed higher).
 - Beyond the paper: each stop radius against 3 m, imagined rollouts against fast ones, and the
   patience stop against Dreamwalker without it on the same split; each probe's hypothesis is
@@ -87,8 +91,8 @@ def variant(spec) -> str:
 
 
 def sweep_value(spec, field: str) -> int:
-    """A sweep row's iterations or horizon; Table 4's greedy run is horizon 0."""
-    return 0 if spec.agent == "greedy" else getattr(spec, field)
+    """A sweep row's iterations or horizon (every sweep row is a Dreamwalker run)."""
+    return getattr(spec, field)
 
 
 def sweep_claim(value: int, default: int, paper: Mapping[int, int]) -> str:
@@ -103,20 +107,44 @@ def higher_or_lower(claim: str) -> str:
     return "higher" if claim == "greater" else "lower"
 
 
+DREAMWALKER_ROW = "Dreamwalker"
+TUNED_GREEDY_ROW = "tuned greedy"
+HORIZON_0_ROW = "Dreamwalker at horizon 0"
+SHIPPED_GREEDY_ROW = "greedy selection as shipped"
+
+
+def table1_role(spec) -> str:
+    """A Table 1 run's row name: its agent's (the comparisons' names), with Dreamwalker at
+    horizon 0 apart from Dreamwalker."""
+    if spec.agent == "dreamwalker":
+        return HORIZON_0_ROW if spec.horizon == 0 else DREAMWALKER_ROW
+    return {"greedy": SHIPPED_GREEDY_ROW, "tuned-greedy": TUNED_GREEDY_ROW}.get(
+        spec.agent, spec.agent
+    )
+
+
+TABLE1_REFERENCES = (TUNED_GREEDY_ROW, HORIZON_0_ROW, SHIPPED_GREEDY_ROW)
+"""What Table 1 compares Dreamwalker with, the headline pair first."""
+TABLE1_METRICS = ("sr", "spl")
+
+
 def table1_comparisons(plan: Mapping[str, Sequence]) -> list[Comparison]:
-    """Dreamwalker against greedy selection on each split, SR then SPL."""
+    """On each split, Dreamwalker against tuned greedy, Dreamwalker at horizon 0 and greedy
+    selection as shipped (in that order, where the split has the row), SR then SPL, each
+    claimed higher."""
     found = []
-    for spec in plan.get("table1", []):
-        if spec.agent != "dreamwalker":
+    specs = plan.get("table1", [])
+    for split in dict.fromkeys(s.split for s in specs):
+        rows = {table1_role(s): s for s in specs if s.split == split}
+        planner = rows.get(DREAMWALKER_ROW)
+        if planner is None:
             continue
-        greedy = next(
-            (s for s in plan["table1"] if s.agent == "greedy" and s.split == spec.split), None
-        )
-        if greedy is not None:
-            found += [
-                Comparison(spec, greedy, "greater", "Dreamwalker", "greedy selection", metric)
-                for metric in ("sr", "spl")
-            ]
+        found += [
+            Comparison(planner, rows[name], "greater", DREAMWALKER_ROW, name, metric)
+            for name in TABLE1_REFERENCES
+            if name in rows
+            for metric in TABLE1_METRICS
+        ]
     return found
 
 
@@ -243,10 +271,13 @@ def judged(
 
 __all__ = [
     "PAPER_VAL_UNSEEN_SR",
+    "TABLE1_METRICS",
+    "TABLE1_REFERENCES",
     "Comparison",
     "higher_or_lower",
     "judged",
     "plan_comparisons",
     "sweep_value",
+    "table1_role",
     "variant",
 ]

@@ -1,12 +1,13 @@
 """The findings of ``experiments paper``: each of the paper's claims judged by paired SR
-differences on our runs.
+differences on our runs (Table 1: SR and SPL).
 
 Every sentence is built from the numbers it states: the claim is the list of claimed signs
 (``paper_comparisons``), each part is ``row − reference`` with its house-bootstrap interval
 and verdict (``evaluation.paired``), and a claim of several parts gets the combined verdict
 (holds only if every part holds, fails if one fails). A claim is judged once all its runs are
-done (Table 1: split by split). Verdicts on val_seen and val_unseen are development results;
-only those on test are claims (docs/protocol.md).
+done; Table 1 split by split, one claim per reference: tuned greedy (the headline pair),
+Dreamwalker at horizon 0, and greedy selection as shipped. Verdicts on val_seen and val_unseen
+are development results; only those on test are claims (docs/protocol.md).
 """
 
 from __future__ import annotations
@@ -16,8 +17,11 @@ from collections.abc import Mapping, Sequence
 from ..evaluation.paired import PairedDifference, combined_verdict
 from .paper_comparisons import (
     FIRST_PHASE_ROW,
+    HORIZON_0_ROW,
     PAPER_VAL_UNSEEN_SR,
     SECOND_PHASE_ROW,
+    SHIPPED_GREEDY_ROW,
+    TUNED_GREEDY_ROW,
     Comparison,
 )
 
@@ -68,24 +72,45 @@ def judged_finding(
     return "\n".join(lines)
 
 
-def table1_finding(comparisons: Sequence[Comparison], results: Results) -> str | None:
-    """Dreamwalker against greedy selection, split by split (held-out test first), each
-    split's SR part then its SPL part."""
-    done = [c for c in comparisons if c.ident in results]
-    if not done:
-        return None
-    done.sort(key=lambda c: (c.row.split != HELD_OUT_SPLIT, c.row.split, c.metric != "sr"))
+def table1_titles() -> dict[str, tuple[str, str]]:
+    """Each Table 1 reference's finding title and what the paper says of the pair."""
     paper = PAPER_VAL_UNSEEN_SR["table2"]
-    metrics = " and ".join(dict.fromkeys(c.metric.upper() for c in done))
-    lines = [
-        f"- **Table 1, planning against greedy selection**: claimed {metrics} "
-        f"{claim_sentence(done[:1])} "
-        f"on each split (the paper, val_unseen SR: {paper['learned']} against "
-        f"{paper['greedy']})."
-    ]
-    for c in done:
-        lines.append(f"  - {split_role(c.row.split)}: {part_sentence(c, results[c.ident])}.")
-    return "\n".join(lines)
+    return {
+        TUNED_GREEDY_ROW: (
+            "Table 1, Dreamwalker against tuned greedy (the headline pair)",
+            "the paper has no tuned greedy",
+        ),
+        HORIZON_0_ROW: (
+            "Table 1, Dreamwalker against itself at horizon 0 (what look-ahead adds)",
+            "the paper's Table 1 has no horizon-0 row",
+        ),
+        SHIPPED_GREEDY_ROW: (
+            "Table 1, Dreamwalker against greedy selection as shipped (the shipped baseline)",
+            f"the paper, val_unseen SR: Dreamwalker {paper['learned']} against its greedy "
+            f"selection {paper['greedy']}",
+        ),
+    }
+
+
+def table1_findings(comparisons: Sequence[Comparison], results: Results) -> list[str]:
+    """Dreamwalker against each Table 1 reference (the headline pair first), split by split
+    (held-out test first), each split's SR part then its SPL part; a reference with no part
+    judged yet is left out."""
+    found = []
+    for reference, (title, paper) in table1_titles().items():
+        done = [c for c in comparisons if c.reference_name == reference and c.ident in results]
+        if not done:
+            continue
+        done.sort(key=lambda c: (c.row.split != HELD_OUT_SPLIT, c.row.split, c.metric != "sr"))
+        metrics = " and ".join(dict.fromkeys(c.metric.upper() for c in done))
+        lines = [
+            f"- **{title}**: claimed {metrics} {claim_sentence(done[:1])} on each split ({paper})."
+        ]
+        lines += [
+            f"  - {split_role(c.row.split)}: {part_sentence(c, results[c.ident])}." for c in done
+        ]
+        found.append("\n".join(lines))
+    return found
 
 
 def sweep_paper(table: str, field: str) -> str:
@@ -98,7 +123,7 @@ def findings(comparisons: Mapping[str, Sequence[Comparison]], results: Results) 
     are done."""
     t2 = PAPER_VAL_UNSEEN_SR["table2"]
     candidates = [
-        table1_finding(comparisons.get("table1", []), results),
+        *table1_findings(comparisons.get("table1", []), results),
         judged_finding(
             "Table 2, imagination variants",
             [c for c in comparisons.get("table2", []) if c.row_name not in PHASE_ROWS],

@@ -19,6 +19,10 @@ from ..config import preset as preset_config
 from ..evaluation.session import eval_config
 
 STOP_RADIUS_M = SUCCESS_DISTANCE_M
+TABLE1_BASELINES = ("random", "forward", "greedy", "tuned-greedy")
+"""Table 1's agents before Dreamwalker at horizon 0 and Dreamwalker: ``greedy`` with the stop
+rules it ships with, ``tuned-greedy`` with the preset's tuned ones
+(``AgentConfig.tuned_greedy``)."""
 
 
 @dataclass(frozen=True)
@@ -140,7 +144,9 @@ def plan_runs(
     split of ``ablation_split_size`` episodes. With ``other_phase_distance`` (the ``F_d``
     checkpoint of the training phase the preset's agent does not use: the first phase alone,
     or the paper's second phase on imagined observations), Table 2 also runs Dreamwalker with
-    it."""
+    it. Table 1, split by split (the held-out split last): ``TABLE1_BASELINES``, Dreamwalker at
+    horizon 0 and Dreamwalker; Table 4's horizon 0 is Dreamwalker at horizon 0 on the ablation
+    episodes (Table 1's run when those are the whole split)."""
     ablation_episodes = config.ablation_episodes(ablation_split_size)
     dw = RunSpec(
         "dreamwalker",
@@ -151,17 +157,21 @@ def plan_runs(
     )
     greedy = RunSpec("greedy", config.ablation_split, ablation_episodes)
     table1 = []
-    for split in config.splits:
-        for agent in ("random", "forward", "greedy"):
+    # The held-out split last, so its runs are the last of Table 1's (stable otherwise).
+    for split in sorted(config.splits, key=lambda split: split == config.held_out_split):
+        for agent in TABLE1_BASELINES:
             table1.append(RunSpec(agent, split, config.table1_episodes))
-        table1.append(replace(dw, split=split, episodes=config.table1_episodes))
+        planner = replace(dw, split=split, episodes=config.table1_episodes)
+        if planner.horizon != 0:
+            table1.append(replace(planner, horizon=0))  # Dreamwalker without look-ahead
+        table1.append(planner)
     table2 = [dw, replace(dw, imagination="perfect"), replace(dw, imagination="copy_memory")]
     if other_phase_distance is not None:
         table2.append(replace(dw, distance=other_phase_distance))
     return {
         "table2": [*table2, greedy],
         "table3": [replace(dw, iterations=n) for n in config.iterations],
-        "table4": [greedy if k == 0 else replace(dw, horizon=k) for k in config.horizons],
+        "table4": [replace(dw, horizon=k) for k in config.horizons],
         "fig3": [replace(dw, true_distance_fraction=p) for p in config.true_distance_fractions],
         "table1": table1,
         "stop": [
@@ -182,8 +192,10 @@ def plan_runs(
 
 
 def run_order(plan: dict[str, list[RunSpec]]) -> list[RunSpec]:
-    """Each run once: the ablations' Dreamwalker and greedy first, then the ablations, Table 1's
-    other splits, and last the probes beyond the paper (stop radius, rollout kind, patience)."""
+    """Each run once, at its first table: the ablations first (Tables 2-4 and Fig. 3, the
+    ablations' Dreamwalker first of all), then Table 1's runs not run yet (split by split, the
+    held-out split last), and last the probes beyond the paper (stop radius, rollout kind,
+    patience)."""
     order: dict[str, RunSpec] = {}
     for table in ("table2", "table3", "table4", "fig3", "table1", "stop", "rollout", "patience"):
         for spec in plan[table]:

@@ -23,11 +23,14 @@ from ..evaluation.paired import (
     signed,
 )
 from .paper_comparisons import (
+    DREAMWALKER_ROW,
     PAPER_VAL_UNSEEN_SR,
     SECOND_PHASE_ROW,
+    TABLE1_METRICS,
     Comparison,
     phase_row_name,
     sweep_value,
+    table1_role,
     variant,
 )
 from .paper_findings import findings, probe_finding
@@ -41,11 +44,15 @@ PAPER_RUNTIME_S = {
 """The paper's s/step in Tables 3-4 (RTX 3090)."""
 PAPER_TABLE1_SR = {"val_seen": 59, "val_unseen": 49, "test": 49}
 """Dreamwalker's SR (%) in the paper's Table 1 (R2R-CE)."""
+PAPER_TABLE1_GREEDY_SR = {"val_unseen": PAPER_VAL_UNSEEN_SR["table2"]["greedy"]}
+"""The paper's greedy selection SR (%), its one greedy row (R2R-CE val_unseen); the paper has
+no tuned greedy and no horizon-0 Dreamwalker in Table 1."""
 
 AGENT_NAMES = {
     "random": "random",
     "forward": "forward",
     "greedy": "greedy selection",
+    "tuned-greedy": "tuned greedy",
     "dreamwalker": "Dreamwalker",
 }
 VARIANT_NAMES = {
@@ -57,8 +64,6 @@ ABLATION_TABLES = ("table2", "table3", "table4", "fig3", "stop", "rollout")
 HEADER = ["agent", "NE↓", "TL", "SR↑", "OR↑", "SPL↑"]
 STOP_HEADER = ["stopped %", "out of actions %"]
 RUNTIME_HEADER = ["s/step", "imagined/step"]
-TABLE1_METRICS = ("sr", "spl")
-"""Table 1's paired columns: Dreamwalker − greedy selection in SR and in SPL."""
 
 Results = Mapping[tuple[str, str, str], PairedDifference]
 
@@ -160,8 +165,8 @@ def introduction(plan, finished: int, total: int, data: Path, preset: str) -> st
         "The protocol is [docs/protocol.md](../protocol.md): "
         "val_seen and val_unseen are development splits, test is held out, and only test "
         "verdicts are claims.\n\n"
-        "Comparisons are paired: `SR − reference` (Table 1 also gives `SPL − reference`) is "
-        "the mean per-episode difference on the same episodes, in points, with its 95 % "
+        "Comparisons are paired: `SR − reference` (Table 1: `Dreamwalker − row`, in SR and in "
+        "SPL) is the mean per-episode difference on the same episodes, in points, with its 95 % "
         "interval from a bootstrap over houses "
         f"({BOOTSTRAP_DRAWS:,} draws of the split's houses with replacement, every episode of "
         f"a drawn house kept, seed {BOOTSTRAP_SEED}). A claim holds only when its interval "
@@ -175,6 +180,35 @@ def introduction(plan, finished: int, total: int, data: Path, preset: str) -> st
     )
 
 
+TABLE1_TEXT = (
+    "Greedy selection goes to the candidate of least `F_d` and stops by its own rules: as "
+    "shipped (`--agent greedy`), and with the rules tuned on val_unseen (`--agent "
+    "tuned-greedy`, `AgentConfig.tuned_greedy`; its val_unseen row is on the split it was "
+    "tuned on). Dreamwalker at horizon 0 is the preset's agent with `agent.search.horizon=0`: "
+    "the same stop rules, no look-ahead. The paired columns give Dreamwalker − the row on the "
+    "same episodes; tuned greedy is the headline pair. The paper's Table 1 reports one greedy "
+    "row, its greedy selection (val_unseen only here); it has no tuned greedy and no horizon 0."
+)
+
+
+def table1_cell(spec, comparisons: Sequence[Comparison], results: Results, metric: str) -> str:
+    """``+3.1 [−2.0, +8.4]``: Dreamwalker − this row in points of ``metric``, on a reference
+    row; ``—`` on Dreamwalker's own row; blank where nothing is claimed or a run is not done."""
+    for comparison in comparisons:
+        if comparison.metric == metric and comparison.reference.key == spec.key:
+            result = results.get(comparison.ident)
+            if result is None:
+                return ""
+            return f"{signed(result.scaled(result.difference))} {result.interval_text()}"
+    if any(c.row.key == spec.key for c in comparisons):
+        return "—"
+    return ""
+
+
+def _paper_row(name: str, sr: int | None) -> list[str] | None:
+    return None if sr is None else [f"*paper: {name} (R2R-CE)*", "", "", f"*{sr}*", "", "", "", ""]
+
+
 def table1_sections(plan, done, comparisons: Sequence[Comparison], results: Results) -> list:
     parts = []
     for split in dict.fromkeys(s.split for s in plan["table1"]):
@@ -182,19 +216,23 @@ def table1_sections(plan, done, comparisons: Sequence[Comparison], results: Resu
         on_split = [c for c in comparisons if c.row.split == split]
         rows = [
             [
-                AGENT_NAMES[s.agent],
+                table1_role(s),
                 *_cells(done.get(s.key)),
-                *(paired_cell(s, on_split, results, metric) for metric in TABLE1_METRICS),
+                *(table1_cell(s, on_split, results, metric) for metric in TABLE1_METRICS),
             ]
             for s in specs
         ]
-        paper = f"*{PAPER_TABLE1_SR.get(split, '')}*"
-        rows.append(["*paper: Dreamwalker (R2R-CE)*", "", "", paper, "", "", "", ""])
+        paper_rows = (
+            _paper_row("greedy selection", PAPER_TABLE1_GREEDY_SR.get(split)),
+            _paper_row(DREAMWALKER_ROW, PAPER_TABLE1_SR.get(split)),
+        )
+        rows += [row for row in paper_rows if row is not None]
         header = [
             *HEADER,
-            *(paired_header(comparisons, "greedy selection", m) for m in TABLE1_METRICS),
+            *(f"{DREAMWALKER_ROW} − row, {m.upper()} [95 % CI]" for m in TABLE1_METRICS),
         ]
-        parts.append(f"## Table 1: {split}\n\n" + _table(header, rows))
+        text = TABLE1_TEXT + "\n\n" if not parts else ""
+        parts.append(f"## Table 1: {split}\n\n" + text + _table(header, rows))
     return parts
 
 
@@ -244,18 +282,27 @@ def table2_distance_sentence(specs) -> str:
     )
 
 
+TABLE4_TEXT = (
+    "Horizon 0 is Dreamwalker with no look-ahead (the preset's agent with "
+    "`agent.search.horizon=0`: planning-free selection under its own stop rules), not the greedy "
+    "agent. The paper's numbers at horizon 0 are its own Table 4 row (the SR of its greedy "
+    "selection)."
+)
+
+
 def sweep_section(plan, done, table: str, comparisons, results: Results) -> str:
     field = "iterations" if table == "table3" else "horizon"
     title = "Table 3: search iterations" if table == "table3" else "Table 4: planning horizon"
     if not plan.get(table):
         return ""
     rows = []
+    values = [sweep_value(s, field) for s in plan[table]]
     for s in plan[table]:
         value = sweep_value(s, field)
         metrics = done.get(s.key)
         rows.append(
             [
-                "0 (greedy selection)" if s.agent == "greedy" else str(value),
+                "0 (no look-ahead)" if field == "horizon" and value == 0 else str(value),
                 *_cells(metrics),
                 paired_cell(s, comparisons, results),
                 *_runtime(metrics),
@@ -272,7 +319,8 @@ def sweep_section(plan, done, table: str, comparisons, results: Results) -> str:
         "paper SR",
         "paper s/step",
     ]
-    return f"## {title} ({plan[table][0].split})\n\n" + _table(header, rows)
+    text = TABLE4_TEXT + "\n\n" if table == "table4" and 0 in values else ""
+    return f"## {title} ({plan[table][0].split})\n\n" + text + _table(header, rows)
 
 
 def fig3_section(plan, done, comparisons, results: Results, image_dir: Path) -> str:
