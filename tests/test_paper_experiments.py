@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -31,7 +32,7 @@ TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
 
 
-def test_the_plan_shares_runs_between_tables_and_horizon_zero_is_greedy():
+def test_the_plan_shares_runs_between_tables_and_horizon_zero_is_dreamwalker():
     cpu = PAPER_EXPERIMENTS["cpu"]
     plan = plan_runs(cpu, 288)
     order = run_order(plan)
@@ -46,9 +47,31 @@ def test_the_plan_shares_runs_between_tables_and_horizon_zero_is_greedy():
     for table in ("table3", "table4", "fig3"):
         assert default.key in {s.key for s in plan[table]}
     assert default.key in {s.key for s in plan["table1"]}
-    assert plan["table4"][0].agent == "greedy"  # horizon 0
+    # Horizon 0 is Dreamwalker without look-ahead, not the greedy agent; while the ablation
+    # subset is the whole split it is Table 1's val_unseen horizon-0 run.
+    (h0,) = [s for s in plan["table4"] if s.horizon == 0]
+    assert h0 == replace(default, horizon=0) and h0.agent == "dreamwalker"
+    assert "greedy" not in {s.agent for s in plan["table4"]}
+    assert h0.key in {s.key for s in plan["table1"]}
     assert order[0].key == default.key  # the ablations' Dreamwalker comes first
     assert {s.split for s in plan["table1"]} == {"val_seen", "val_unseen", "test"}
+    for split in ("val_seen", "val_unseen", "test"):
+        rows = [s for s in plan["table1"] if s.split == split]
+        assert [(s.agent, s.horizon) for s in rows] == [
+            ("random", None), ("forward", None), ("greedy", None), ("tuned-greedy", None),
+            ("dreamwalker", 0), ("dreamwalker", 2),
+        ]  # fmt: skip
+    # The old rows keep their folders; tuned greedy's is a plain folder name.
+    assert {"greedy_test_all", "dreamwalker_learned_it50_h2_test_all"} <= set(keys)
+    assert "tuned-greedy_val_unseen_all" in keys
+    assert "dreamwalker_learned_it50_h0_val_unseen_all" in keys
+    # Table 1's held-out runs are its last, after the ablations; the probes come after.
+    table1 = [s for s in order if s.key in {t.key for t in plan["table1"]}]
+    first_test = next(i for i, s in enumerate(table1) if s.split == "test")
+    assert {s.split for s in table1[first_test:]} == {"test"} and len(table1[first_test:]) == 6
+    assert run_order(plan) == order  # deterministic
+    # Table 2 keeps the greedy agent as shipped.
+    assert [s.agent for s in plan["table2"]][-1] == "greedy"
     with pytest.raises(ValueError, match="default"):
         PaperExperimentsConfig(iterations=(10, 30))
     with pytest.raises(ValueError, match="development split"):
@@ -99,28 +122,45 @@ def judge(plan, successes) -> str:
     return "\n".join(findings(comparisons, judged(comparisons, synthetic_records(plan, successes))))
 
 
+def table1_keys(plan, agent, horizon=None) -> set[str]:
+    return {
+        s.key
+        for s in plan["table1"]
+        if s.agent == agent and (horizon is None or s.horizon == horizon)
+    }
+
+
 def test_findings_judge_claims_by_paired_house_intervals():
     plan = plan_runs(PAPER_EXPERIMENTS["cpu"], 288)
-    table1_dw = {s.key for s in plan["table1"] if s.agent == "dreamwalker"}
+    table1_dw = table1_keys(plan, "dreamwalker", horizon=2)
 
     def planning_wins(spec, i):  # Dreamwalker succeeds everywhere, the rest in odd houses
         return 1 if spec.key in table1_dw else i % 2
 
     lines = judge(plan, planning_wins)
-    test_line, test_spl_line = (
-        line for line in lines.splitlines() if "test (held out)" in line
-    )  # fmt: skip
+    test_lines = [line for line in lines.splitlines() if "test (held out)" in line]
+    assert len(test_lines) == 6  # three references, SR and SPL each
     # The difference is +1 in the 6 even houses, 0 in the odd ones: a draw's mean is the share
     # of even houses drawn, whose 2.5th / 97.5th percentiles are 3 / 12 and 9 / 12.
-    assert test_line == (
-        "  - test (held out): Dreamwalker \u2212 greedy selection (claimed higher): +50.0 SR "
-        "[+25.0, +75.0] over 60 episodes in 12 houses: holds."
+    for reference in ("tuned greedy", "Dreamwalker at horizon 0", "greedy selection as shipped"):
+        sr_line, spl_line = (line for line in test_lines if f"\u2212 {reference} (" in line)
+        assert sr_line == (
+            f"  - test (held out): Dreamwalker \u2212 {reference} (claimed higher): +50.0 SR "
+            "[+25.0, +75.0] over 60 episodes in 12 houses: holds."
+        )
+        assert spl_line == (  # SPL is 0.8 of SR in these records: 0.8 of each number
+            f"  - test (held out): Dreamwalker \u2212 {reference} (claimed higher): +40.0 SPL "
+            "[+20.0, +60.0] over 60 episodes in 12 houses: holds."
+        )
+        assert f"claimed SR and SPL Dreamwalker > {reference} on each split" in lines
+    # The headline pair comes first; the paper's one greedy number is its greedy selection.
+    heads = [line for line in lines.splitlines() if line.startswith("- **Table 1")]
+    assert heads[0].startswith("- **Table 1, Dreamwalker against tuned greedy (the headline pair)")
+    assert "the paper has no tuned greedy" in heads[0]
+    assert "against itself at horizon 0" in heads[1] and "has no horizon-0 row" in heads[1]
+    assert heads[2].endswith(
+        "(the paper, val_unseen SR: Dreamwalker 49 against its greedy selection 42)."
     )
-    assert test_spl_line == (  # SPL is 0.8 of SR in these records: 0.8 of each number
-        "  - test (held out): Dreamwalker \u2212 greedy selection (claimed higher): +40.0 SPL "
-        "[+20.0, +60.0] over 60 episodes in 12 houses: holds."
-    )
-    assert "claimed SR and SPL Dreamwalker > greedy selection on each split" in lines
     assert "val_seen (development): Dreamwalker" in lines
     # The sentence order puts the held-out split first.
     assert lines.index("test (held out)") < lines.index("val_seen (development)")
@@ -144,9 +184,84 @@ def test_findings_judge_claims_by_paired_house_intervals():
 
     lines = judge(plan, one_house_apart)
     test_line = next(line for line in lines.splitlines() if "test (held out)" in line)
+    assert "tuned greedy" in test_line
     assert test_line.endswith(": undecided.") and "+8.3 SR [+0.0, " in test_line  # touches 0
     comparisons = plan_comparisons(plan, 50, 4)
     assert findings(comparisons, {}) == []  # nothing judged before its runs are done
+
+
+def test_table1_pairs_dreamwalker_with_tuned_greedy_horizon_zero_and_shipped_greedy():
+    """Each pair is judged on its own numbers: Dreamwalker succeeds everywhere; tuned greedy
+    fails in half the houses, Dreamwalker at horizon 0 nowhere, greedy as shipped everywhere."""
+    plan = plan_runs(PAPER_EXPERIMENTS["cpu"], 288)
+    tuned, h0 = table1_keys(plan, "tuned-greedy"), table1_keys(plan, "dreamwalker", horizon=0)
+    shipped = table1_keys(plan, "greedy")
+
+    def successes(spec, i):
+        if spec.key in tuned:
+            return i % 2  # fails in the 6 even houses of 12
+        return 0 if spec.key in shipped else 1
+
+    table1 = plan_comparisons(plan, 50, 2)["table1"]
+    assert [(c.reference_name, c.metric) for c in table1 if c.row.split == "test"] == [
+        ("tuned greedy", "sr"), ("tuned greedy", "spl"),
+        ("Dreamwalker at horizon 0", "sr"), ("Dreamwalker at horizon 0", "spl"),
+        ("greedy selection as shipped", "sr"), ("greedy selection as shipped", "spl"),
+    ]  # fmt: skip
+    assert all(c.claim == "greater" and c.row.horizon == 2 for c in table1)
+    assert {c.reference.key for c in table1 if c.reference.agent == "dreamwalker"} == h0
+    lines = judge(plan, successes).splitlines()
+    val_unseen = [line for line in lines if line.startswith("  - val_unseen")]
+    assert val_unseen[0] == (
+        "  - val_unseen (development): Dreamwalker \u2212 tuned greedy (claimed higher): +50.0 SR "
+        "[+25.0, +75.0] over 60 episodes in 12 houses: holds."
+    )
+    assert val_unseen[2] == (
+        "  - val_unseen (development): Dreamwalker \u2212 Dreamwalker at horizon 0 (claimed "
+        "higher): +0.0 SR [+0.0, +0.0] over 60 episodes in 12 houses: undecided."
+    )
+    assert val_unseen[4] == (
+        "  - val_unseen (development): Dreamwalker \u2212 greedy selection as shipped (claimed "
+        "higher): +100.0 SR [+100.0, +100.0] over 60 episodes in 12 houses: holds."
+    )
+
+
+def test_the_page_names_tuned_greedy_and_horizon_zero(tmp_path):
+    """Table 1's rows and paired columns, the paper's one greedy row, and Table 4's horizon 0
+    as Dreamwalker without look-ahead (from synthetic records)."""
+    from dreamwalker.experiments.paper_tables import paper_markdown
+
+    plan = plan_runs(PAPER_EXPERIMENTS["cpu"], 288)
+    table1_dw = table1_keys(plan, "dreamwalker", horizon=2)
+    records = synthetic_records(plan, lambda spec, i: 1 if spec.key in table1_dw else i % 2)
+    comparisons = plan_comparisons(plan, 50, 2)
+    metrics = {"ne": 1.0, "tl": 9.0, "sr": 0.5, "osr": 0.5, "spl": 0.4}
+    done = {key: {**metrics, "stopped": 1.0, "out_of_actions": 0.0} for key in records}
+    markdown = paper_markdown(
+        plan, done, comparisons, judged(comparisons, records), data=tmp_path / "bench",
+        preset="cpu", images=tmp_path / "images", out=tmp_path / "paper.md",
+    )  # fmt: skip
+    table1 = markdown[markdown.index("## Table 1: val_unseen") : markdown.index("## Table 1: test")]
+    assert "| Dreamwalker − row, SR [95 % CI] | Dreamwalker − row, SPL [95 % CI] |" in table1
+    cells = {
+        line.split(" | ")[0][2:]: line for line in table1.splitlines() if line.startswith("| ")
+    }
+    assert cells["tuned greedy"].endswith("| +50.0 [+25.0, +75.0] | +40.0 [+20.0, +60.0] |")
+    assert cells["Dreamwalker at horizon 0"].endswith(
+        "| +50.0 [+25.0, +75.0] | +40.0 [+20.0, +60.0] |"
+    )
+    assert cells["greedy selection as shipped"].endswith(
+        "| +50.0 [+25.0, +75.0] | +40.0 [+20.0, +60.0] |"
+    )
+    assert cells["Dreamwalker"].endswith("| — | — |")
+    assert cells["random"].endswith("|  |  |")
+    assert "| *paper: greedy selection (R2R-CE)* |  |  | *42* |" in table1
+    assert "| *paper: Dreamwalker (R2R-CE)* |  |  | *49* |" in table1
+    test = markdown[markdown.index("## Table 1: test") : markdown.index("## Table 2")]
+    assert "paper: greedy selection" not in test  # the paper's greedy row is val_unseen only
+    assert "tuned greedy" in test and "Dreamwalker at horizon 0" in test
+    table4 = markdown[markdown.index("## Table 4") :]
+    assert "| 0 (no look-ahead) |" in table4 and "0 (greedy selection)" not in table4
 
 
 def test_mismatched_runs_are_not_compared(tmp_path):
@@ -173,8 +288,11 @@ def test_paper_experiments_write_the_page_and_resume(tiny_benchmark, tmp_path):
         assert title in markdown
     assert "not run yet" not in markdown
     assert "±" not in markdown and "standard error" not in markdown
-    assert "SR − greedy selection [95 % CI]" in markdown and "| reference |" in markdown
-    assert "SPL − greedy selection [95 % CI]" in markdown
+    assert "Dreamwalker − row, SR [95 % CI]" in markdown and "| reference |" in markdown
+    assert "Dreamwalker − row, SPL [95 % CI]" in markdown
+    for name in ("tuned greedy", "Dreamwalker at horizon 0", "greedy selection as shipped"):
+        assert f"| {name} |" in markdown  # Table 1's rows
+    assert "| 0 (no look-ahead) |" in markdown and "(greedy selection)" not in markdown
     assert (images / "paper_search.png").stat().st_size > 0
     assert (images / "paper_fig3.png").stat().st_size > 0
     stored = json.loads(out.with_suffix(".json").read_text())
