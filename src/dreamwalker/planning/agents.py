@@ -93,6 +93,14 @@ class PerfectDistanceAgent(WaypointAgent):
 
     def decide(self, graph: EnvironmentGraph) -> Decision:
         here = float(self.env.geodesic_distance(self.env.position, self._goal))
+        # Traced like the agents with F_d (its "F_d" is the truth), so that
+        # ``dreamwalker divergence`` can lay its decisions beside theirs.
+        truth = np.array([self.distance_to_goal(graph, n) for n in range(graph.num_nodes)])
+        near = set(graph.neighbours(graph.current))
+        siblings = [c for c in self.selectable_candidates(graph) if c in near]
+        self.distance_traces.append(
+            DistanceTrace.of_graph(graph, np.where(np.isfinite(truth), truth, 99.0), None, siblings)
+        )
         if here < self.stop_distance_m:
             return Decision(graph.current, stop=True)
         scored = [(self.distance_to_goal(graph, c), c) for c in self.selectable_candidates(graph)]
