@@ -4,7 +4,9 @@ imagination, with the panoramas (real or imagined) behind their visited nodes.
 ``DreamWorld`` implements ``mcts.SearchModel``:
 
 - a state's actions are its graph's nodes: a candidate means "go there" (imagined), a visited
-  node "go there and stop"; candidates the agent has given up on (``excluded``) are left out;
+  node "go there and stop"; candidates the agent has given up on (``excluded``) are left out,
+  and with ``scope="neighbours"`` so are the candidates not next to the state's current node
+  (when any are);
 - ``transition(s, a)`` imagines the panorama at candidate ``a`` from the panorama of the visited
   node that predicted it (``imagination.imagine``: facing away from that node), runs the
   waypoint predictor on it, and visits ``a`` in a child graph (``imagined=True``) with the node

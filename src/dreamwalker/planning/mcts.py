@@ -60,6 +60,12 @@ search above, word for word, so tables can show both):
   keeps walking. With a cost, every walk (a move, or going to a visited node to stop) loses
   ``step_cost_per_m`` times its straight-line length (``positions``/``current`` of the model),
   in the tree, in rollouts, in the root's stop values and at horizon 0.
+- **Switches** (2026-12-22; each off by default): ``reward="progress"`` rewards a move by the
+  fall of ``F_d`` of the node the agent stands on (a stop by the same for the walk to it), so
+  a path's rewards add up to the fall of ``F_d`` from its start to its end plus the stop's
+  value; ``root_choice`` picks the root move by visits, ``Q`` or a lower confidence bound;
+  ``root_stops=False`` keeps the root's stops out of the answer (the agent stops by its own
+  rule).
 - **Horizon 0** scores a move by its one-step reward ``D(s) - min(D(s), F_d(a))`` and a stop by
   its value (ties: nearer ``F_d``): planning-free selection under the same stop rules.
 - Since untried actions come first, the first simulations expand the root's actions in a known
