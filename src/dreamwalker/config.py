@@ -16,7 +16,7 @@ import typing
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 
-from .agent_config import AgentConfig, CheckpointsConfig
+from .agent_config import AgentConfig, CheckpointsConfig, GreedyConfig
 from .checkpoint_io import from_dict
 from .data.generate import BenchmarkConfig
 from .perception.encoders import EncoderConfig
@@ -142,9 +142,14 @@ def _cpu() -> Config:
     # (docs/protocol.md): 0.1 per metre against 0 and 0.5; horizon 2 against the paper's 4
     # (and 0) with that step cost. F_d after both of the paper's training phases (§3.2), as
     # the paper's agent; chosen on the same subset against the first phase alone.
+    # Greedy selection's rules tuned as hard as the planner's, on the same val_unseen subset
+    # (12 runs, docs/protocol.md and docs/results/levers.md): no patience stop, stop once the
+    # best visited node's P(d < 3 m) reaches 0.9 (against 0.4-0.8), the neighbour scope, the
+    # final stop and both phases' F_d kept.
     agent = AgentConfig(
         checkpoints=CheckpointsConfig(distance="distance_cpu_imagined"),
         search=SearchConfig(step_cost_per_m=0.1, horizon=2),
+        tuned_greedy=GreedyConfig(patience=None, stop_probability=0.9),
     )
     return Config(
         "cpu",

@@ -213,6 +213,9 @@ def experiments_levers(
     only: list[str] | None = typer.Option(
         None, help="Run only these rows (keys such as greedy_off_p70 or dw_nb); repeatable."
     ),
+    write_only: bool = typer.Option(
+        False, help="Run nothing: write the page from the runs already finished."
+    ),
 ):
     """Greedy selection's stop rules tuned, the planner's levers added one at a time, and both
     with perfect distances, on the ablation subset of val_unseen (resumable; rewrites the page
@@ -226,6 +229,7 @@ def experiments_levers(
         out=out,
         workers=workers,
         only=only or (),
+        write_only=write_only,
     )
 
 

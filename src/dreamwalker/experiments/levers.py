@@ -75,7 +75,7 @@ def _greedy(key: str, label: str, *settings: tuple[str, Any]) -> LeverRun:
 
 
 OFF = ("agent.greedy.patience", None)
-GREEDY_BEST_P = 0.8
+GREEDY_BEST_P = 0.9
 """The stop probability the first round chose (the second round's base)."""
 
 
@@ -290,10 +290,11 @@ def run_levers_experiment(
     out: Path,
     workers: int,
     only: Sequence[str] = (),
+    write_only: bool = False,
     progress: RunProgress = QuietProgress(),
 ) -> str:
-    """Run what is not done yet (only the keys ``only``, when given), rewriting the page and
-    its JSON after each run; return the markdown."""
+    """Run what is not done yet (only the keys ``only``, when given; nothing with
+    ``write_only``), rewriting the page and its JSON after each run; return the markdown."""
     ensure_output_dirs(out.parent, runs)
     subset = ablation_subset(data, preset)
     rows = plan_rows(preset)
@@ -346,7 +347,8 @@ def run_levers_experiment(
         write_page(out, markdown, stored)
         return markdown
 
-    markdown = sweep.run(rewrite, workers, keys=list(only) or None, say=progress.note)
+    keys = [] if write_only else (list(only) or None)
+    markdown = sweep.run(rewrite, workers, keys=keys, say=progress.note)
     progress.note(f"wrote {out} and {out.with_suffix('.json')}")
     return markdown
 
