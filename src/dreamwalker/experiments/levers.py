@@ -140,9 +140,14 @@ def _with(rules: Sequence[tuple[str, Any]], *changes: tuple[str, Any]) -> tuple:
     return tuple(changed.items())
 
 
+CHOSEN_ROW = "dw_nb_stop_prog"
+"""The lever row with the highest SR on the val_unseen subset (the rule docs/protocol.md states
+before the test run); the ``cpu`` preset's agent is this row."""
+
+
 def lever_rows(stop_probability: float) -> tuple[LeverRun, ...]:
     """Dreamwalker with each lever added in turn (the calibrated stop at ``stop_probability``),
-    then the horizon-0 twins of the first and the last."""
+    then the horizon-0 twins of the first and of the chosen row (``CHOSEN_ROW``)."""
     scope = _with(BASE_RULES, ("agent.scope", "neighbours"))
     stop = _with(
         scope,
@@ -152,7 +157,7 @@ def lever_rows(stop_probability: float) -> tuple[LeverRun, ...]:
     progress = _with(stop, ("agent.search.reward", "progress"))
     root_q = _with(progress, ("agent.search.root_choice", "q"))
     h0 = ("agent.search.horizon", 0)
-    return (
+    rows = (
         LeverRun("dw", "Dreamwalker, the cpu agent before the levers", "dreamwalker", BASE_RULES),
         LeverRun("dw_nb", "+ neighbour scope", "dreamwalker", scope),
         LeverRun(
@@ -163,15 +168,27 @@ def lever_rows(stop_probability: float) -> tuple[LeverRun, ...]:
         ),
         LeverRun("dw_nb_stop_prog", "+ progress reward", "dreamwalker", progress),
         LeverRun("dw_nb_stop_prog_q", "+ root move by Q", "dreamwalker", root_q),
+    )
+    chosen = next(row for row in rows if row.key == CHOSEN_ROW)
+    return (
+        *rows,
         LeverRun(
             "dw_h0", "the cpu agent before the levers, horizon 0", "dreamwalker", (*BASE_RULES, h0)
+        ),
+        LeverRun(
+            f"{CHOSEN_ROW}_h0",
+            "the chosen row (" + chosen.label.removeprefix("+ ") + "), horizon 0",
+            "dreamwalker",
+            (*chosen.settings, h0),
         ),
     )
 
 
-def probe_rows() -> tuple[LeverRun, ...]:
-    """The perfect-distance agent and Dreamwalker with true distances (and stops)."""
+def probe_rows(stop_probability: float) -> tuple[LeverRun, ...]:
+    """The perfect-distance agent and Dreamwalker with true distances (and stops), before the
+    levers and as the chosen row."""
     truth = ("agent.true_distance_fraction", 1.0)
+    chosen = next(row for row in lever_rows(stop_probability) if row.key == CHOSEN_ROW)
     return (
         LeverRun(
             "perfect", "perfect-distance agent (true distances, true stop)", "perfect-distance"
@@ -181,6 +198,12 @@ def probe_rows() -> tuple[LeverRun, ...]:
             "Dreamwalker before the levers, true distances and stops",
             "dreamwalker",
             (*BASE_RULES, truth),
+        ),
+        LeverRun(
+            f"{CHOSEN_ROW}_true1",
+            "Dreamwalker as the chosen row, true distances and stops",
+            "dreamwalker",
+            (*chosen.settings, truth),
         ),
     )
 
@@ -198,7 +221,7 @@ def tuned_row(preset: str) -> LeverRun | None:
 def plan_rows(preset: str) -> tuple[LeverRun, ...]:
     """Every run of the page, in the order they run."""
     threshold = preset_config(preset).agent.tuned_greedy.stop_probability
-    return (*GREEDY_ROWS, *lever_rows(threshold), *probe_rows())
+    return (*GREEDY_ROWS, *lever_rows(threshold), *probe_rows(threshold))
 
 
 def claimed_pairs(preset: str, rows: Sequence[LeverRun]) -> list[ClaimedPair]:
@@ -219,8 +242,12 @@ def claimed_pairs(preset: str, rows: Sequence[LeverRun]) -> list[ClaimedPair]:
             for m in ("sr", "spl")
         ]
         pairs.append(ClaimedPair(tuned.label, labels["greedy_shipped"], "greater", "sr"))
-    pairs += [ClaimedPair(labels["dw"], labels["dw_h0"], "greater", m) for m in ("sr", "spl")]
-    pairs.append(ClaimedPair(labels["dw_true1"], labels["perfect"], "greater", "sr"))
+    for row in ("dw", CHOSEN_ROW):
+        pairs += [
+            ClaimedPair(labels[row], labels[f"{row}_h0"], "greater", m) for m in ("sr", "spl")
+        ]
+    for row in ("dw_true1", f"{CHOSEN_ROW}_true1"):
+        pairs.append(ClaimedPair(labels[row], labels["perfect"], "greater", "sr"))
     return pairs
 
 
