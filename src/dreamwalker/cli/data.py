@@ -99,8 +99,9 @@ def demo(
     episodes: int = typer.Option(10, help="Episodes per agent."),
     workers: Workers = 2,
 ):
-    """From nothing: build a tiny benchmark, run Dreamwalker, greedy, oracle, perfect-distance,
-    forward and random agents, write a results table, pictures and a planning report."""
+    """From nothing: build a tiny benchmark, run Dreamwalker, tuned-greedy, greedy (as
+    shipped), oracle, perfect-distance, forward and random agents, write a results table,
+    pictures and a planning report."""
     from ..commands.demo import run_demo
 
     run_demo(out=out, num_episodes=episodes, workers=workers)

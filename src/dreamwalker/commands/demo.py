@@ -3,8 +3,8 @@ few minutes.
 
 Builds a tiny benchmark (full-size ``cpu`` houses, but only a handful: the ``test`` preset's
 counts), runs Dreamwalker (MCTS in imagination, the shipped ``cpu`` checkpoints, the ``cpu``
-preset's search: the paper's 50 iterations, horizon 2 and a step cost) beside the
-greedy-selection agent, the oracle and the perfect-distance, forward and random agents on the
+preset's search and rules) beside greedy selection tuned as hard as it (``tuned-greedy``) and
+as shipped, the oracle and the perfect-distance, forward and random agents on the
 first val_unseen episodes, prints the table, and writes (``visualization``) a top-down map of
 the first episode with every agent's path, the panorama at its start, and the
 interpretability report (``dreamwalker report``) of Dreamwalker on that episode, with its first
@@ -32,7 +32,15 @@ from ..visualization.demo_pictures import write_episode_pictures
 from ..visualization.episode_report import report_trees, write_episode_report
 from .progress import progress_bar
 
-DEMO_AGENTS = ("dreamwalker", "greedy", "oracle", "perfect-distance", "forward", "random")
+DEMO_AGENTS = (
+    "dreamwalker",
+    "tuned-greedy",
+    "greedy",
+    "oracle",
+    "perfect-distance",
+    "forward",
+    "random",
+)
 
 
 def run_demo(*, out: Path, num_episodes: int, workers: int) -> str:
