@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from dreamwalker.agent_config import AgentConfig, CheckpointsConfig
+from dreamwalker.agent_config import AgentConfig, CheckpointsConfig, GreedyConfig
 from dreamwalker.cli import app
 from dreamwalker.config import apply_overrides, preset
 from dreamwalker.evaluation.session import load_run
@@ -39,9 +39,21 @@ def test_overrides_set_nested_fields_with_their_types():
     assert apply_overrides(config, ["agent.patience=none"]).agent.patience is None
     untouched = preset("cpu").agent
     assert untouched.search.iterations == 50 and untouched.patience is None, "preset untouched"
-    tuned = replace(SearchConfig(), step_cost_per_m=0.1, horizon=2)  # docs/protocol.md
-    both_phases = CheckpointsConfig(distance="distance_cpu_imagined")  # docs/protocol.md
-    assert untouched == replace(AgentConfig(), search=tuned, checkpoints=both_phases)
+    # Each of these was chosen on val_unseen (docs/protocol.md).
+    tuned = replace(
+        SearchConfig(), step_cost_per_m=0.1, horizon=2, reward="progress", root_stops=False
+    )
+    both_phases = CheckpointsConfig(distance="distance_cpu_imagined")
+    greedy = GreedyConfig(patience=None, stop_probability=0.9)
+    assert untouched == replace(
+        AgentConfig(),
+        search=tuned,
+        checkpoints=both_phases,
+        scope="neighbours",
+        stop_probability=0.9,
+        tuned_greedy=greedy,
+    )
+    assert untouched.greedy == GreedyConfig(), "greedy as shipped stays as shipped"
 
 
 def test_overrides_set_tuple_fields_item_by_item():

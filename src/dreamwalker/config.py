@@ -146,9 +146,15 @@ def _cpu() -> Config:
     # (12 runs, docs/protocol.md and docs/results/levers.md): no patience stop, stop once the
     # best visited node's P(d < 3 m) reaches 0.9 (against 0.4-0.8), the neighbour scope, the
     # final stop and both phases' F_d kept.
+    # The planner's levers (experiments levers, the same subset; the row with the highest SR by
+    # the rule docs/protocol.md states): the neighbour scope, the calibrated stop at tuned
+    # greedy's threshold (the search answers moves only) and the progress reward; the root
+    # move by Q was measured and not taken.
     agent = AgentConfig(
         checkpoints=CheckpointsConfig(distance="distance_cpu_imagined"),
-        search=SearchConfig(step_cost_per_m=0.1, horizon=2),
+        search=SearchConfig(step_cost_per_m=0.1, horizon=2, reward="progress", root_stops=False),
+        scope="neighbours",
+        stop_probability=0.9,
         tuned_greedy=GreedyConfig(patience=None, stop_probability=0.9),
     )
     return Config(
