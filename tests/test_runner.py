@@ -373,8 +373,12 @@ def test_only_the_fields_an_agent_reads_make_its_folder_another_run(tiny_benchma
     # Dreamwalker's search is not greedy's: the folder is the same run after it changes ...
     searched = eval_config("test", {"agent.search.horizon": 7, "agent.patience": 3})
     check_finished_run(greedy_request(tiny_benchmark, out, searched))
-    # ... but not after a change to greedy's own stop rule. Dreamwalker reads every field.
+    # ... but not after a change to greedy's own stop rule. Dreamwalker reads every field
+    # but the greedy agents' rules and the forward baseline's steps.
     patient = eval_config("test", {"agent.greedy.patience": 5})
     with pytest.raises(EvaluationError, match=r"identity\.setting\.greedy\.patience is 2"):
         check_finished_run(greedy_request(tiny_benchmark, out, patient))
-    assert fields_read_by("dreamwalker") >= {"search", "greedy", "loop", "imagination"}
+    assert fields_read_by("dreamwalker") >= {"search", "loop", "imagination", "scope"}
+    assert not fields_read_by("dreamwalker") & {"greedy", "tuned_greedy", "forward_steps"}
+    assert "tuned_greedy" in fields_read_by("tuned-greedy")
+    assert "greedy" not in fields_read_by("tuned-greedy")
