@@ -32,9 +32,7 @@ Numbers are means over all decisions of the episodes. Run as
 ``python benchmarks/bench_planning.py [--quick] [--synthesizer PATH]`` (``--quick``: one
 episode, 4 decisions; ``--synthesizer``: another scene synthesizer checkpoint, e.g. a
 half-width variant, in every row; ``dreamwalker bench`` uses the shipped one).
-``python benchmarks/bench_planning.py --levers`` times only the ``cpu`` agent's decision with
-its rules before the planner's levers and with the preset's rules now, alternating in one run
-(``run_levers``).
+``bench_planning_levers.py`` times the ``cpu`` agent with and without the planner's levers.
 """
 
 from __future__ import annotations
@@ -99,35 +97,6 @@ def _plan(
     return float(np.mean(seconds)), float(np.mean(imagined))
 
 
-BEFORE_LEVERS = {"scope": "frontier", "stop_probability": None}
-BEFORE_LEVERS_SEARCH = {"reward": "best", "root_choice": "visits", "root_stops": True}
-"""The ``cpu`` agent's rules before the planner's levers (2026-12-21)."""
-
-
-def run_levers(quick: bool = False) -> dict:
-    """Seconds per decision at the ``cpu`` preset's search (horizon 2) with the agent's rules
-    before the levers and with the preset's rules now, alternating in one run (each twice)."""
-    count, decisions = (1, 4) if quick else (2, DECISIONS)
-    cpu = preset("cpu").agent
-    now_search = {"horizon": cpu.search.horizon}
-    before_search = {**now_search, **BEFORE_LEVERS_SEARCH}
-    out: dict[str, float | str] = {"decisions": decisions}
-    with tempfile.TemporaryDirectory() as tmp, torch_threads(1):
-        episodes = _episodes(Path(tmp), count)
-        config = preset("cpu")
-        env = VLNCEEnv(config.world, config.env)
-        before, now = [], []
-        for _ in range(2):
-            before.append(
-                _plan(env, episodes, before_search, True, decisions, agent_fields=BEFORE_LEVERS)[0]
-            )
-            now.append(_plan(env, episodes, now_search, True, decisions)[0])
-        out["before_levers_s_per_step"] = round(float(np.mean(before)), 4)
-        out["preset_agent_s_per_step"] = round(float(np.mean(now)), 4)
-        out["ratio"] = round(float(np.mean(now) / np.mean(before)), 3)
-    return out
-
-
 def run(quick: bool = False, synthesizer: str | None = None) -> dict:
     count, decisions = (1, 4) if quick else (2, DECISIONS)
     out: dict[str, float | str] = {"search": "50 iterations, horizon 4", "decisions": decisions}
@@ -179,7 +148,4 @@ def _option(name: str) -> str | None:
 
 
 if __name__ == "__main__":
-    if "--levers" in sys.argv:
-        print(json.dumps(run_levers("--quick" in sys.argv), indent=2))
-    else:
-        print(json.dumps(run("--quick" in sys.argv, _option("--synthesizer")), indent=2))
+    print(json.dumps(run("--quick" in sys.argv, _option("--synthesizer")), indent=2))
