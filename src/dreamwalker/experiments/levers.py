@@ -17,7 +17,9 @@ docs/protocol.md), three groups of runs:
    where the page lists one.
 3. **Perfect distances** (``probe_rows``): the perfect-distance agent (greedy over the same
    graphs with true distances and a true stop), and Dreamwalker with every ``F_d`` (and stop
-   probability) replaced by the truth, with the shipped rules and with the levers.
+   probability) replaced by the truth, before the levers and as the chosen row; and before the
+   levers with true distances but the learned stop head (the probe as it was before
+   2026-12-22).
 
 Every row's settings are written out in full (``--set`` assignments), so a row means the same
 whatever the preset's defaults become. A finished run is not rerun, a half-done one resumes,
@@ -200,6 +202,12 @@ def probe_rows(stop_probability: float) -> tuple[LeverRun, ...]:
             (*BASE_RULES, truth),
         ),
         LeverRun(
+            "dw_true1_learned_stop",
+            "Dreamwalker before the levers, true distances, learned stop (the probe before)",
+            "dreamwalker",
+            (*BASE_RULES, truth, ("agent.true_distance_stop", False)),
+        ),
+        LeverRun(
             f"{CHOSEN_ROW}_true1",
             "Dreamwalker as the chosen row, true distances and stops",
             "dreamwalker",
@@ -246,7 +254,7 @@ def claimed_pairs(preset: str, rows: Sequence[LeverRun]) -> list[ClaimedPair]:
         pairs += [
             ClaimedPair(labels[row], labels[f"{row}_h0"], "greater", m) for m in ("sr", "spl")
         ]
-    for row in ("dw_true1", f"{CHOSEN_ROW}_true1"):
+    for row in ("dw_true1", "dw_true1_learned_stop", f"{CHOSEN_ROW}_true1"):
         pairs.append(ClaimedPair(labels[row], labels["perfect"], "greater", "sr"))
     return pairs
 
