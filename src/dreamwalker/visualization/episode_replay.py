@@ -2,7 +2,7 @@
 
 Agents and environments are deterministic per episode, so running the run's Dreamwalker agent
 again (with ``keep_trees``) gives back the recorded trajectory together with every decision's
-search tree; the greedy agent runs the episode too, for comparison. Progress bars (rich) count
+search tree; tuned greedy (``--agent tuned-greedy``) runs the episode too, for comparison. Progress bars (rich) count
 each agent's actions.
 """
 
@@ -27,8 +27,8 @@ from ..evaluation.session import RunSetup, split_ground_truth
 @dataclass
 class EpisodeReplay:
     """The replayed episode: Dreamwalker's record (``run_episode``'s dict: actions, trajectory
-    ``[T, 3]`` metres, metrics) and agent (its ``records`` and ``searches`` kept), the greedy
-    agent's record, the episode and its scene."""
+    ``[T, 3]`` metres, metrics) and agent (its ``records`` and ``searches`` kept), tuned greedy's
+    record, the episode and its scene."""
 
     episode: Any
     record: dict
@@ -99,8 +99,8 @@ def recorded_record(run_dir: Path, episode_id) -> dict | None:
 
 
 def replay_episode(setup: RunSetup, episode, recorded: dict | None, bars: Bars) -> EpisodeReplay:
-    """Run ``episode`` again with the run's Dreamwalker (keeping its trees) and with the greedy
-    agent; ``recorded`` (the episode's recorded line, if any) sizes the first bar."""
+    """Run ``episode`` again with the run's Dreamwalker (keeping its trees) and with tuned greedy
+    (``--agent tuned-greedy``); ``recorded`` (the episode's recorded line, if any) sizes the first bar."""
     reference = reference_path(episode, split_ground_truth(setup.data, setup.split))
     env = setup.make_env()
     agent = setup.build_agent(env)
@@ -109,8 +109,9 @@ def replay_episode(setup: RunSetup, episode, recorded: dict | None, bars: Bars) 
     with bars("Dreamwalker (actions)", total) as advance:
         record = run_episode(env, _Watched(agent, advance), episode, reference)
     scene = env.scene
-    greedy_agent = setup.build_agent(env, "greedy")
-    with bars("greedy agent (actions)", MAX_EPISODE_ACTIONS) as advance:
+    # The fair comparison: greedy selection with its rules tuned as hard as the planner's.
+    greedy_agent = setup.build_agent(env, "tuned-greedy")
+    with bars("tuned greedy (actions)", MAX_EPISODE_ACTIONS) as advance:
         greedy = run_episode(env, _Watched(greedy_agent, advance), episode, reference)
     return EpisodeReplay(episode, record, agent, greedy, scene)
 

@@ -1,6 +1,6 @@
 """The HTML page that shows how Dreamwalker planned one episode of an evaluation run (the
 paper's Fig. 6): the run's settings that differ from its preset, the instruction, the recorded
-and rebuilt metrics, a top-down map with Dreamwalker's and the greedy agent's paths, and per
+and rebuilt metrics, a top-down map with Dreamwalker's and tuned greedy's paths, and per
 decision the search tree, the root's Q and N per action and the imagined panoramas along the
 two best branches beside the real ones the agent saw when it went there.
 """
@@ -51,7 +51,7 @@ def write_episode_report(
 
     ``run_dir`` is a results folder written by ``dreamwalker eval`` with the ``dreamwalker``
     agent; ``episode_id`` one of its split's episodes. The episode is run again with the run's
-    agent settings (and once with the greedy agent, for comparison); see the module docstring
+    agent settings (and once with tuned greedy, for comparison); see the module docstring
     for what the page shows.
 
     The page goes to ``out`` (default ``run_dir/report/episode_<id>.html``) and its images to
@@ -91,7 +91,7 @@ def write_episode_report(
     metrics = {
         "recorded (episodes.jsonl)": None if recorded is None else recorded.get("metrics"),
         "rebuilt": replay.record["metrics"],
-        "greedy agent": replay.greedy["metrics"],
+        "tuned greedy": replay.greedy["metrics"],
     }
     page = _page(setup, replay, state, metrics_table_html(metrics), figure, sections)
     out.write_text(page, encoding="utf-8")
@@ -204,7 +204,7 @@ def _map_html(replay: EpisodeReplay, images: PageImages) -> str:
         replay.scene,
         {
             "Dreamwalker": np.asarray(replay.record["trajectory"])[:, [0, 2]],
-            "greedy": np.asarray(replay.greedy["trajectory"])[:, [0, 2]],
+            "tuned greedy": np.asarray(replay.greedy["trajectory"])[:, [0, 2]],
         },
         reference,
         np.asarray(episode.start_position)[[0, 2]],
@@ -213,7 +213,7 @@ def _map_html(replay: EpisodeReplay, images: PageImages) -> str:
         images.folder / "map.png",
     )
     caption = (
-        "Top-down map: Dreamwalker's rebuilt path and the greedy agent's path beside the "
+        "Top-down map: Dreamwalker's rebuilt path and tuned greedy's path beside the "
         "reference path (each path keeps its own lane, so shared corridors show every path), "
         "the start and goal, and the decision points numbered by decision (a node decided at "
         "more than once lists each). The key and a scale bar are below the map."
