@@ -95,20 +95,19 @@ class PerfectDistanceAgent(WaypointAgent):
         here = float(self.env.geodesic_distance(self.env.position, self._goal))
         # Traced like the agents with F_d (its "F_d" is the truth), so that
         # ``dreamwalker divergence`` can lay its decisions beside theirs.
-        truth = np.array([self.distance_to_goal(graph, n) for n in range(graph.num_nodes)])
+        # Every node's truth is asked once per decision and serves the choice below too.
+        truth = [self.distance_to_goal(graph, n) for n in range(graph.num_nodes)]
+        selectable = self.selectable_candidates(graph)
         near = set(graph.neighbours(graph.current))
-        siblings = [c for c in self.selectable_candidates(graph) if c in near]
-        self.distance_traces.append(
-            DistanceTrace.of_graph(graph, np.where(np.isfinite(truth), truth, 99.0), None, siblings)
-        )
+        siblings = [c for c in selectable if c in near]
+        shown = np.where(np.isfinite(truth), truth, 99.0)
+        self.distance_traces.append(DistanceTrace.of_graph(graph, shown, None, siblings))
         if here < self.stop_distance_m:
             return Decision(graph.current, stop=True)
-        scored = [(self.distance_to_goal(graph, c), c) for c in self.selectable_candidates(graph)]
-        scored = [(d, c) for d, c in scored if math.isfinite(d)]
+        scored = [(truth[c], c) for c in selectable if math.isfinite(truth[c])]
         if scored:
             return Decision(min(scored)[1])
-        visited = [(self.distance_to_goal(graph, v), v) for v in graph.visited_ids]
-        return Decision(min(visited)[1], stop=True)
+        return Decision(min((truth[v], v) for v in graph.visited_ids)[1], stop=True)
 
 
 class GreedyAgent(WaypointAgent):
