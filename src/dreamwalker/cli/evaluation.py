@@ -1,5 +1,5 @@
 """Running agents and reading results folders: ``eval``, ``verify``, ``compare``,
-``divergence``, ``probe`` and ``report``."""
+``divergence``, ``diagnose``, ``probe`` and ``report``."""
 
 from __future__ import annotations
 
@@ -176,6 +176,25 @@ def divergence(
     from ..commands.divergence import run_divergence
 
     console.print(run_divergence(run_a=run_a, run_b=run_b, out=out), highlight=False)
+    console.print(f"wrote {out}")
+
+
+@app.command()
+@friendly_errors
+def diagnose(
+    run: Path = typer.Argument(
+        ..., help="Results folder of `dreamwalker eval` (a split with goals)."
+    ),
+    data: Path = typer.Option(..., help="The benchmark folder the run was evaluated on."),
+    out: Path = typer.Option(Path("diagnosis.md"), help="Page to write (and .json beside)."),
+):
+    """Where the failed episodes end: classified against the house's rooms and the reference
+    path (overshot, the goal's room, short on the path, another room of the goal's type,
+    another type), with F_d's stop probability and the goal node's F_d rank at the stop
+    (scorer-side)."""
+    from ..commands.diagnose import run_diagnose
+
+    console.print(run_diagnose(run=run, data=data, out=out), highlight=False)
     console.print(f"wrote {out}")
 
 
