@@ -165,6 +165,17 @@ class DistanceTrainingConfig:
     max_train_paths: int | None = None
     max_eval_paths: int | None = None
 
+    def check_node_features(self) -> None:
+        """Raise ``ValueError`` when the graphs would be grown with other node features than
+        the model reads (``model.node_features`` against ``data.node_features``; ``--set``
+        changes one field at a time, so this is checked when a run starts)."""
+        if self.model.node_features != self.data.node_features:
+            raise ValueError(
+                "distance.model.node_features and distance.data.node_features differ "
+                f"({self.model.node_features} against {self.data.node_features}): the graphs "
+                "must be grown with the features the model reads; set both"
+            )
+
 
 @dataclass(frozen=True)
 class SegmenterDataConfig:

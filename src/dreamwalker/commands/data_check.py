@@ -31,6 +31,12 @@ def reader_vocabulary(distance: str | Path | None, preset: str) -> ReaderVocabul
         vocabulary = card_vocabulary(card)
     except ValueError as error:
         raise CheckpointError(f"{path}: {error}") from None
+    text = ((card.get("config") or {}).get("text")) or {}
+    if text.get("open_vocabulary"):
+        from ..perception.text import GloveWords, load_glove
+
+        name = f"F_d {portable_name(path)} with the GloVe words (open vocabulary)"
+        return ReaderVocabulary(name, vocabulary, GloveWords(load_glove()))
     return ReaderVocabulary(f"F_d {portable_name(path)}", vocabulary)
 
 

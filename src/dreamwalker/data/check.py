@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Container, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -37,10 +37,12 @@ TOP_SCENES = 10
 
 class ReaderVocabulary(NamedTuple):
     """The vocabulary of the ``F_d`` that would read a file, and how to name it (the checkpoint,
-    e.g. ``F_d distance_cpu``)."""
+    e.g. ``F_d distance_cpu``); ``open_words``: the words it reads beyond its vocabulary (the
+    GloVe words, for an ``F_d`` with the open vocabulary), else None."""
 
     source: str
     vocabulary: Vocabulary
+    open_words: Container[str] | None = None
 
 
 @dataclass(frozen=True)
@@ -166,7 +168,9 @@ def _check_episodes(
     coverage = None
     if reader is not None:
         texts = (ep.instruction.instruction_text for ep in episodes)
-        coverage = vocabulary_coverage(texts, reader.vocabulary, reader.source)
+        coverage = vocabulary_coverage(
+            texts, reader.vocabulary, reader.source, open_words=reader.open_words
+        )
     return _report(path, "episodes", errors, max_errors, episode_stats=stats, coverage=coverage)
 
 

@@ -14,7 +14,7 @@ instruction is counted, including what ``F_d`` cuts off after its ``max_tokens``
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Container, Iterable
 from dataclasses import dataclass
 
 from dreamwalker.data.schema import Vocabulary
@@ -66,12 +66,21 @@ class VocabularyCoverage:
 
 
 def vocabulary_coverage(
-    texts: Iterable[str], vocabulary: Vocabulary, source: str, top: int = TOP_UNKNOWN
+    texts: Iterable[str],
+    vocabulary: Vocabulary,
+    source: str,
+    top: int = TOP_UNKNOWN,
+    open_words: Container[str] | None = None,
 ) -> VocabularyCoverage:
     """The ``VocabularyCoverage`` of ``vocabulary`` (named ``source``) over instruction
     ``texts``, tokenised as ``F_d`` tokenises them; keeps the ``top`` most frequent unknown
-    tokens."""
-    known = set(vocabulary.word_list) - {PAD_TOKEN, UNK_TOKEN}
+    tokens. ``open_words`` (an ``F_d`` with the open vocabulary: the GloVe words) are known
+    too."""
+    words = set(vocabulary.word_list) - {PAD_TOKEN, UNK_TOKEN}
+    if open_words is not None:
+        known = _OpenWords(words, open_words)
+    else:
+        known = words
     counts: Counter[str] = Counter()
     instructions = covered = 0
     for text in texts:
@@ -92,6 +101,18 @@ def vocabulary_coverage(
         covered_instructions=covered,
         top_unknown=tuple(ranked),
     )
+
+
+class _OpenWords:
+    """Membership in a vocabulary's words or in ``open_words`` (``<pad>``/``<unk>`` never)."""
+
+    def __init__(self, words: set[str], open_words: Container[str]):
+        self.words, self.open_words = words, open_words
+
+    def __contains__(self, token: object) -> bool:
+        if token in (PAD_TOKEN, UNK_TOKEN):
+            return False
+        return token in self.words or token in self.open_words
 
 
 def format_coverage(coverage: VocabularyCoverage, indent: str = "  ") -> list[str]:

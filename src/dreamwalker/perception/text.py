@@ -7,6 +7,15 @@ read offline and memory-mapped) for every vocabulary word GloVe knows; PAD start
 and the unknown words at small seeded random vectors, so they are distinct and the start is
 reproducible.
 
+**Open vocabulary** (``InstructionEncoderConfig.open_vocabulary``, beyond the paper): a word
+outside the vocabulary that GloVe knows is not read as ``<unk>`` but as its GloVe vector through
+the **bridge**, a linear map (with bias) from GloVe's space to the trained embedding table,
+fitted by ridge regression (towards the identity) on the vocabulary's own GloVe words. With
+frozen embeddings the bridge is the identity, so every GloVe word is read as it was trained;
+with trained embeddings it carries the drift training gave the known words over to the rest.
+Token ids of such words are ``vocab_size + GloVe row`` (``encode_open_instructions``); real
+R2R-CE instructions, written by people, then lose only the words GloVe lacks.
+
 Shapes: ``B`` instructions, ``L`` token positions, ``H`` = ``hidden_dim`` units per LSTM
 direction, ``V`` vocabulary entries, ``D`` = ``embedding_dim``.
 """
@@ -26,7 +35,7 @@ from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
 from ..data.schema import PAD_INDEX, UNK_INDEX, Vocabulary
-from ..data.vocab import encode
+from ..data.vocab import encode, tokenize
 from ..errors import DreamwalkerError
 
 __all__ = [
@@ -36,12 +45,15 @@ __all__ = [
     "GloveMatrix",
     "GloveTable",
     "GloveUnavailableError",
+    "GloveWords",
     "InstructionEncoder",
     "InstructionEncoderConfig",
     "TextEncoding",
     "encode_instructions",
+    "encode_open_instructions",
     "glove_matrix",
     "load_glove",
+    "open_row",
 ]
 
 GLOVE_DIM = 50
@@ -206,6 +218,12 @@ class InstructionEncoderConfig:
     use_glove: bool = True
     """Start the embeddings from GloVe (``from_vocabulary``); False = random start, which needs
     no GloVe package."""
+    open_vocabulary: bool = False
+    """Read words outside the vocabulary that GloVe knows through the bridge (see the module
+    docstring) instead of as ``<unk>``; needs the GloVe package at run time and
+    ``embedding_dim`` 50."""
+    bridge_ridge: float = 1.0
+    """Ridge weight pulling the bridge towards the identity (fits on a few hundred words)."""
 
     def __post_init__(self) -> None:
         for name in ("embedding_dim", "hidden_dim", "num_layers", "max_tokens"):
@@ -217,6 +235,13 @@ class InstructionEncoderConfig:
             raise ValueError(
                 f"use_glove needs embedding_dim {GLOVE_DIM} (GloVe 6B 50d), got {self.embedding_dim}"
             )
+        if self.open_vocabulary and self.embedding_dim != GLOVE_DIM:
+            raise ValueError(
+                f"open_vocabulary needs embedding_dim {GLOVE_DIM} (GloVe 6B 50d), "
+                f"got {self.embedding_dim}"
+            )
+        if self.bridge_ridge <= 0:
+            raise ValueError(f"bridge_ridge must be positive, got {self.bridge_ridge}")
 
     @property
     def output_dim(self) -> int:
@@ -242,7 +267,9 @@ class InstructionEncoder(nn.Module):
     """Word embeddings and a bidirectional LSTM over token ids: ``[B, L]`` -> ``TextEncoding``.
 
     ``embeddings`` (float ``[vocab_size, D]``), when given, is the starting table; otherwise it is
-    random (normal, PAD row zero). PAD never receives a gradient.
+    random (normal, PAD row zero). PAD never receives a gradient. With ``open_vocabulary``,
+    ``glove_table`` (default ``load_glove()``) and ``words`` (the vocabulary's word list, id
+    order) are needed: ids from ``vocab_size`` on are GloVe rows read through the bridge.
     """
 
     def __init__(
@@ -250,6 +277,8 @@ class InstructionEncoder(nn.Module):
         vocab_size: int,
         config: InstructionEncoderConfig | None = None,
         embeddings: torch.Tensor | None = None,
+        words: Sequence[str] | None = None,
+        glove_table: GloveTable | None = None,
     ) -> None:
         super().__init__()
         config = config or InstructionEncoderConfig()
@@ -257,6 +286,22 @@ class InstructionEncoder(nn.Module):
             raise ValueError(f"vocab_size must include PAD and UNK, got {vocab_size}")
         self.config = config
         self.vocab_size = vocab_size
+        self.glove: GloveTable | None = None
+        self._bridge_key: tuple | None = None
+        self._bridge: torch.Tensor | None = None
+        if config.open_vocabulary:
+            if words is None or len(words) != vocab_size:
+                raise ValueError("open_vocabulary needs the vocabulary's words, one per id")
+            self.glove = glove_table if glove_table is not None else load_glove()
+            rows = [
+                -1
+                if i in (PAD_INDEX, UNK_INDEX) or self.glove.row(w) is None
+                else self.glove.row(w)
+                for i, w in enumerate(words)
+            ]
+            self.register_buffer(
+                "glove_rows", torch.tensor(rows, dtype=torch.long), persistent=False
+            )
         self.embedding = nn.Embedding(vocab_size, config.embedding_dim, padding_idx=PAD_INDEX)
         if embeddings is not None:
             expected = (vocab_size, config.embedding_dim)
@@ -288,10 +333,12 @@ class InstructionEncoder(nn.Module):
         (``glove_table`` or ``load_glove()``); random otherwise."""
         config = config or InstructionEncoderConfig()
         embeddings = None
+        table = glove_table
+        if config.use_glove or config.open_vocabulary:
+            table = table if table is not None else load_glove()
         if config.use_glove:
-            table = glove_table if glove_table is not None else load_glove()
             embeddings = torch.from_numpy(glove_matrix(vocab, table).matrix)
-        return cls(vocab.num_vocab, config, embeddings)
+        return cls(vocab.num_vocab, config, embeddings, vocab.word_list, table)
 
     @property
     def output_dim(self) -> int:
@@ -321,7 +368,7 @@ class InstructionEncoder(nn.Module):
             zeros = self.embedding.weight.new_zeros
             return TextEncoding(zeros(batch, length, 2 * hidden), mask, zeros(batch, 2 * hidden))
 
-        embedded = self.dropout(self.embedding(token_ids))
+        embedded = self.dropout(self.embed(token_ids))
         packed = pack_padded_sequence(
             embedded, lengths.clamp(min=1).cpu(), batch_first=True, enforce_sorted=False
         )
@@ -333,6 +380,110 @@ class InstructionEncoder(nn.Module):
         nonempty = (lengths > 0).to(sentence.dtype)
         tokens = tokens * mask.unsqueeze(-1).to(tokens.dtype)
         return TextEncoding(tokens, mask, sentence * nonempty[:, None])
+
+    def bridge(self) -> torch.Tensor:
+        """The bridge ``[D + 1, D]`` (last row the bias) from GloVe vectors to the embedding
+        table: ridge regression of the vocabulary's GloVe words' rows on their GloVe vectors,
+        pulled towards the identity by ``bridge_ridge``. Refitted only when the table changed
+        since the last call (no gradient flows through it)."""
+        if self.glove is None:
+            raise ValueError("the bridge needs open_vocabulary")
+        weight = self.embedding.weight
+        key = (weight.data_ptr(), weight._version)
+        if self._bridge is None or self._bridge_key != key:
+            with torch.no_grad():
+                found = self.glove_rows >= 0
+                rows = self.glove_rows[found].cpu().numpy()
+                g = torch.from_numpy(np.asarray(self.glove.vectors[rows], dtype=np.float32))
+                g = torch.cat([g.to(weight.device), g.new_ones(len(rows), 1).to(weight.device)], 1)
+                e = weight[found].detach().float()
+                dim = g.shape[1]
+                ridge = self.config.bridge_ridge
+                prior = torch.eye(dim, weight.shape[1], device=weight.device)
+                lhs = g.T @ g + ridge * torch.eye(dim, device=weight.device)
+                self._bridge = torch.linalg.solve(lhs.double(), (g.T @ e + ridge * prior).double())
+                self._bridge = self._bridge.float()
+            self._bridge_key = key
+        return self._bridge
+
+    def embed(self, token_ids: torch.Tensor) -> torch.Tensor:
+        """Embeddings ``[B, L, D]`` of token ids ``[B, L]``: the table's rows, and with the open
+        vocabulary, ids from ``vocab_size`` on (GloVe rows) through the bridge."""
+        inside = token_ids < self.vocab_size
+        out = self.embedding(torch.where(inside, token_ids, torch.full_like(token_ids, UNK_INDEX)))
+        if bool(inside.all()):
+            return out
+        if self.glove is None:
+            raise ValueError(
+                f"token id {int(token_ids.max())} is outside the vocabulary (size "
+                f"{self.vocab_size}) and the encoder has no open vocabulary"
+            )
+        rows = (token_ids[~inside] - self.vocab_size).cpu().numpy()
+        g = torch.from_numpy(np.asarray(self.glove.vectors[rows], dtype=np.float32)).to(out)
+        bridge = self.bridge()
+        mapped = g @ bridge[:-1] + bridge[-1]
+        out = out.clone()
+        out[~inside] = mapped
+        return out
+
+
+def open_row(table: GloveTable, token: str) -> int | None:
+    """The GloVe row an open vocabulary reads ``token`` by: its own; else, for a hyphenated
+    compound, its last part's (the head: ``mini-fridge`` -> ``fridge``); else, for a run of
+    punctuation (``..``, ``").``), its first mark GloVe knows; else None."""
+    row = table.row(token)
+    if row is not None:
+        return row
+    if "-" in token:
+        head = token.rstrip("-").rsplit("-", 1)[-1]
+        if head:
+            return table.row(head)
+    if not any(ch.isalnum() for ch in token):
+        for mark in token.replace(" ", ""):
+            row = table.row(mark)
+            if row is not None:
+                return row
+    return None
+
+
+class GloveWords:
+    """The tokens an open vocabulary reads through GloVe (``open_row`` finds a row), as a
+    container: ``token in GloveWords(table)``."""
+
+    def __init__(self, table: GloveTable):
+        self.table = table
+
+    def __contains__(self, token: object) -> bool:
+        return isinstance(token, str) and open_row(self.table, token) is not None
+
+
+def encode_open_instructions(
+    texts: Sequence[str],
+    vocab: Vocabulary,
+    table: GloveTable,
+    max_tokens: int = DEFAULT_MAX_TOKENS,
+) -> torch.Tensor:
+    """Token ids ``[B, L]`` (int64) as ``encode_instructions`` numbers them, except that a word
+    outside ``vocab`` that GloVe knows gets ``vocab.num_vocab + its GloVe row`` (``open_row``;
+    UNK only for words neither knows)."""
+    if max_tokens < 1:
+        raise ValueError(f"max_tokens must be at least 1, got {max_tokens}")
+    if isinstance(texts, str):
+        raise TypeError("texts must be a sequence of strings, not one string")
+    stoi, size = vocab.stoi, vocab.num_vocab
+    rows = []
+    for text in texts:
+        ids = []
+        for token in tokenize(text)[:max_tokens]:
+            index = stoi.get(token)
+            if index is None:
+                row = open_row(table, token)
+                index = UNK_INDEX if row is None else size + row
+            ids.append(index)
+        rows.append(ids + [PAD_INDEX] * (max_tokens - len(ids)))
+    ids = torch.tensor(rows, dtype=torch.long).reshape(len(rows), max_tokens)
+    length = max(int((ids != PAD_INDEX).sum(dim=1).max()) if len(rows) else 0, 1)
+    return ids[:, :length].contiguous()
 
 
 def encode_instructions(

@@ -43,6 +43,7 @@ from ..perception.text import (
     InstructionEncoderConfig,
     TextEncoding,
     encode_instructions,
+    encode_open_instructions,
 )
 from ..world_model.graph import GraphArrays
 from .distance import DistanceNetConfig, DistanceNetwork, GraphBatch, collate_graphs
@@ -129,7 +130,12 @@ class DistanceFunction(nn.Module):
         self.feature_std.copy_(torch.as_tensor(np.maximum(std, 1e-3), dtype=torch.float32))
 
     def tokens(self, texts: Sequence[str]) -> Tensor:
-        """Token ids ``[T, L]`` of instruction texts (UNK for unknown words)."""
+        """Token ids ``[T, L]`` of instruction texts (UNK for unknown words; with the open
+        vocabulary, words GloVe knows get ids past the vocabulary, ``perception.text``)."""
+        if self.text.glove is not None:
+            return encode_open_instructions(
+                list(texts), self.vocab, self.text.glove, self.config.text.max_tokens
+            )
         return encode_instructions(list(texts), self.vocab, self.config.text.max_tokens)
 
     def encode(self, token_ids: Tensor) -> Tensor | TextEncoding:

@@ -319,6 +319,7 @@ class DreamWorld:
             dream.views["semantic"],
             dream.prediction.candidates,
             self.node_features,
+            dream.views["rgb"],
         )
 
     def _visit(

@@ -258,8 +258,11 @@ class WaypointAgent(ABC):
     def _observe(self, observations, position, heading, node: int | None) -> None:
         (prediction,) = predict_waypoints(self.predictor, observations)
         xz = np.array([position[0], position[2]])
-        semantic = observations["semantic"] if self.config.node_features.use_semantics else None
-        views = view_descriptors(prediction.view_features, semantic, self.config.node_features)
+        node_features = self.config.node_features
+        wants_semantic = node_features.use_semantics or node_features.use_colours
+        semantic = observations["semantic"] if wants_semantic else None
+        rgb = observations["rgb"] if node_features.use_colours else None
+        views = view_descriptors(prediction.view_features, semantic, node_features, rgb)
         feature = panorama_descriptor(views)
         seen = _Seen(
             prediction, np.asarray(observations["depth"], dtype=np.float32), xz, heading, views

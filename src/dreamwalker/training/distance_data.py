@@ -84,10 +84,14 @@ class _Grower:
         self.states: dict[int, object] = {}
         self.memory: tuple = ()
 
-    def features(self, semantic: np.ndarray, prediction):
+    def features(self, semantic: np.ndarray, prediction, rgb: np.ndarray | None = None):
         """``(node feature, candidates, candidate features)`` of one observed panorama."""
         feature, features = observed_node_features(
-            prediction.view_features, semantic, prediction.candidates, self.config.node_features
+            prediction.view_features,
+            semantic,
+            prediction.candidates,
+            self.config.node_features,
+            rgb,
         )
         return feature, prediction.candidates, features
 
@@ -101,10 +105,10 @@ class _Grower:
         observations = {"rgb": panorama.rgb, "depth": panorama.depth, "semantic": semantic}
         if self.imagination is None:
             (prediction,) = predict_waypoints(self.predictor, observations)
-            return self.features(semantic, prediction), None
+            return self.features(semantic, prediction, panorama.rgb), None
         state = self.imagination.observe(observations, position, heading, self.memory)
         self.memory = state.memory
-        return self.features(semantic, state.prediction), state
+        return self.features(semantic, state.prediction, panorama.rgb), state
 
     def label(self, world_xz: np.ndarray, goal: np.ndarray) -> float:
         point = np.array([world_xz[0], self.navigator.floor_y, world_xz[1]])
@@ -136,7 +140,7 @@ class _Grower:
         )
         if imagined:
             _, state = self.imagination.imagine(self.states[came_from], target[[0, 2]])
-            found = self.features(state.views["semantic"], state.prediction)
+            found = self.features(state.views["semantic"], state.prediction, state.views["rgb"])
         else:
             found, state = self.observe(target, heading)
         feature, candidates, features = found

@@ -1,0 +1,247 @@
+"""Issue 27's grounding levers: node features with the colours of each class in view, and an
+instruction encoder that reads every word GloVe knows (the open vocabulary and its bridge)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from dreamwalker.checkpoint_kinds import load
+from dreamwalker.cli import app
+from dreamwalker.data.coverage import vocabulary_coverage
+from dreamwalker.data.io import read_episodes
+from dreamwalker.data.vocab import build_vocabulary
+from dreamwalker.evaluation.results_file import load_results
+from dreamwalker.evaluation.session import split_episodes
+from dreamwalker.perception.node_features import (
+    NodeFeatureConfig,
+    class_colours,
+    observed_node_features,
+    view_descriptors,
+)
+from dreamwalker.perception.text import (
+    GloveWords,
+    InstructionEncoder,
+    InstructionEncoderConfig,
+    encode_open_instructions,
+    load_glove,
+    open_row,
+)
+from dreamwalker.planning.distance_model import DistanceFunction, DistanceFunctionConfig
+from dreamwalker.training.distance import (
+    evaluate_distance_function,
+    label_mean,
+    train_distance_function,
+    write_distance_checkpoint,
+)
+from dreamwalker.training.distance_data import build_distance_samples
+from dreamwalker.training.loop import OptimConfig
+from dreamwalker.training.run_options import Checkpoints
+
+# --- class colours ---------------------------------------------------------------------------
+
+
+def test_class_colours_are_the_mean_colour_of_each_class_per_view():
+    semantic = np.zeros((12, 2, 2), dtype=np.int64)
+    rgb = np.zeros((12, 2, 2, 3), dtype=np.uint8)
+    semantic[0] = [[1, 1], [2, 0]]
+    rgb[0, 0, 0] = (255, 0, 0)
+    rgb[0, 0, 1] = (0, 0, 255)  # class 1: red and blue, mean (0.5, 0, 0.5)
+    rgb[0, 1, 0] = (0, 255, 0)  # class 2: green
+    colours = class_colours(rgb, semantic, num_classes=4)
+    assert colours.shape == (12, 12)
+    np.testing.assert_allclose(colours[0, 3:6], [0.5, 0.0, 0.5])
+    np.testing.assert_allclose(colours[0, 6:9], [0.0, 1.0, 0.0])
+    np.testing.assert_allclose(colours[0, 9:12], 0.0)  # class 3 is not in view
+    np.testing.assert_allclose(colours[1], 0.0)  # all class 0, black
+
+
+def test_the_descriptor_carries_the_colours_only_when_asked():
+    config = NodeFeatureConfig(num_classes=4, use_colours=True)
+    features = np.ones((12, 5), np.float32)
+    semantic = np.ones((12, 2, 2), np.int64)
+    rgb = np.full((12, 2, 2, 3), 51, np.uint8)
+    views = view_descriptors(features, semantic, config, rgb)
+    assert views.shape == (12, config.feature_dim(5)) == (12, 5 + 4 + 12)
+    np.testing.assert_allclose(views[:, 5 + 4 + 3 : 5 + 4 + 6], 0.2)  # class 1 at 51/255
+    with pytest.raises(ValueError, match="rgb"):
+        view_descriptors(features, semantic, config)
+    plain = view_descriptors(features, semantic, replace(config, use_colours=False), rgb)
+    np.testing.assert_array_equal(plain, views[:, : 5 + 4])
+    visited, _ = observed_node_features(features, semantic, [], config, rgb)
+    assert visited.shape == (config.feature_dim(5),)
+
+
+# --- the open vocabulary ---------------------------------------------------------------------
+
+TEXTS = ["walk past the brown table into the kitchen", "turn left at the sofa and stop"]
+
+
+@pytest.fixture(scope="module")
+def glove():
+    return load_glove()
+
+
+def test_unknown_words_glove_knows_get_their_own_ids(glove):
+    vocab = build_vocabulary(TEXTS)
+    (ids,) = encode_open_instructions(["walk past the crimson armchair zzqqxx"], vocab, glove)
+    assert ids[:3].tolist() == [vocab.stoi["walk"], vocab.stoi["past"], vocab.stoi["the"]]
+    assert int(ids[3]) == vocab.num_vocab + glove.row("crimson")
+    assert int(ids[4]) == vocab.num_vocab + glove.row("armchair")
+    assert int(ids[5]) == 1  # GloVe lacks it too: <unk>
+
+
+def test_with_frozen_embeddings_the_bridge_is_the_identity(glove):
+    vocab = build_vocabulary(TEXTS)
+    config = InstructionEncoderConfig(open_vocabulary=True, freeze_embeddings=True, dropout=0.0)
+    encoder = InstructionEncoder.from_vocabulary(vocab, config, glove)
+    ids = encode_open_instructions(["the crimson armchair"], vocab, glove)
+    embedded = encoder.embed(ids)[0]
+    np.testing.assert_allclose(embedded[1].numpy(), glove.vector("crimson"), atol=1e-5)
+    np.testing.assert_allclose(embedded[2].numpy(), glove.vector("armchair"), atol=1e-5)
+
+
+def test_the_bridge_carries_the_trained_drift_over_to_unseen_words(glove):
+    vocab = build_vocabulary(TEXTS)
+    config = InstructionEncoderConfig(open_vocabulary=True, dropout=0.0)
+    encoder = InstructionEncoder.from_vocabulary(vocab, config, glove)
+    # "Training" moved every known word by the same linear map; the bridge learns it from the
+    # vocabulary's words and applies it to an unseen one.
+    drift = torch.linalg.qr(torch.randn(50, 50, generator=torch.Generator().manual_seed(0)))[0]
+    with torch.no_grad():
+        encoder.embedding.weight[2:] = encoder.embedding.weight[2:] @ drift
+    # The toy vocabulary has fewer words than dimensions, so the fit is underdetermined; check
+    # on the known words (which it must reproduce closely) and that the unseen word moved.
+    known = encode_open_instructions(["kitchen sofa"], vocab, glove)
+    for word, vector in zip(["kitchen", "sofa"], encoder.embed(known)[0], strict=True):
+        expected = encoder.embedding.weight[vocab.stoi[word]]
+        assert torch.allclose(vector, expected)
+    bridge = encoder.bridge()
+    g = torch.from_numpy(glove.vectors[[glove.row(w) for w in ("kitchen", "sofa", "table")]].copy())
+    mapped = g @ bridge[:-1] + bridge[-1]
+    target = g @ drift
+    assert (mapped - target).norm() < 0.5 * (g - target).norm()
+    # The fit is cached until the table changes.
+    assert encoder.bridge() is bridge
+    with torch.no_grad():
+        encoder.embedding.weight[2] += 1.0
+    assert encoder.bridge() is not bridge
+
+
+def test_a_closed_encoder_refuses_ids_past_its_vocabulary():
+    encoder = InstructionEncoder(5, InstructionEncoderConfig(use_glove=False))
+    with pytest.raises(ValueError, match="outside the vocabulary"):
+        encoder(torch.tensor([[2, 9]]))
+
+
+# --- a tiny F_d with both levers learns and round-trips ---------------------------------------
+
+
+@pytest.fixture(scope="module")
+def both_levers(tiny_benchmark, test_config):
+    node_features = replace(test_config.distance.data.node_features, use_colours=True)
+    data = replace(test_config.distance.data, node_features=node_features)
+    model_config = replace(
+        test_config.distance.model,
+        output="distribution",
+        node_features=node_features,
+        text=replace(test_config.distance.model.text, open_vocabulary=True),
+    )
+    config = replace(
+        test_config.distance,
+        data=data,
+        model=model_config,
+        optim=OptimConfig(epochs=20, batch_size=8, learning_rate=3e-3, weight_decay=1e-2),
+    )
+    checkpoints = Checkpoints("test")
+    grown = {
+        split: build_distance_samples(
+            split_episodes(tiny_benchmark, split), test_config.world, data, checkpoints
+        )
+        for split in ("train", "val_seen")
+    }
+    vocab = read_episodes(tiny_benchmark / "train" / "train.json.gz").vocab
+    model, history = train_distance_function(config, vocab, grown["train"], grown["val_seen"])
+    return model, history, config, grown
+
+
+def test_an_f_d_with_colours_and_the_open_vocabulary_learns(both_levers):
+    model, history, _, grown = both_levers
+    assert model.feature_dim == grown["train"].feature_dim
+    assert history[-1]["train_loss"] < 0.6 * history[0]["train_loss"]
+    result = evaluate_distance_function(model, grown["train"], label_mean(grown["train"]))
+    assert result.mae_m < 0.7 * result.mean_baseline_mae_m, result
+
+
+@pytest.fixture(scope="module")
+def saved(both_levers, tmp_path_factory):
+    model, history, config, grown = both_levers
+    weights = tmp_path_factory.mktemp("levers") / "distance.safetensors"
+    evaluation = evaluate_distance_function(model, grown["val_seen"], 0.0)
+    write_distance_checkpoint(weights, model, config, evaluation, history, {}, "test")
+    return weights
+
+
+def test_the_open_vocabulary_survives_the_checkpoint(both_levers, saved):
+    model, _, _, grown = both_levers
+    back = load("distance", saved)
+    assert isinstance(back, DistanceFunction) and back.text.glove is not None
+    text = grown["val_seen"].instructions[0] + " by the crimson armchair"
+    ids = back.tokens([text])
+    assert int(ids.max()) >= back.vocab.num_vocab  # read through the bridge, not as <unk>
+    graphs = [grown["val_seen"].graph(g) for g in range(2)]
+    for a, b in zip(
+        model.predict(graphs, model.sentence(text)),
+        back.predict(graphs, back.sentence(text)),
+        strict=True,
+    ):
+        np.testing.assert_allclose(a, b, atol=1e-4)
+
+
+def test_a_closed_f_d_reads_unseen_words_as_unknown(tiny_benchmark):
+    vocab = read_episodes(tiny_benchmark / "train" / "train.json.gz").vocab
+    model = DistanceFunction(DistanceFunctionConfig(), vocab, feature_dim=8, glove=False)
+    assert model.text.glove is None
+    ids = model.tokens(["the crimson armchair"])
+    assert int(ids.max()) < vocab.num_vocab
+
+
+def test_greedy_walks_with_the_colour_features(saved, tiny_benchmark, tmp_path):
+    """The agent reads the colours from its own RGB views (the F_d's node features decide)."""
+    out = tmp_path / "run"
+    result = CliRunner().invoke(
+        app,
+        [
+            "eval", "--data", str(tiny_benchmark), "--split", "val_unseen", "--agent",
+            "tuned-greedy", "--distance", str(saved), "--preset", "test", "--max-episodes", "1",
+            "--workers", "1", "--out", str(out),
+        ],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    (record,) = load_results(out)
+    first = record["distance_probe"][0]
+    assert len(first["fd"]) >= 1 and record["metrics"] is not None
+
+
+def test_compounds_and_punctuation_runs_are_read_by_their_head(glove):
+    assert open_row(glove, "armchair") == glove.row("armchair")
+    assert open_row(glove, "mini-fridge") == glove.row("fridge")
+    assert open_row(glove, "..") == glove.row(".")
+    assert open_row(glove, '").') == glove.row('"')
+    assert open_row(glove, "zzqqxx") is None
+    words = GloveWords(glove)
+    assert "double-doors" in words and "zzqqxx" not in words and 3 not in words
+
+
+def test_coverage_counts_the_glove_words_of_an_open_f_d(glove):
+    vocab = build_vocabulary(TEXTS)
+    texts = ["walk past the crimson armchair", "stop by the zzqqxx"]
+    closed = vocabulary_coverage(texts, vocab, "closed")
+    opened = vocabulary_coverage(texts, vocab, "open", open_words=GloveWords(glove))
+    assert closed.unknown_types == 4  # crimson, armchair, by, zzqqxx
+    assert opened.unknown_types == 1 and opened.top_unknown == (("zzqqxx", 1),)
+    assert opened.covered_instructions == 1
