@@ -233,6 +233,38 @@ def experiments_levers(
     )
 
 
+@experiments_app.command("grounding")
+@friendly_errors
+def experiments_grounding(
+    preset: Preset = "cpu",
+    data: BenchmarkOrPreset = None,
+    runs: Path | None = results_option("grounding"),
+    out: Markdown = Path("docs/results/grounding.md"),
+    workers: Workers = 2,
+    only: list[str] | None = typer.Option(
+        None, help="Run only these rows (keys such as shipped_dw or colours_open_tuned)."
+    ),
+    write_only: bool = typer.Option(
+        False, help="Run nothing: write the page from the runs already finished."
+    ),
+):
+    """Which F_d knows where the instruction ends: each trained F_d variant planned with by
+    tuned greedy, Dreamwalker and Dreamwalker at horizon 0 on the ablation subset of
+    val_unseen, with F_d's sibling ranking and AUROC on the agents' own graphs and where the
+    failures end, paired with the preset's own F_d (resumable)."""
+    from ..commands.grounding_experiment import run_grounding_experiment
+
+    run_grounding_experiment(
+        data=benchmark_folder(data, preset, workers),
+        preset=preset,
+        runs=runs or Path("runs") / f"grounding_{preset}",
+        out=out,
+        workers=workers,
+        only=only or (),
+        write_only=write_only,
+    )
+
+
 @experiments_app.command("semantics")
 @friendly_errors
 def experiments_semantics(
