@@ -153,3 +153,26 @@ def test_an_interrupted_generation_resumes_with_identical_files(
     for path in split_files(tiny_benchmark):
         name = path.relative_to(tiny_benchmark)
         assert (tmp_path / name).read_bytes() == path.read_bytes(), name
+
+
+def test_more_training_houses_leave_the_held_out_episodes_the_same(tmp_path):
+    """``dreamwalker episodes --set benchmark.train_houses=N``: ten times the training data
+    costs only cores, and the development and test episodes do not move."""
+    from dreamwalker.commands.episodes import run_episodes
+    from dreamwalker.data.io import read_episodes
+
+    plain = run_episodes(out=tmp_path / "plain", preset="test", seed=0, workers=1)
+    more = run_episodes(
+        out=tmp_path / "more",
+        preset="test",
+        seed=0,
+        workers=1,
+        overrides=["benchmark.train_houses=3"],
+    )
+    assert more["episodes"]["train"] > plain["episodes"]["train"]
+
+    def held_out(folder, split):
+        episodes = read_episodes(folder / split / f"{split}.json.gz").episodes
+        return [(e.scene_id, e.instruction.instruction_text, e.goal_position) for e in episodes]
+
+    assert held_out(tmp_path / "plain", "val_unseen") == held_out(tmp_path / "more", "val_unseen")

@@ -17,6 +17,7 @@ from .common import (
     console,
     data_app,
     friendly_errors,
+    set_option,
 )
 
 
@@ -53,13 +54,27 @@ def episodes(
         help="Maintainers: make what was written the preset's canonical benchmark (writes "
         "its digests into src/dreamwalker/data/benchmark_digests.json).",
     ),
+    overrides: list[str] = set_option(
+        "Benchmark settings, e.g. benchmark.train_houses=1000 (ten times the training houses; "
+        "the held-out houses stay the same). Repeatable."
+    ),
 ):
     """Generate a benchmark (train, val_seen, val_unseen, test) in R2R-CE's file layout, and
     check its digest against the committed canonical one."""
     from ..commands.episodes import run_episodes
 
+    if record_canonical and overrides:
+        raise typer.BadParameter(
+            "--record-canonical takes no --set: a canonical benchmark is a preset's own"
+        )
     run_episodes(
-        out=out, preset=preset, seed=seed, workers=workers, backend=backend, address=address
+        out=out,
+        preset=preset,
+        seed=seed,
+        workers=workers,
+        backend=backend,
+        address=address,
+        overrides=overrides,
     )
     if record_canonical:
         from ..data.digest import record_canonical as record

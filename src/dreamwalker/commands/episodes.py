@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from rich.console import Console
 
+from ..config import apply_overrides, with_benchmark_seed
 from ..config import preset as get_preset
-from ..config import with_benchmark_seed
 from ..data.digest import BenchmarkDigest, canonical_digest
 from ..data.generate import house_jobs, write_benchmark
 from ..paths import ensure_output_dir
@@ -24,14 +25,17 @@ def run_episodes(
     workers: int,
     backend: str = "local",
     address: str | None = None,
+    overrides: Sequence[str] = (),
 ) -> dict:
     """Generate the preset's benchmark with ``seed`` into ``out``; returns the manifest.
     ``backend``/``address``: where the houses are generated (``local`` worker processes or
     ``ray`` workers, on the cluster at ``address`` or a local Ray instance); the files do not
-    depend on them."""
+    depend on them. ``overrides``: ``--set`` assignments such as
+    ``benchmark.train_houses=1000`` (more training houses; the held-out houses and their
+    paths stay the same). A killed run resumes: finished houses are kept in ``out``."""
     check_backend(backend, address)  # an unknown backend or a missing ray fails before any work
     console = Console()
-    config = with_benchmark_seed(get_preset(preset), seed)
+    config = apply_overrides(with_benchmark_seed(get_preset(preset), seed), overrides)
     folder = ensure_output_dir(out)
     houses = len(house_jobs(config.benchmark))
     started = time.perf_counter()
@@ -49,7 +53,13 @@ def run_episodes(
     counts = ", ".join(f"{split} {n}" for split, n in manifest["episodes"].items())
     console.print(f"episodes: {counts}; vocabulary {manifest['vocabulary_size']} words")
     console.print(f"wrote {folder} in {seconds:.0f} s ({seconds / houses:.1f} s per house)")
-    console.print(canonical_verdict(manifest, preset, seed))
+    if overrides:
+        short = manifest["digest"]["benchmark"][:12]
+        console.print(
+            f"benchmark digest {short} (with {', '.join(overrides)}: not a canonical benchmark)"
+        )
+    else:
+        console.print(canonical_verdict(manifest, preset, seed))
     return manifest
 
 
