@@ -182,3 +182,13 @@ def test_the_goal_node_is_the_best_ranked_node_within_the_radius():
     assert reading.goal_rank == 1
     assert reading.goal_true_m == pytest.approx(2.0)
     assert reading.goal_visited is True
+
+
+def test_a_goal_on_a_shared_wall_line_belongs_to_the_room_the_path_entered_last(house):
+    from dreamwalker.evaluation.failure_diagnosis import room_reached
+
+    # Rooms 4 (x 4-8) and 7 (x 8-12) share the line x = 8; the walk comes from room 4.
+    walk = np.array([[6.0, 6.0], [7.5, 6.0], [8.0, 6.0]])
+    assert room_reached(house, walk).index == 4
+    walk_in = np.array([[10.0, 6.0], [8.5, 6.0], [8.0, 6.0]])
+    assert room_reached(house, walk_in).index == 7

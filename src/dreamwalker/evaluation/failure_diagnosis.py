@@ -15,6 +15,10 @@ first class that fits, in this order:
 - ``other``: in no room (a door opening or wall gap the lookup cannot place) or the house has
   no layout.
 
+Rooms are read as the generator describes a path (``room_reached``): a walk ends in the room
+it last was inside of by more than half a wall's thickness, so a goal on the line of a door
+belongs to the room the reference path entered last, the room its instruction names.
+
 Beside the class, the room-only view (the stop's room against the goal's, whatever the path),
 and what ``F_d`` read at the last traced decision (``distance_probe``, labelled with true
 distances by the runner after the episode): the stop probability and ``F_d`` of the node the
@@ -130,6 +134,20 @@ def room_near(layout: HouseLayout, x: float, z: float, reach_m: float | None = N
     return layout.rooms[index] if gap <= reach else None
 
 
+def room_reached(layout: HouseLayout, walk_xz: np.ndarray) -> Room | None:
+    """The room a walk ``[P, 2]`` ends in, as the generator describes a path: the room of its
+    last point that lies inside a room by more than half a wall's thickness (a point in a door
+    opening or on a shared wall line belongs to the room last entered), else ``room_near`` of
+    its last point."""
+    walk = np.asarray(walk_xz, dtype=np.float64).reshape(-1, 2)
+    margin = 0.5 * layout.wall_thickness_m
+    for x, z in walk[::-1]:
+        for room in layout.rooms:
+            if room.contains(float(x), float(z), margin):
+                return room
+    return room_near(layout, float(walk[-1, 0]), float(walk[-1, 1]))
+
+
 def path_projection(path_xz: np.ndarray, point_xz: np.ndarray) -> tuple[float, float, float]:
     """``(distance m, arc m, length m)`` of ``point_xz`` ``[2]`` to the polyline ``path_xz``
     ``[P, 2]``: the planar distance to its nearest point, that point's arc length from the
@@ -217,8 +235,8 @@ def classify_failure(
     short = off <= ON_PATH_M and arc < length - PATH_END_SLACK_M
     stop_room = goal_room = None
     if layout is not None:
-        stop_room = room_near(layout, float(end[0]), float(end[1]))
-        goal_room = room_near(layout, float(goal_xz[0]), float(goal_xz[1]))
+        stop_room = room_reached(layout, trajectory[:, [0, 2]])
+        goal_room = room_reached(layout, np.vstack([path_xz, np.reshape(goal_xz, (1, 2))]))
     if stop_room is None or goal_room is None:
         view = "no_room"
     elif stop_room.index == goal_room.index:
@@ -335,6 +353,7 @@ __all__ = [
     "failure_json",
     "path_projection",
     "room_near",
+    "room_reached",
     "stop_reading",
     "summarise_failures",
 ]
