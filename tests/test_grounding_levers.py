@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from dreamwalker.checkpoint_kinds import load
 from dreamwalker.cli import app
 from dreamwalker.data.coverage import vocabulary_coverage
+from dreamwalker.data.hard_negatives import hard_negative, swap_last_mention
 from dreamwalker.data.io import read_episodes
 from dreamwalker.data.vocab import build_vocabulary
 from dreamwalker.evaluation.results_file import load_results
@@ -33,14 +34,19 @@ from dreamwalker.perception.text import (
 )
 from dreamwalker.planning.distance_model import DistanceFunction, DistanceFunctionConfig
 from dreamwalker.training.distance import (
+    distance_loss,
     evaluate_distance_function,
+    hard_negative_texts,
     label_mean,
+    new_distance_function,
     train_distance_function,
+    training_batches,
     write_distance_checkpoint,
 )
 from dreamwalker.training.distance_data import build_distance_samples
 from dreamwalker.training.loop import OptimConfig
 from dreamwalker.training.run_options import Checkpoints
+from dreamwalker.training_configs import HardNegativeConfig
 
 # --- class colours ---------------------------------------------------------------------------
 
@@ -245,3 +251,105 @@ def test_coverage_counts_the_glove_words_of_an_open_f_d(glove):
     assert closed.unknown_types == 4  # crimson, armchair, by, zzqqxx
     assert opened.unknown_types == 1 and opened.top_unknown == (("zzqqxx", 1),)
     assert opened.covered_instructions == 1
+
+
+# --- hard negatives --------------------------------------------------------------------------
+
+
+def test_a_hard_negative_changes_only_the_last_landmark_or_room():
+    rng = np.random.default_rng(0)
+    text = "Leave the kitchen, pass the sofa and go into the bedroom. Stop next to the bed."
+    landmark = swap_last_mention(text, "landmark", rng)
+    assert landmark.startswith("Leave the kitchen, pass the sofa and go into the bedroom.")
+    assert not landmark.endswith("the bed.") and landmark != text
+    room = swap_last_mention(text, "room", rng)
+    assert room.startswith("Leave the kitchen, pass the sofa and go into the ")
+    assert room.endswith(". Stop next to the bed.") and "bedroom" not in room
+    assert swap_last_mention("Turn left and walk on.", "landmark", rng) is None
+    assert hard_negative("Turn left and walk on.", rng) is None
+    # A plural stays plural; a capital stays a capital.
+    plural_swap = swap_last_mention("Stop between the two chairs.", "landmark", rng)
+    assert plural_swap.endswith("s.") and "chairs" not in plural_swap
+    assert swap_last_mention("Kitchen first.", "room", rng)[0].isupper()
+
+
+def test_hard_negatives_need_the_stop_head(tiny_benchmark, test_config):
+    config = replace(
+        test_config.distance,
+        model=replace(test_config.distance.model, output="regression"),
+        negatives=HardNegativeConfig(weight=1.0),
+    )
+    with pytest.raises(ValueError, match="distribution"):
+        config.check_negatives()
+
+
+def test_a_negative_batch_trains_the_stop_down_at_the_goal_only(tiny_benchmark, test_config):
+    """Graphs paired with a hard negative leave the distance loss, and the negative term alone
+    lowers the stop probability of their nodes within 3 m under that instruction."""
+    train = build_distance_samples(
+        split_episodes(tiny_benchmark, "train"),
+        test_config.world,
+        test_config.distance.data,
+        Checkpoints("test"),
+    )
+    vocab = read_episodes(tiny_benchmark / "train" / "train.json.gz").vocab
+    config = replace(
+        test_config.distance,
+        model=replace(test_config.distance.model, output="distribution"),
+        negatives=HardNegativeConfig(weight=1.0, fraction=1.0),
+    )
+    model = new_distance_function(config, vocab, train)
+    negatives = hard_negative_texts(train, config.negatives)
+    batches = list(
+        training_batches(model, train, 64, torch.Generator().manual_seed(0), negatives, 1.0)
+    )
+    (batch,) = batches
+    assert batch.negative is not None
+    near_goal = batch.negative & (batch.labels < 3.0)
+    assert near_goal.any()
+    # Every graph with a node within 3 m got its negative; the others kept their instruction.
+    for g in range(batch.graphs.num_graphs):
+        nodes = batch.graphs.node_graph == g
+        assert bool(batch.negative[nodes].all()) == bool((batch.labels[nodes] < 3.0).any())
+
+    def stop_near_goal() -> float:
+        with torch.no_grad():
+            raw = model.raw(batch.graphs, model.encode(batch.token_ids))
+            _, p = model.distances_and_stop_of_raw(raw)
+        return float(p[near_goal].mean())
+
+    before = stop_near_goal()
+    only_negative = replace(batch, labels=torch.where(batch.negative, batch.labels, torch.nan))
+    optimiser = torch.optim.Adam(model.parameters(), lr=0.01)
+    for _ in range(20):
+        optimiser.zero_grad()
+        distance_loss(model, only_negative, negatives=config.negatives).backward()
+        optimiser.step()
+    assert stop_near_goal() < 0.5 * before
+
+
+def test_text_gating_starts_as_no_gate():
+    from dreamwalker.planning.distance import DistanceNetConfig, DistanceNetwork, collate_graphs
+
+    torch.manual_seed(0)
+    plain = DistanceNetwork(6, 8, DistanceNetConfig(hidden_dim=8, heads=2, mlp_hidden=16))
+    gated = DistanceNetwork(
+        6, 8, DistanceNetConfig(hidden_dim=8, heads=2, mlp_hidden=16, text_gating=True)
+    )
+    gated.load_state_dict(plain.state_dict(), strict=False)
+    from dreamwalker.world_model.graph_arrays import GraphArrays
+
+    rng = np.random.default_rng(0)
+    graph = GraphArrays(
+        positions=rng.standard_normal((3, 2)),
+        visited_mask=np.array([True, False, False]),
+        features=rng.standard_normal((3, 6)).astype(np.float32),
+        edge_index=np.array([[0, 0, 1, 2], [1, 2, 0, 0]]),
+        edge_features=rng.standard_normal((4, 3)).astype(np.float32),
+    )
+    batch = collate_graphs([graph])
+    sentence = torch.randn(1, 8)
+    torch.testing.assert_close(plain(batch, sentence), gated(batch, sentence))
+    with torch.no_grad():
+        gated.gate_out.bias.fill_(1.0)
+    assert not torch.allclose(plain(batch, sentence), gated(batch, sentence))

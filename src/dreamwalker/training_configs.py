@@ -143,6 +143,32 @@ class SiblingRankingConfig:
 
 
 @dataclass(frozen=True)
+class HardNegativeConfig:
+    """Beyond the paper: hard negatives (``data.hard_negatives``). In each batch, a share
+    ``fraction`` of the graphs that hold a node within the stop radius of the goal is paired
+    with a hard negative of its instruction (its last landmark or room swapped for another)
+    instead; under it, the nodes within the radius are trained towards a low stop probability,
+    ``-log(1 - P(d < r))`` averaged over them and added ``weight`` times to the loss (no other
+    node of such a graph is trained). ``weight`` 0 (the default) turns it off; it needs the
+    distribution output."""
+
+    weight: float = 0.0
+    fraction: float = 0.25
+    landmark_share: float = 0.5
+    """Share of negatives that swap the last landmark (the rest the last room)."""
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.weight < 0 or not 0.0 <= self.fraction <= 1.0:
+            raise ValueError(
+                f"hard negatives need weight >= 0 and fraction in [0, 1], got {self.weight}, "
+                f"{self.fraction}"
+            )
+        if not 0.0 <= self.landmark_share <= 1.0:
+            raise ValueError(f"landmark_share must be in [0, 1], got {self.landmark_share}")
+
+
+@dataclass(frozen=True)
 class DistanceTrainingConfig:
     """Everything ``dreamwalker train distance`` needs besides the world and the benchmark."""
 
@@ -162,8 +188,19 @@ class DistanceTrainingConfig:
     """The supplement's AdamW learning rate, for the record (see ``training.distance``)."""
     ranking: SiblingRankingConfig = field(default_factory=SiblingRankingConfig)
     """The sibling ranking loss (off by default)."""
+    negatives: HardNegativeConfig = field(default_factory=HardNegativeConfig)
+    """Hard negatives of the instructions (off by default)."""
     max_train_paths: int | None = None
     max_eval_paths: int | None = None
+
+    def check_negatives(self) -> None:
+        """Raise ``ValueError`` when hard negatives are on without the stop head they train
+        (``model.output`` must be ``distribution``)."""
+        if self.negatives.weight > 0 and self.model.output != "distribution":
+            raise ValueError(
+                "distance.negatives.weight > 0 trains the stop probability: it needs "
+                f"distance.model.output=distribution, not {self.model.output!r}"
+            )
 
     def check_node_features(self) -> None:
         """Raise ``ValueError`` when the graphs would be grown with other node features than
@@ -275,6 +312,7 @@ __all__ = [
     "RowDepthPriorConfig",
     "SegmenterDataConfig",
     "SegmenterTrainingConfig",
+    "HardNegativeConfig",
     "SiblingRankingConfig",
     "SynthesizerDataConfig",
     "SynthesizerTrainingConfig",

@@ -91,6 +91,18 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         "--set distance.model.node_features.use_colours=true "
         "--set distance.data.node_features.use_colours=true",
     ),
+    GroundingVariant(
+        "colours_open_neg",
+        "+ class colours, open vocabulary, hard negatives (first phase)",
+        "runs/grounding/distance_colours_open_neg.safetensors",
+        "dreamwalker train distance --preset cpu --data DIR --run-dir "
+        "runs/grounding/train_colours_open_neg --weights "
+        "runs/grounding/distance_colours_open_neg.safetensors "
+        "--set distance.model.text.open_vocabulary=true "
+        "--set distance.model.node_features.use_colours=true "
+        "--set distance.data.node_features.use_colours=true "
+        "--set distance.negatives.weight=1.0",
+    ),
 )
 """The levers' ``F_d`` variants for the ``cpu`` preset, each with the command that trains it
 (its checkpoint lies in ``runs/`` until one is shipped)."""

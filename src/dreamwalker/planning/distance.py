@@ -105,6 +105,11 @@ class DistanceNetConfig:
         meet the candidate that looks at a sofa; the pooled sentence alone gives every node
         of a graph the same text. The network then needs the token states (a
         ``perception.text.TextEncoding``), not only the sentence vector.
+    text_gating: beyond the paper, let the instruction scale each node's state, not only add
+        to it: the node's input state and its last layer's state are each multiplied by
+        ``1 + tanh(W X)`` (a FiLM gate per graph, started at 1), so whether a node's view
+        matches what the instruction names can be a product of the two, which an added text
+        term reaches only through the ReLUs.
     """
 
     hidden_dim: int = 128
@@ -117,6 +122,7 @@ class DistanceNetConfig:
     progress_inputs: bool = False
     graph_readout: bool = False
     token_grounding: bool = False
+    text_gating: bool = False
 
     def __post_init__(self) -> None:
         if self.hidden_dim < 1 or self.heads < 1 or self.mlp_hidden < 1:
@@ -401,6 +407,13 @@ class DistanceNetwork(nn.Module):
         self.layers = nn.ModuleList(
             _EdgeGATLayer(hidden, text_dim, config) for _ in range(config.num_layers)
         )
+        self.gate_in = self.gate_out = None
+        if config.text_gating:
+            self.gate_in = nn.Linear(text_dim, hidden)
+            self.gate_out = nn.Linear(text_dim, hidden)
+            for gate in (self.gate_in, self.gate_out):  # start as no gate: 1 + tanh(0)
+                nn.init.zeros_(gate.weight)
+                nn.init.zeros_(gate.bias)
         # Head: Linear([h, X], mlp_hidden) -> ReLU -> Linear(mlp_hidden, 1).
         self.head_in = nn.Linear(hidden, config.mlp_hidden)
         self.head_text = (
@@ -444,7 +457,10 @@ class DistanceNetwork(nn.Module):
         if self.config.progress_inputs:
             parts.append(progress_inputs(batch).to(sentence.dtype))
         nodes = torch.cat(parts, 1)
-        h = self.node_in(nodes) + self.node_text(graph_x).index_select(0, node_graph)
+        h = self.node_in(nodes)
+        if self.gate_in is not None:
+            h = h * (1.0 + torch.tanh(self.gate_in(graph_x))).index_select(0, node_graph)
+        h = h + self.node_text(graph_x).index_select(0, node_graph)
         if self.grounding is not None:
             node_text = batch.graph_text.index_select(0, node_graph)
             h = h + self.grounding(nodes, text.tokens, text.mask, node_text)
@@ -452,6 +468,8 @@ class DistanceNetwork(nn.Module):
         edge_graph = node_graph.index_select(0, target)
         for layer in self.layers:
             h = layer(h, batch.edge_features, source, target, edge_graph, graph_x)
+        if self.gate_out is not None:
+            h = h * (1.0 + torch.tanh(self.gate_out(graph_x))).index_select(0, node_graph)
         # Linear([h, X]) -> ReLU built in one [N, mlp_hidden] buffer (the largest activation).
         if self.head_text is not None:
             per_graph = self.head_text(graph_x) + self.head_in.bias

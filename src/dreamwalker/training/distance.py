@@ -22,7 +22,7 @@ value is kept in ``paper_learning_rate`` (the ``paper`` preset uses it).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
@@ -33,13 +33,19 @@ import torch
 
 from ..actions import SUCCESS_DISTANCE_M
 from ..checkpoint_kinds import KINDS
+from ..data.hard_negatives import hard_negative
 from ..data.schema import Vocabulary
 from ..planning.distance import GraphBatch, collate_graphs
 from ..planning.distance_model import (
     DistanceFunction,
     distribution_targets,
 )
-from ..training_configs import PAPER_LEARNING_RATE, DistanceTrainingConfig, SiblingRankingConfig
+from ..training_configs import (
+    PAPER_LEARNING_RATE,
+    DistanceTrainingConfig,
+    HardNegativeConfig,
+    SiblingRankingConfig,
+)
 from .checkpoint import save_trained
 from .distance_data import DistanceSamples
 from .loop import train
@@ -58,54 +64,115 @@ class DistanceBatch:
     labels: torch.Tensor
     weights: torch.Tensor | None = None
     """``[N]`` per-node loss weights (``DistanceSamples.weights``; None: all 1)."""
+    negative: torch.Tensor | None = None
+    """``[N]`` bool: the node's graph is paired with a hard negative of its instruction
+    (``HardNegativeConfig``; None: none is)."""
 
 
 def distance_batch(
-    model: DistanceFunction, samples: DistanceSamples, rows: np.ndarray, texts: list[int]
+    model: DistanceFunction,
+    samples: DistanceSamples,
+    rows: np.ndarray,
+    texts: list[int],
+    instructions: Sequence[str] | None = None,
+    negative_rows: Sequence[bool] | None = None,
 ) -> DistanceBatch:
     """The graphs ``rows`` of ``samples``, graph ``rows[k]`` paired with instruction
-    ``texts[k]`` (an index into ``samples.instructions``)."""
+    ``texts[k]`` (an index into ``instructions``, default ``samples.instructions``);
+    ``negative_rows[k]``: that instruction is a hard negative."""
+    instructions = samples.instructions if instructions is None else instructions
     graphs = [samples.graph(int(g)) for g in rows]
     unique = sorted(set(texts))
     where = {t: k for k, t in enumerate(unique)}
     batch = collate_graphs(graphs, [where[t] for t in texts])
-    token_ids = model.tokens([samples.instructions[t] for t in unique])
-    labels = torch.from_numpy(np.concatenate([samples.graph_labels(int(g)) for g in rows]))
+    token_ids = model.tokens([instructions[t] for t in unique])
+    per_graph = [samples.graph_labels(int(g)) for g in rows]
+    labels = torch.from_numpy(np.concatenate(per_graph))
     weights = None
     if samples.weights is not None:
         weights = torch.from_numpy(
             np.concatenate([samples.graph_weights(int(g)) for g in rows]).astype(np.float32)
         )
-    return DistanceBatch(batch, token_ids, labels, weights)
+    negative = None
+    if negative_rows is not None and any(negative_rows):
+        negative = torch.from_numpy(
+            np.concatenate(
+                [
+                    np.full(len(graph_labels), bool(flag))
+                    for graph_labels, flag in zip(per_graph, negative_rows, strict=True)
+                ]
+            )
+        )
+    return DistanceBatch(batch, token_ids, labels, weights, negative)
+
+
+def hard_negative_texts(samples: DistanceSamples, config: HardNegativeConfig) -> list[str | None]:
+    """Per instruction of ``samples``, one hard negative (``data.hard_negatives``), drawn
+    with ``config.seed``; None where the instruction names no landmark and no room."""
+    rng = np.random.default_rng(config.seed)
+    return [hard_negative(t, rng, config.landmark_share) for t in samples.instructions]
 
 
 def training_batches(
-    model: DistanceFunction, samples: DistanceSamples, batch_size: int, generator: torch.Generator
+    model: DistanceFunction,
+    samples: DistanceSamples,
+    batch_size: int,
+    generator: torch.Generator,
+    negatives: Sequence[str | None] | None = None,
+    negative_fraction: float = 0.0,
 ) -> Iterator[DistanceBatch]:
-    """One epoch: graphs shuffled by ``generator``, each with a random instruction of its path."""
+    """One epoch: graphs shuffled by ``generator``, each with a random instruction of its
+    path; with ``negatives`` (``hard_negative_texts``), a share ``negative_fraction`` of the
+    graphs holding a node within the stop radius get that instruction's hard negative."""
     order = torch.randperm(len(samples), generator=generator).numpy()
     choices = samples.path_instructions()
     draws = torch.rand(len(samples), generator=generator).numpy()
+    flips = torch.rand(len(samples), generator=generator).numpy()
+    instructions = list(samples.instructions)
+    offset = len(instructions)
+    if negatives is not None:
+        instructions += [t or "" for t in negatives]
     for start in range(0, len(order), batch_size):
         rows = order[start : start + batch_size]
-        texts = []
+        texts, flags = [], []
         for g in rows:
             options = choices[int(samples.graph_path[g])]
-            texts.append(int(options[min(int(draws[g] * len(options)), len(options) - 1)]))
-        yield distance_batch(model, samples, rows, texts)
+            text = int(options[min(int(draws[g] * len(options)), len(options) - 1)])
+            flag = (
+                negatives is not None
+                and flips[g] < negative_fraction
+                and negatives[text] is not None
+                and bool(np.any(samples.graph_labels(int(g)) < STOP_RADIUS_M))
+            )
+            texts.append(offset + text if flag else text)
+            flags.append(flag)
+        yield distance_batch(model, samples, rows, texts, instructions, flags)
 
 
 def distance_loss(
-    model: DistanceFunction, batch: DistanceBatch, ranking: SiblingRankingConfig | None = None
+    model: DistanceFunction,
+    batch: DistanceBatch,
+    ranking: SiblingRankingConfig | None = None,
+    negatives: HardNegativeConfig | None = None,
 ) -> torch.Tensor:
     """Over the batch's labelled nodes, weighted by ``batch.weights``: the mean squared error
     (m^2) of the regression output, or the cross-entropy of the distribution output against
     ``distribution_targets``; plus ``ranking.weight`` times the sibling ranking loss
-    (``SiblingRankingConfig``) when that is on."""
+    (``SiblingRankingConfig``) when that is on; plus, for graphs paired with a hard negative
+    (``batch.negative``, whose nodes are left out of the rest), ``negatives.weight`` times
+    ``-log(1 - P(d < r))`` over their nodes within the stop radius."""
     raw = model.raw(batch.graphs, model.encode(batch.token_ids))
     known = torch.isfinite(batch.labels)
     if batch.weights is not None:
         known &= batch.weights > 0
+    negative_loss = None
+    if batch.negative is not None:
+        near_goal = batch.negative & known & (batch.labels < STOP_RADIUS_M)
+        known &= ~batch.negative
+        if bool(near_goal.any()):
+            log_p = torch.log_softmax(raw[near_goal], dim=-1)
+            far = torch.logsumexp(log_p[:, model.stop_bins() :], dim=-1)  # log(1 - P(d < r))
+            negative_loss = -far.mean()
     labels = batch.labels[known]
     weights = batch.weights[known] if batch.weights is not None else torch.ones_like(labels)
     if model.has_stop:
@@ -114,6 +181,8 @@ def distance_loss(
     else:
         per_node = (raw[known] * model.config.distance_scale_m - labels) ** 2
     loss = (per_node * weights).sum() / weights.sum().clamp_min(1e-6)
+    if negative_loss is not None and negatives is not None:
+        loss = loss + negatives.weight * negative_loss
     if ranking is None or ranking.weight == 0:
         return loss
     near, far = sibling_pairs(batch.graphs, batch.labels, known, ranking.margin_m)
@@ -210,6 +279,46 @@ def predict_samples_with_stop(
     return distances, np.concatenate(stops) if stops else np.zeros(0, np.float32)
 
 
+@torch.no_grad()
+def negative_stop_gap(
+    model: DistanceFunction,
+    samples: DistanceSamples,
+    config: HardNegativeConfig | None = None,
+    batch_graphs: int = 64,
+) -> float:
+    """How much the end of the instruction decides the stop: over the nodes within the stop
+    radius of the goal, the mean ``P(d < r)`` with each path's first instruction minus with a
+    hard negative of it (``data.hard_negatives``, seeded by ``config.seed``); NaN when no
+    node is near a goal or ``F_d`` has no stop head."""
+    if not model.has_stop:
+        return math.nan
+    config = config or HardNegativeConfig()
+    model.eval()
+    negatives = hard_negative_texts(samples, config)
+    firsts = [int(options[0]) for options in samples.path_instructions()]
+    offset = len(samples.instructions)
+    instructions = list(samples.instructions) + [t or "" for t in negatives]
+    gaps = []
+    for start in range(0, len(samples), batch_graphs):
+        rows = np.arange(start, min(start + batch_graphs, len(samples)))
+        texts = [firsts[int(samples.graph_path[g])] for g in rows]
+        keep = [negatives[t] is not None for t in texts]
+        rows = rows[np.asarray(keep, dtype=bool)]
+        if not len(rows):
+            continue
+        texts = [firsts[int(samples.graph_path[g])] for g in rows]
+        scores = []
+        for shifted in (texts, [offset + t for t in texts]):
+            batch = distance_batch(model, samples, rows, shifted, instructions)
+            _, p = model.distances_and_stop(batch.graphs, model.encode(batch.token_ids))
+            scores.append(p.numpy())
+        labels = batch.labels.numpy()
+        near = np.isfinite(labels) & (labels < STOP_RADIUS_M)
+        gaps.append(scores[0][near] - scores[1][near])
+    joined = np.concatenate(gaps) if gaps else np.zeros(0)
+    return float(joined.mean()) if joined.size else math.nan
+
+
 def evaluate_distance_function(
     model: DistanceFunction, samples: DistanceSamples, train_mean_m: float
 ) -> DistanceEvaluation:
@@ -299,22 +408,36 @@ def train_distance_function(
     model = init if init is not None else new_distance_function(config, vocab, train_samples)
     train_mean = label_mean(train_samples)
 
+    negatives = config.negatives
+    use_negatives = negatives.weight > 0
+    if use_negatives and not model.has_stop:
+        raise ValueError("hard negatives train the stop probability: use the distribution output")
+    train_negatives = hard_negative_texts(train_samples, negatives) if use_negatives else None
+
     def evaluate(m: DistanceFunction) -> dict[str, float]:
         result = evaluate_distance_function(m, eval_samples, train_mean)
-        return {
+        out = {
             "val_mae_m": result.mae_m,
             "val_within_3m_accuracy": result.within_3m_accuracy,
             "val_swapped_mae_m": result.swapped_mae_m,
         }
+        if m.has_stop:
+            out["val_negative_stop_gap"] = negative_stop_gap(m, eval_samples, negatives)
+        return out
 
     steps = -(-len(train_samples) // config.optim.batch_size)
     history = train(
         model,
         config.optim,
         lambda generator: training_batches(
-            model, train_samples, config.optim.batch_size, generator
+            model,
+            train_samples,
+            config.optim.batch_size,
+            generator,
+            train_negatives,
+            negatives.fraction,
         ),
-        partial(distance_loss, ranking=config.ranking),
+        partial(distance_loss, ranking=config.ranking, negatives=negatives),
         run_dir=run_dir,
         evaluate=evaluate,
         on_step=on_step,
@@ -355,6 +478,8 @@ __all__ = [
     "SiblingRankingConfig",
     "distance_batch",
     "distance_loss",
+    "hard_negative_texts",
+    "negative_stop_gap",
     "sibling_pairs",
     "evaluate_distance_function",
     "label_mean",

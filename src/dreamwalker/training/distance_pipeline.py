@@ -112,6 +112,7 @@ def train_distance_run(
     started = time.perf_counter()
     training = config.distance
     training.check_node_features()
+    training.check_negatives()
     paths = run_paths("distance", config.preset, options)
     folder = ensure_benchmark(inputs.data, paths.run_dir, config.preset, options.jobs, progress)
     fraction = training.data.imagined_fraction
