@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from dreamwalker.experiments.grounding import (
     TRAINED_VARIANTS,
     GroundingVariant,
@@ -19,7 +21,7 @@ def test_every_variant_is_paired_with_the_preset_agents_own_f_d():
     assert variants[0].checkpoint == "distance_cpu_imagined"
     assert set(TRAINED_VARIANTS) <= set(variants)
     rows = plan_rows(variants)
-    assert len(rows) == 3 * len(variants)
+    assert len(rows) == 4 * len(variants)
     pairs = claimed_pairs(rows)
     references = {p.reference for p in pairs}
     assert all(r.startswith(("tuned greedy, shipped", "Dreamwalker")) for r in references)
@@ -39,7 +41,7 @@ def test_the_page_shows_finished_rows_and_names_untrained_variants(tiny_benchmar
         runs=tmp_path / "runs",
         out=out,
         workers=1,
-        only=["shipped_tuned"],
+        only=["shipped_tuned", "shipped_tuned_swapped"],
         variants=variants,
     )
     assert "Not trained yet: a later F_d" in markdown
@@ -50,3 +52,9 @@ def test_the_page_shows_finished_rows_and_names_untrained_variants(tiny_benchmar
     assert 0.0 <= run["never_within"] <= 1.0
     assert stored["untrained"] == ["later"]
     assert "shipped_dw" in stored["missing"]
+    swapped = stored["runs"]["shipped_tuned_swapped"]
+    if run["sr"] > 0:
+        assert stored["swapped_sr_cost"]["shipped"] == pytest.approx(1 - swapped["sr"] / run["sr"])
+    # The swapped run really read other instructions: its folder says so.
+    config = json.loads((tmp_path / "runs" / "shipped_tuned_swapped" / "config.json").read_text())
+    assert config["identity"]["swap_instructions"] is True

@@ -122,12 +122,20 @@ def default_variants(preset: str) -> tuple[GroundingVariant, ...]:
     return (shipped, FIRST_PHASE, *TRAINED_VARIANTS)
 
 
-AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...]], ...] = (
-    ("tuned", "tuned-greedy", ()),
-    ("dw", "dreamwalker", ()),
-    ("dw_h0", "dreamwalker", (("agent.search.horizon", 0),)),
+AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...], bool], ...] = (
+    ("tuned", "tuned-greedy", (), False),
+    ("dw", "dreamwalker", (), False),
+    ("dw_h0", "dreamwalker", (("agent.search.horizon", 0),), False),
+    ("tuned_swapped", "tuned-greedy", (), True),
 )
-AGENT_LABELS = {"tuned": "tuned greedy", "dw": "Dreamwalker", "dw_h0": "Dreamwalker, horizon 0"}
+"""Per ``F_d``: the agents that plan with it (key, agent, settings, swapped instructions)."""
+AGENT_LABELS = {
+    "tuned": "tuned greedy",
+    "dw": "Dreamwalker",
+    "dw_h0": "Dreamwalker, horizon 0",
+    "tuned_swapped": "tuned greedy, swapped instructions",
+}
+PAIRED_AGENTS = ("tuned", "dw", "dw_h0")
 
 
 @dataclass(frozen=True)
@@ -140,6 +148,7 @@ class GroundingRun:
     agent_key: str
     agent: str
     settings: tuple[tuple[str, Any], ...]
+    swap_instructions: bool = False
 
     def assignments(self) -> list[str]:
         """The settings as ``--set`` assignments (the ``F_d`` first)."""
@@ -157,9 +166,10 @@ def plan_rows(variants: Sequence[GroundingVariant]) -> tuple[GroundingRun, ...]:
             a_key,
             agent,
             settings,
+            swap,
         )
         for v in variants
-        for a_key, agent, settings in AGENTS
+        for a_key, agent, settings, swap in AGENTS
     )
 
 
@@ -181,7 +191,7 @@ def claimed_pairs(rows: Sequence[GroundingRun]) -> list[ClaimedPair]:
     return [
         ClaimedPair(row.label, base[row.agent_key].label, "greater", metric)
         for row in rows
-        if row.variant.key != reference and row.agent_key in base
+        if row.variant.key != reference and row.agent_key in base and row.agent_key in PAIRED_AGENTS
         for metric in ("sr", "spl")
     ]
 
@@ -213,6 +223,21 @@ class _Scorer:
         return out
 
 
+def language_costs(
+    rows: Sequence[GroundingRun], done: Mapping[str, Mapping[str, Any]]
+) -> dict[str, float]:
+    """Per variant key, the share of tuned greedy's SR that swapped instructions cost it
+    (``1 - SR swapped / SR``), where both runs are done."""
+    out = {}
+    for row in rows:
+        if row.agent_key != "tuned_swapped" or row.key not in done:
+            continue
+        own = f"{row.variant.key}_tuned"
+        if own in done and done[own]["sr"] > 0:
+            out[row.variant.key] = 1.0 - done[row.key]["sr"] / done[own]["sr"]
+    return out
+
+
 def grounding_columns(records: Sequence[Mapping[str, Any]], scorer: _Scorer) -> dict[str, float]:
     """The ``GROUNDING_COLUMNS`` of one run's records."""
     probe = probe_metrics(records)
@@ -233,6 +258,14 @@ def grounding_columns(records: Sequence[Mapping[str, Any]], scorer: _Scorer) -> 
         "short_on_path": share("short_on_path"),
         "other_rooms": share("same_type_room", "other_type_room", "other"),
     }
+
+
+def _language_lines(rows: Sequence[GroundingRun], done: Mapping[str, Mapping[str, Any]]) -> str:
+    costs = language_costs(rows, done)
+    labels = {row.variant.key: row.variant.label for row in rows}
+    if not costs:
+        return "(no pair of runs finished yet)\n"
+    return "".join(f"- {labels[k]}: {100 * v:.1f} %\n" for k, v in costs.items())
 
 
 def grounding_markdown(
@@ -279,6 +312,11 @@ def grounding_markdown(
             "visited nodes within 3 m. The last five columns are shares of all episodes "
             "(`dreamwalker diagnose` gives the whole table per run).\n",
             table(GROUNDING_COLUMNS, scores),
+            "## The language check\n",
+            "How much of tuned greedy's SR swapped instructions (another path's instruction in "
+            "the same house, `--swap-instructions`) cost it, per `F_d` (issue 27's goal: at "
+            "least 60 %):\n",
+            _language_lines(rows, done),
             "## Paired differences\n",
             "Each variant against the shipped `F_d`, with the same agent (paired on the same "
             "episodes, 95 % house-bootstrap interval, claimed higher; development results).\n",
@@ -321,7 +359,10 @@ def run_grounding_experiment(
         "command": f"dreamwalker experiments grounding --preset {preset}",
     }
     planned = [
-        PageRun(row.key, row.agent, subset.split, subset.count, eval_config(preset, {}, row.assignments()))
+        PageRun(
+            row.key, row.agent, subset.split, subset.count,
+            eval_config(preset, {}, row.assignments()), row.swap_instructions,
+        )
         for row in rows
     ]  # fmt: skip
     sweep = PageSweep(data, runs, planned, {subset.split: subset.split_size})
@@ -354,6 +395,7 @@ def run_grounding_experiment(
             },
             "missing": [row.key for row in rows if row.key not in done],
             "untrained": [v.key for v in untrained],
+            "swapped_sr_cost": language_costs(rows, done),
             "comparisons": records,
         }
         write_page(out, markdown + "\n" + digests_section(digests), stored)

@@ -62,6 +62,8 @@ class PageRun:
     split: str
     episodes: int | None
     config: Config
+    swap_instructions: bool = False
+    """Give every episode another path's instruction (the language check)."""
 
 
 class PageSweep:
@@ -88,6 +90,7 @@ class PageSweep:
                     out=self.runs / run.key,
                     config=run.config,
                     selection=EpisodeSelection(count=run.episodes, spread=True),
+                    swap_instructions=run.swap_instructions,
                 ),
             )
             for run in self._planned.values()
