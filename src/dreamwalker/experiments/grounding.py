@@ -103,6 +103,16 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         "--set distance.data.node_features.use_colours=true "
         "--set distance.negatives.weight=1.0",
     ),
+    GroundingVariant(
+        "data10x",
+        "ten times the training houses (1,000; the shipped recipe, first phase)",
+        "runs/grounding/distance_data10x.safetensors",
+        "dreamwalker episodes DIR10X --preset cpu --set benchmark.train_houses=1000, then "
+        "dreamwalker train distance --preset cpu --data DIR10X --run-dir "
+        "runs/grounding/train_data10x --weights runs/grounding/distance_data10x.safetensors "
+        "--set distance.dagger.max_paths=1600 (resumable: graphs are kept per house, the "
+        "training state per epoch)",
+    ),
 )
 """The levers' ``F_d`` variants for the ``cpu`` preset, each with the command that trains it
 (its checkpoint lies in ``runs/`` until one is shipped)."""
