@@ -16,17 +16,26 @@ from dreamwalker.experiments.grounding import (
 )
 
 
-def test_every_variant_is_paired_with_the_preset_agents_own_f_d():
+def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
     variants = default_variants("cpu")
     assert variants[0].checkpoint == "distance_cpu_imagined"
     assert set(TRAINED_VARIANTS) <= set(variants)
     rows = plan_rows(variants)
     assert len(rows) == 4 * len(variants)
     pairs = claimed_pairs(rows)
-    references = {p.reference for p in pairs}
-    assert all(r.startswith(("tuned greedy, shipped", "Dreamwalker")) for r in references)
+    labels = {(row.variant.key, row.agent_key): row.label for row in rows}
     assert {p.metric for p in pairs} == {"sr", "spl"}
-    assert len(pairs) == 2 * 3 * (len(variants) - 1)
+    # The first phase against the shipped F_d; a first-phase lever against the first phase;
+    # hard negatives against what they are added to. The swapped runs are not paired.
+    for variant, reference in (
+        ("phase1", "shipped"),
+        ("colours_open", "phase1"),
+        ("colours_open_neg", "colours_open"),
+    ):
+        for agent in ("tuned", "dw", "dw_h0"):
+            found = [p for p in pairs if p.row == labels[(variant, agent)]]
+            assert {p.reference for p in found} == {labels[(reference, agent)]}
+    assert not any("swapped" in p.row for p in pairs)
     for row in rows:
         assert row.assignments()[0] == f"agent.checkpoints.distance={row.variant.checkpoint}"
 

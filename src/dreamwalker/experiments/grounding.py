@@ -6,8 +6,9 @@ Dreamwalker (the preset's agent) and Dreamwalker at horizon 0. Per run the page 
 navigation metrics, ``F_d``'s own scores on the graphs the agent built (``distance_probe``:
 sibling ranking, "within 3 m" AUROC, MAE) and where the failures end (``failure_diagnosis``:
 the share that never came within 3 m, overshot, stopped in the goal's room, short on the path,
-in another room). Each variant is paired with the shipped ``F_d`` per agent (SR and SPL, 95 %
-house-bootstrap intervals).
+in another room). Each variant is paired, per agent, with the variant it adds one lever to
+(``GroundingVariant.reference``; the first-phase variants with the shipped first phase), SR
+and SPL with 95 % house-bootstrap intervals.
 
 A variant is a checkpoint plus the command that trains it; a variant whose checkpoint is not
 there yet is listed as not trained. A finished run is not rerun, a half-done one resumes, and
@@ -71,6 +72,9 @@ class GroundingVariant:
     label: str
     checkpoint: str
     command: str
+    reference: str | None = None
+    """The key of the variant it is paired with (one lever added to it); None: the first
+    variant, the preset agent's own ``F_d``."""
 
 
 FIRST_PHASE = GroundingVariant(
@@ -90,6 +94,7 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         "--set distance.model.text.open_vocabulary=true "
         "--set distance.model.node_features.use_colours=true "
         "--set distance.data.node_features.use_colours=true",
+        reference="phase1",
     ),
     GroundingVariant(
         "colours_open_neg",
@@ -102,6 +107,7 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         "--set distance.model.node_features.use_colours=true "
         "--set distance.data.node_features.use_colours=true "
         "--set distance.negatives.weight=1.0",
+        reference="colours_open",
     ),
     GroundingVariant(
         "data10x",
@@ -112,6 +118,7 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         "runs/grounding/train_data10x --weights runs/grounding/distance_data10x.safetensors "
         "--set distance.dagger.max_paths=1600 (resumable: graphs are kept per house, the "
         "training state per epoch)",
+        reference="phase1",
     ),
 )
 """The levers' ``F_d`` variants for the ``cpu`` preset, each with the command that trains it
@@ -192,18 +199,20 @@ def trained(variant: GroundingVariant, preset: str) -> bool:
 
 
 def claimed_pairs(rows: Sequence[GroundingRun]) -> list[ClaimedPair]:
-    """Each variant against the first variant (the preset agent's own ``F_d``), per agent,
-    SR and SPL."""
+    """Each variant against its reference (``GroundingVariant.reference``; the first variant,
+    the preset agent's own ``F_d``, by default), per agent, SR and SPL."""
     if not rows:
         return []
-    reference = rows[0].variant.key
-    base = {row.agent_key: row for row in rows if row.variant.key == reference}
-    return [
-        ClaimedPair(row.label, base[row.agent_key].label, "greater", metric)
-        for row in rows
-        if row.variant.key != reference and row.agent_key in base and row.agent_key in PAIRED_AGENTS
-        for metric in ("sr", "spl")
-    ]
+    first = rows[0].variant.key
+    by_key = {(row.variant.key, row.agent_key): row for row in rows}
+    pairs = []
+    for row in rows:
+        reference = row.variant.reference or first
+        base = by_key.get((reference, row.agent_key))
+        if row.variant.key == first or base is None or row.agent_key not in PAIRED_AGENTS:
+            continue
+        pairs += [ClaimedPair(row.label, base.label, "greater", m) for m in ("sr", "spl")]
+    return pairs
 
 
 class _Scorer:
@@ -328,8 +337,9 @@ def grounding_markdown(
             "least 60 %):\n",
             _language_lines(rows, done),
             "## Paired differences\n",
-            "Each variant against the shipped `F_d`, with the same agent (paired on the same "
-            "episodes, 95 % house-bootstrap interval, claimed higher; development results).\n",
+            "Each variant against the one it adds a lever to (a first-phase variant against the "
+            "shipped first phase), with the same agent (paired on the same episodes, 95 % "
+            "house-bootstrap interval, claimed higher; development results).\n",
             findings.strip() + "\n" if findings.strip() else "(no pair finished yet)\n",
             "## Variants\n",
             variants + "\n",
