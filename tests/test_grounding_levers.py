@@ -353,3 +353,42 @@ def test_text_gating_starts_as_no_gate():
     with torch.no_grad():
         gated.gate_out.bias.fill_(1.0)
     assert not torch.allclose(plain(batch, sentence), gated(batch, sentence))
+
+
+def test_a_closed_f_d_opened_keeps_its_words_and_reads_glove_ones(both_levers, tmp_path):
+    """``agent.open_vocabulary``: a checkpoint trained without the open vocabulary reads the
+    words it knows exactly as before, and the others through the bridge."""
+    model, history, config, grown = both_levers
+    closed_config = replace(
+        config, model=replace(config.model, text=replace(config.model.text, open_vocabulary=False))
+    )
+    closed = DistanceFunction(closed_config.model, model.vocab, model.feature_dim, glove=False)
+    state = {k: v for k, v in model.state_dict().items()}
+    closed.load_state_dict(state)
+    opened = DistanceFunction(closed_config.model, model.vocab, model.feature_dim, glove=False)
+    opened.load_state_dict(state)
+    opened.open_vocabulary()
+    known = grown["train"].instructions[0]  # every word of it is in the vocabulary
+    graphs = [grown["train"].graph(0)]
+    np.testing.assert_allclose(
+        closed.predict(graphs, closed.sentence(known))[0],
+        opened.predict(graphs, opened.sentence(known))[0],
+        atol=1e-6,
+    )
+    text = known + " by the crimson armchair"
+    assert int(opened.tokens([text]).max()) >= opened.vocab.num_vocab
+    assert int(closed.tokens([text]).max()) < closed.vocab.num_vocab
+
+
+def test_data_check_counts_the_glove_words_for_an_open_reader():
+    from dreamwalker.commands.data_check import reader_vocabulary
+
+    closed = reader_vocabulary(None, "cpu", open_vocabulary=False)
+    opened = reader_vocabulary(None, "cpu", open_vocabulary=True)
+    assert closed.open_words is None and "open vocabulary" in opened.source
+    texts = ["walk up the stairs past the fireplace and stop by the glass doors"]
+    before = vocabulary_coverage(texts, closed.vocabulary, closed.source)
+    after = vocabulary_coverage(
+        texts, opened.vocabulary, opened.source, open_words=opened.open_words
+    )
+    assert before.unknown_types >= 4 and after.unknown_types == 0

@@ -104,6 +104,12 @@ class AgentConfig:
     False replaces the distances only (the probe before 2026-12-22)."""
     forward_steps: int = 40
     """The forward baseline's steps."""
+    open_vocabulary: bool = False
+    """Read the words outside ``F_d``'s vocabulary that GloVe knows through the bridge
+    (``perception.text``: a linear map from GloVe to the trained embeddings, fitted on the
+    vocabulary's own words) instead of as ``<unk>``, whatever the checkpoint was trained with;
+    for instructions people wrote (real R2R-CE). The procedural benchmark's words are nearly all
+    in the vocabulary, so it changes little there."""
     engine: str = "auto"
     """What runs the synthesizer's U-Nets and the waypoint predictor's CNNs: ``torch``,
     ``onnxruntime`` or ``auto`` (ONNX Runtime when installed and equal to torch within

@@ -95,13 +95,19 @@ def data_check(
         help="The F_d checkpoint whose vocabulary the words are counted against: a path or a "
         "shipped name such as distance_cpu_imagined (default: the one the preset's agent plans with).",
     ),
+    open_vocabulary: bool | None = typer.Option(
+        None,
+        "--open-vocabulary/--closed-vocabulary",
+        help="Count the words GloVe knows as known, as an agent with "
+        "--set agent.open_vocabulary=true reads them (default: as the preset's agent).",
+    ),
 ):
     """Validate an episode or ground-truth file and print its statistics or first errors, and
     how many of its instruction words the F_d that would read them does not know."""
     from ..commands.data_check import run_data_check
     from ..data.check import format_report
 
-    report = run_data_check(path, max_errors, preset, distance)
+    report = run_data_check(path, max_errors, preset, distance, open_vocabulary)
     console.print(format_report(report), highlight=False, soft_wrap=True)
     if report.errors:
         raise typer.Exit(1)

@@ -18,11 +18,14 @@ from ..errors import CheckpointError
 from ..planning.distance_model import card_vocabulary
 
 
-def reader_vocabulary(distance: str | Path | None, preset: str) -> ReaderVocabulary:
+def reader_vocabulary(
+    distance: str | Path | None, preset: str, open_vocabulary: bool | None = None
+) -> ReaderVocabulary:
     """The vocabulary of the ``F_d`` checkpoint ``distance`` (None: the one the agent of
-    ``preset`` plans with), named ``F_d NAME`` after the checkpoint; a one-line
-    ``CheckpointError`` naming the file when it is missing or its card has no usable
-    vocabulary."""
+    ``preset`` plans with), named ``F_d NAME`` after the checkpoint, with the GloVe words too
+    when the checkpoint or the reader has the open vocabulary (``open_vocabulary``; None: as
+    the preset's agent, ``agent.open_vocabulary``); a one-line ``CheckpointError`` naming the
+    file when it is missing or its card has no usable vocabulary."""
     from ..config import preset as preset_config
 
     path = resolve("distance", distance or preset_config(preset).agent.checkpoints.distance, preset)
@@ -32,7 +35,9 @@ def reader_vocabulary(distance: str | Path | None, preset: str) -> ReaderVocabul
     except ValueError as error:
         raise CheckpointError(f"{path}: {error}") from None
     text = ((card.get("config") or {}).get("text")) or {}
-    if text.get("open_vocabulary"):
+    if open_vocabulary is None:
+        open_vocabulary = preset_config(preset).agent.open_vocabulary
+    if text.get("open_vocabulary") or open_vocabulary:
         from ..perception.text import GloveWords, load_glove
 
         name = f"F_d {portable_name(path)} with the GloVe words (open vocabulary)"
@@ -41,13 +46,17 @@ def reader_vocabulary(distance: str | Path | None, preset: str) -> ReaderVocabul
 
 
 def run_data_check(
-    path: Path, max_errors: int, preset: str = "cpu", distance: str | Path | None = None
+    path: Path,
+    max_errors: int,
+    preset: str = "cpu",
+    distance: str | Path | None = None,
+    open_vocabulary: bool | None = None,
 ) -> CheckReport:
     """``check_file`` of ``path`` with the coverage of its instructions by the vocabulary of
-    ``distance`` (as ``reader_vocabulary``); a checkpoint that cannot be read leaves the
-    report's ``coverage_note`` saying so instead."""
+    ``distance`` (as ``reader_vocabulary``, ``open_vocabulary`` too); a checkpoint that cannot
+    be read leaves the report's ``coverage_note`` saying so instead."""
     try:
-        reader = reader_vocabulary(distance, preset)
+        reader = reader_vocabulary(distance, preset, open_vocabulary)
     except CheckpointError as error:
         report = check_file(path, max_errors=max_errors)
         return replace(report, coverage_note=str(error)) if report.kind == "episodes" else report

@@ -90,6 +90,8 @@ def _distance_function(setting: AgentConfig, preset: str):
     given = setting.checkpoints.distance
     distance = load("distance", given, preset, fresh=True)  # the engine swaps its parts
     weights = resolve("distance", given, preset)
+    if setting.open_vocabulary:
+        distance.open_vocabulary()
     return accelerate_distance(distance, weights, setting.engine)
 
 
@@ -220,7 +222,7 @@ AGENTS: dict[str, AgentSpec] = {
             "greedy",
             "greedy selection by F_d",
             _build_greedy,
-            _WAYPOINT_LOOP | {"greedy"},
+            _WAYPOINT_LOOP | {"greedy", "open_vocabulary"},
             _with_segmenter(("waypoints", "distance")),
             _sees_ground_truth,
         ),
@@ -228,7 +230,7 @@ AGENTS: dict[str, AgentSpec] = {
             "tuned-greedy",
             "greedy selection by F_d, its stop rules tuned on val_unseen",
             _build_tuned_greedy,
-            _WAYPOINT_LOOP | {"tuned_greedy"},
+            _WAYPOINT_LOOP | {"tuned_greedy", "open_vocabulary"},
             _with_segmenter(("waypoints", "distance")),
             _sees_ground_truth,
         ),

@@ -119,6 +119,20 @@ class DistanceFunction(nn.Module):
         self._centres = torch.from_numpy(config.bin_centres_m)
         self._stop_bins = int(round(config.stop_radius_m / config.bin_width_m))
 
+    def open_vocabulary(self) -> None:
+        """From now on, read the words outside the vocabulary that GloVe knows through the
+        bridge (``perception.text``), keeping every trained weight: the instruction encoder is
+        rebuilt with ``open_vocabulary`` and the trained state copied in. Needs the GloVe
+        package; a no-op when the encoder already has the open vocabulary."""
+        if self.text.glove is not None:
+            return
+        config = replace(self.config.text, open_vocabulary=True, use_glove=False)
+        encoder = InstructionEncoder.from_vocabulary(self.vocab, config)
+        encoder.load_state_dict(self.text.state_dict())
+        encoder.train(self.text.training)
+        self.text = encoder
+        self.config = replace(self.config, text=replace(self.config.text, open_vocabulary=True))
+
     @property
     def has_stop(self) -> bool:
         """Whether this ``F_d`` gives stop probabilities (the distribution output)."""
