@@ -97,6 +97,18 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         reference="phase1",
     ),
     GroundingVariant(
+        "colours_open_imagined",
+        "+ class colours, open vocabulary (both phases)",
+        "runs/grounding/distance_colours_open_imagined.safetensors",
+        "dreamwalker train distance --preset cpu --data DIR --init "
+        "runs/grounding/distance_colours_open.safetensors --imagined-fraction 0.5 --epochs 6 "
+        "--set distance.dagger.rounds=0 --set distance.model.text.open_vocabulary=true "
+        "--set distance.model.node_features.use_colours=true "
+        "--set distance.data.node_features.use_colours=true --run-dir "
+        "runs/grounding/train_colours_open_imagined --weights "
+        "runs/grounding/distance_colours_open_imagined.safetensors",
+    ),
+    GroundingVariant(
         "colours_open_neg",
         "+ class colours, open vocabulary, hard negatives (first phase)",
         "runs/grounding/distance_colours_open_neg.safetensors",
