@@ -10,17 +10,17 @@ import shlex
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..data.digest import recorded_digest
 from ..errors import DreamwalkerError
-from ..evaluation.failure_diagnosis import classify_failure, failure_json, summarise_failures
+from ..evaluation.failure_diagnosis import (
+    FailureClassifier,
+    failure_json,
+    never_within_share,
+    summarise_failures,
+)
 from ..evaluation.results_file import CONFIG_JSON, load_results
-from ..evaluation.session import benchmark_config, split_episodes, split_ground_truth
 from ..experiments.diagnosis_page import diagnosis_markdown
 from ..paths import atomic_write_bytes, ensure_output_dirs
-from ..world.house import build_house
-from ..world.scene import house_seed
 
 
 class DiagnosisError(DreamwalkerError):
@@ -46,36 +46,12 @@ def run_diagnose(*, run: Path, data: Path, out: Path, preset: str = "cpu") -> st
             f"benchmark {here[:12]}"
         )
     records = load_results(run)
-    episodes = {str(e.episode_id): e for e in split_episodes(data, split)}
-    truth = split_ground_truth(data, split) or {}
-    house = benchmark_config(data, preset).world.house
-    layouts: dict[str, object] = {}
-    failures = []
-    for number, record in enumerate(records, start=1):
-        key = str(record["episode_id"])
-        episode = episodes.get(key)
-        if episode is None or episode.goal_position is None:
-            raise DiagnosisError(
-                f"{run}: record {number} (episode {key}): field 'episode_id' names no episode "
-                f"with a goal in {data}'s {split} split"
-            )
-        scene = str(record["scene_id"])
-        if scene not in layouts:
-            seed = house_seed(scene)
-            layouts[scene] = None if seed is None else build_house(seed, house)
-        goal = np.asarray(episode.goal_position, dtype=np.float64)[[0, 2]]
-        walk = truth[key].locations if key in truth else episode.reference_path
-        path = np.asarray(walk if walk else [episode.goal_position], dtype=np.float64)[:, [0, 2]]
-        failure = classify_failure(record, layouts[scene], goal, path)
-        if failure is not None:
-            failures.append(failure)
+    try:
+        failures = FailureClassifier(data, split, preset).failures(records)
+    except ValueError as error:
+        raise DiagnosisError(f"{run}: {error}") from None
     summary = summarise_failures(failures, len(records))
-    with_metrics = [r for r in records if r.get("metrics")]
-    summary["never_within_m"] = (
-        sum(1 for r in with_metrics if float(r["metrics"]["osr"]) < 0.5) / len(with_metrics)
-        if with_metrics
-        else None
-    )
+    summary["never_within_m"] = never_within_share(records)
     command = "dreamwalker diagnose " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     ensure_output_dirs(out.parent)
     page = diagnosis_markdown(summary, str(run), agent, split, ran_on, command)

@@ -274,6 +274,62 @@ def classify_failure(
     )
 
 
+class FailureClassifier:
+    """Classifies a run's records against one split of a benchmark folder: reads its goals,
+    dense reference walks (ground truth) and the houses' layouts, each house built once.
+    Scorer-side only."""
+
+    def __init__(self, data, split: str, preset: str = "cpu"):
+        from .session import benchmark_config, split_episodes, split_ground_truth
+
+        self.data, self.split = data, split
+        self.episodes = {str(e.episode_id): e for e in split_episodes(data, split)}
+        self.truth = split_ground_truth(data, split) or {}
+        self.house = benchmark_config(data, preset).world.house
+        self._layouts: dict[str, HouseLayout | None] = {}
+
+    def layout(self, scene_id: str) -> HouseLayout | None:
+        """The layout of a procedural house (None for a mesh scene), built once."""
+        if scene_id not in self._layouts:
+            from ..world.house import build_house
+            from ..world.scene import house_seed
+
+            seed = house_seed(scene_id)
+            self._layouts[scene_id] = None if seed is None else build_house(seed, self.house)
+        return self._layouts[scene_id]
+
+    def failures(self, records: Sequence[Mapping[str, Any]]) -> list[EpisodeFailure]:
+        """``classify_failure`` of every record that failed, in record order. Raises
+        ``ValueError`` naming the record and the field when a record's episode is not in the
+        split or has no goal."""
+        out = []
+        for number, record in enumerate(records, start=1):
+            key = str(record["episode_id"])
+            episode = self.episodes.get(key)
+            if episode is None or episode.goal_position is None:
+                raise ValueError(
+                    f"record {number} (episode {key}): field 'episode_id' names no episode "
+                    f"with a goal in {self.data}'s {self.split} split"
+                )
+            goal = np.asarray(episode.goal_position, dtype=np.float64)[[0, 2]]
+            walk = self.truth[key].locations if key in self.truth else episode.reference_path
+            points = walk if walk else [episode.goal_position]
+            path = np.asarray(points, dtype=np.float64)[:, [0, 2]]
+            failure = classify_failure(record, self.layout(str(record["scene_id"])), goal, path)
+            if failure is not None:
+                out.append(failure)
+        return out
+
+
+def never_within_share(records: Sequence[Mapping[str, Any]]) -> float | None:
+    """Share of the records (with metrics) that never came within the success radius of the
+    goal (oracle success 0); None when no record has metrics."""
+    scored = [r for r in records if r.get("metrics")]
+    if not scored:
+        return None
+    return sum(1 for r in scored if float(r["metrics"]["osr"]) < 0.5) / len(scored)
+
+
 # ----------------------------------------------------------------------------- summary
 
 
@@ -348,9 +404,11 @@ __all__ = [
     "ON_PATH_M",
     "ROOM_VIEWS",
     "EpisodeFailure",
+    "FailureClassifier",
     "StopReading",
     "classify_failure",
     "failure_json",
+    "never_within_share",
     "path_projection",
     "room_near",
     "room_reached",

@@ -22,20 +22,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..checkpoint_kinds import resolve
 from ..errors import CheckpointError
 from ..evaluation.distance_probe import probe_metrics
-from ..evaluation.failure_diagnosis import classify_failure, summarise_failures
+from ..evaluation.failure_diagnosis import (
+    FailureClassifier,
+    never_within_share,
+    summarise_failures,
+)
 from ..evaluation.paired import counted
 from ..evaluation.results_file import load_results
-from ..evaluation.session import benchmark_config, eval_config, split_episodes, split_ground_truth
+from ..evaluation.session import eval_config
 from ..evaluation.tables import Column, results_table_markdown
 from ..paths import ensure_output_dirs
 from ..training.run_options import QuietProgress, RunProgress
-from ..world.house import build_house
-from ..world.scene import house_seed
 from .ablation_subset import ablation_subset
 from .paired_section import ClaimedPair, paired_section
 from .run_digests import digests_section, run_digests
@@ -227,33 +227,6 @@ def claimed_pairs(rows: Sequence[GroundingRun]) -> list[ClaimedPair]:
     return pairs
 
 
-class _Scorer:
-    """Reads goals, reference walks and layouts for the grounding columns (scorer-side)."""
-
-    def __init__(self, data: Path, split: str, preset: str):
-        self.episodes = {str(e.episode_id): e for e in split_episodes(data, split)}
-        self.truth = split_ground_truth(data, split) or {}
-        self.house = benchmark_config(data, preset).world.house
-        self.layouts: dict[str, Any] = {}
-
-    def failures(self, records: Sequence[Mapping[str, Any]]) -> list:
-        out = []
-        for record in records:
-            key = str(record["episode_id"])
-            episode = self.episodes[key]
-            scene = str(record["scene_id"])
-            if scene not in self.layouts:
-                seed = house_seed(scene)
-                self.layouts[scene] = None if seed is None else build_house(seed, self.house)
-            walk = self.truth[key].locations if key in self.truth else episode.reference_path
-            path = np.asarray(walk, dtype=np.float64)[:, [0, 2]]
-            goal = np.asarray(episode.goal_position, dtype=np.float64)[[0, 2]]
-            failure = classify_failure(record, self.layouts[scene], goal, path)
-            if failure is not None:
-                out.append(failure)
-        return out
-
-
 def language_costs(
     rows: Sequence[GroundingRun], done: Mapping[str, Mapping[str, Any]]
 ) -> dict[str, float]:
@@ -269,12 +242,14 @@ def language_costs(
     return out
 
 
-def grounding_columns(records: Sequence[Mapping[str, Any]], scorer: _Scorer) -> dict[str, float]:
+def grounding_columns(
+    records: Sequence[Mapping[str, Any]], classifier: FailureClassifier
+) -> dict[str, float]:
     """The ``GROUNDING_COLUMNS`` of one run's records."""
     probe = probe_metrics(records)
-    summary = summarise_failures(scorer.failures(records), len(records))
+    summary = summarise_failures(classifier.failures(records), len(records))
     classes = summary["classes"]
-    never = sum(1 for r in records if float(r["metrics"]["osr"]) < 0.5) / max(len(records), 1)
+    never = never_within_share(records)
 
     def share(*names: str) -> float:
         return sum(classes[n]["of_all"] or 0.0 for n in names)
@@ -283,7 +258,7 @@ def grounding_columns(records: Sequence[Mapping[str, Any]], scorer: _Scorer) -> 
         "sibling_right": probe.get("sibling_right", float("nan")),
         "within_auroc": probe.get("within_auroc", float("nan")),
         "mae_m": probe.get("mae_m", float("nan")),
-        "never_within": never,
+        "never_within": float("nan") if never is None else never,
         "passed_goal": share("passed_goal"),
         "goal_room": share("goal_room"),
         "short_on_path": share("short_on_path"),
@@ -398,14 +373,14 @@ def run_grounding_experiment(
         for row in rows
     ]  # fmt: skip
     sweep = PageSweep(data, runs, planned, {subset.split: subset.split_size})
-    scorer = _Scorer(data, subset.split, preset)
+    classifier = FailureClassifier(data, subset.split, preset)
     scored: dict[str, dict[str, float]] = {}
 
     def rewrite() -> str:
         done = sweep.finished()
         for key in done:
             if key not in scored:
-                scored[key] = grounding_columns(load_results(runs / key), scorer)
+                scored[key] = grounding_columns(load_results(runs / key), classifier)
         folders = {row.label: runs / row.key for row in rows if row.key in done}
         findings, records = paired_section(pairs, folders)
         digests = run_digests({key: runs / key for key in done})
