@@ -21,7 +21,7 @@ def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
     assert variants[0].checkpoint == "distance_cpu_imagined"
     assert set(TRAINED_VARIANTS) <= set(variants)
     rows = plan_rows(variants)
-    assert len(rows) == 4 * len(variants)
+    assert len(rows) == 6 * len(variants)
     pairs = claimed_pairs(rows)
     labels = {(row.variant.key, row.agent_key): row.label for row in rows}
     assert {p.metric for p in pairs} == {"sr", "spl"}
@@ -35,7 +35,7 @@ def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
         for agent in ("tuned", "dw", "dw_h0"):
             found = [p for p in pairs if p.row == labels[(variant, agent)]]
             assert {p.reference for p in found} == {labels[(reference, agent)]}
-    assert not any("swapped" in p.row for p in pairs)
+    assert not any("swapped" in p.row or "stop probability 0." in p.row for p in pairs)
     for row in rows:
         assert row.assignments()[0] == f"agent.checkpoints.distance={row.variant.checkpoint}"
 

@@ -156,13 +156,19 @@ AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...], bool], ...] = (
     ("dw", "dreamwalker", (), False),
     ("dw_h0", "dreamwalker", (("agent.search.horizon", 0),), False),
     ("tuned_swapped", "tuned-greedy", (), True),
+    ("tuned_p70", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.7),), False),
+    ("tuned_p50", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.5),), False),
 )
-"""Per ``F_d``: the agents that plan with it (key, agent, settings, swapped instructions)."""
+"""Per ``F_d``: the agents that plan with it (key, agent, settings, swapped instructions).
+The last two retune tuned greedy's stop threshold (0.9, chosen on the shipped ``F_d``) for a
+variant whose stop probabilities are calibrated otherwise; they are shown, not paired."""
 AGENT_LABELS = {
     "tuned": "tuned greedy",
     "dw": "Dreamwalker",
     "dw_h0": "Dreamwalker, horizon 0",
     "tuned_swapped": "tuned greedy, swapped instructions",
+    "tuned_p70": "tuned greedy at stop probability 0.7",
+    "tuned_p50": "tuned greedy at stop probability 0.5",
 }
 PAIRED_AGENTS = ("tuned", "dw", "dw_h0")
 
