@@ -285,25 +285,28 @@ def negative_stop_gap(
     samples: DistanceSamples,
     config: HardNegativeConfig | None = None,
     batch_graphs: int = 64,
+    negatives: Sequence[str | None] | None = None,
 ) -> float:
     """How much the end of the instruction decides the stop: over the nodes within the stop
     radius of the goal, the mean ``P(d < r)`` with each path's first instruction minus with a
-    hard negative of it (``data.hard_negatives``, seeded by ``config.seed``); NaN when no
-    node is near a goal or ``F_d`` has no stop head."""
+    hard negative of it (``negatives``, one per instruction; default ``hard_negative_texts``
+    seeded by ``config.seed``); NaN when no node is near a goal or ``F_d`` has no stop head."""
     if not model.has_stop:
         return math.nan
     config = config or HardNegativeConfig()
     model.eval()
-    negatives = hard_negative_texts(samples, config)
+    if negatives is None:
+        negatives = hard_negative_texts(samples, config)
     firsts = [int(options[0]) for options in samples.path_instructions()]
     offset = len(samples.instructions)
     instructions = list(samples.instructions) + [t or "" for t in negatives]
     gaps = []
     for start in range(0, len(samples), batch_graphs):
         rows = np.arange(start, min(start + batch_graphs, len(samples)))
-        texts = [firsts[int(samples.graph_path[g])] for g in rows]
-        keep = [negatives[t] is not None for t in texts]
-        rows = rows[np.asarray(keep, dtype=bool)]
+        rows = np.array(
+            [g for g in rows if negatives[firsts[int(samples.graph_path[g])]] is not None],
+            dtype=np.int64,
+        )
         if not len(rows):
             continue
         texts = [firsts[int(samples.graph_path[g])] for g in rows]
@@ -413,6 +416,7 @@ def train_distance_function(
     if use_negatives and not model.has_stop:
         raise ValueError("hard negatives train the stop probability: use the distribution output")
     train_negatives = hard_negative_texts(train_samples, negatives) if use_negatives else None
+    eval_negatives = hard_negative_texts(eval_samples, negatives) if model.has_stop else None
 
     def evaluate(m: DistanceFunction) -> dict[str, float]:
         result = evaluate_distance_function(m, eval_samples, train_mean)
@@ -422,7 +426,9 @@ def train_distance_function(
             "val_swapped_mae_m": result.swapped_mae_m,
         }
         if m.has_stop:
-            out["val_negative_stop_gap"] = negative_stop_gap(m, eval_samples, negatives)
+            out["val_negative_stop_gap"] = negative_stop_gap(
+                m, eval_samples, negatives, negatives=eval_negatives
+            )
         return out
 
     steps = -(-len(train_samples) // config.optim.batch_size)
