@@ -337,9 +337,10 @@ def accelerate_distance(distance, weights: Path, engine: str = "auto"):
     network = distance.network
     c = network.config
     try:
-        if c.token_grounding or c.progress_inputs or c.graph_readout:
+        if c.reads_tokens or c.progress_inputs or c.graph_readout:
             raise EngineError(
-                f"{weights}: the ONNX F_d takes no token grounding, progress inputs or readout"
+                f"{weights}: the ONNX F_d takes no token states (token grounding, the "
+                "transformer), progress inputs or readout"
             )
         batch, sentence = _check_graphs(network.feature_dim, network.text_dim)
         graph = DistanceNetworkGraph(network)

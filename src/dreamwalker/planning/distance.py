@@ -81,6 +81,9 @@ from ..world_model.graph import GraphArrays
 EDGE_FEATURE_DIM = 3
 """``(cos theta, sin theta, distance_m)`` per directed edge (eq. 2)."""
 
+ARCHITECTURES = ("gat", "transformer")
+"""``DistanceNetConfig.architecture``'s choices."""
+
 
 @dataclass(frozen=True)
 class DistanceNetConfig:
@@ -123,8 +126,32 @@ class DistanceNetConfig:
     graph_readout: bool = False
     token_grounding: bool = False
     text_gating: bool = False
+    architecture: str = "gat"
+    """``"gat"``: the paper's graph attention network (this module); ``"transformer"``,
+    beyond the paper: the instruction-graph cross-modal transformer of
+    ``planning.cross_modal_distance`` (it reads ``hidden_dim``, ``heads``, ``num_layers``,
+    ``mlp_hidden`` and ``dropout``; the switches above belong to the graph network and are
+    refused with it)."""
+
+    @property
+    def reads_tokens(self) -> bool:
+        """Whether the network reads the instruction's token states (a ``TextEncoding``),
+        not only its sentence vector."""
+        return self.token_grounding or self.architecture == "transformer"
 
     def __post_init__(self) -> None:
+        if self.architecture not in ARCHITECTURES:
+            raise ValueError(
+                f"architecture must be one of {', '.join(ARCHITECTURES)}, got {self.architecture!r}"
+            )
+        if self.architecture == "transformer":
+            own = ("progress_inputs", "graph_readout", "token_grounding", "text_gating")
+            chosen = [name for name in own if getattr(self, name)]
+            if chosen:
+                raise ValueError(
+                    f"{', '.join(chosen)}: switches of the graph network, not of the "
+                    "transformer (it reads positions, every token and a global token itself)"
+                )
         if self.hidden_dim < 1 or self.heads < 1 or self.mlp_hidden < 1:
             raise ValueError("hidden_dim, heads and mlp_hidden must be >= 1")
         if self.hidden_dim % self.heads:
@@ -535,6 +562,7 @@ def predict_distances(
 
 
 __all__ = [
+    "ARCHITECTURES",
     "DistanceNetConfig",
     "DistanceNetwork",
     "GraphBatch",

@@ -11,7 +11,9 @@ node. The pieces:
   deviation (buffers saved with the weights), so visual features and semantic shares of very
   different scales enter the network alike;
 - ``planning.distance.DistanceNetwork`` (eq. 9) predicts ``distance / distance_scale_m`` per
-  node, multiplied back to metres here (a target of order 1 trains faster than one of order 10).
+  node, multiplied back to metres here (a target of order 1 trains faster than one of order 10);
+  or, with ``network.architecture = "transformer"`` (beyond the paper),
+  ``planning.cross_modal_distance.CrossModalDistanceNetwork``, which reads every token state.
 
 Two outputs (``DistanceFunctionConfig.output``):
 
@@ -46,6 +48,7 @@ from ..perception.text import (
     encode_open_instructions,
 )
 from ..world_model.graph import GraphArrays
+from .cross_modal_distance import CrossModalDistanceNetwork
 from .distance import DistanceNetConfig, DistanceNetwork, GraphBatch, collate_graphs
 
 OUTPUTS = ("regression", "distribution")
@@ -113,7 +116,12 @@ class DistanceFunction(nn.Module):
         text_config = config.text if glove else replace(config.text, use_glove=False)
         self.text = InstructionEncoder.from_vocabulary(vocab, text_config)
         outputs = config.bins if config.output == "distribution" else 1
-        self.network = DistanceNetwork(feature_dim, self.text.output_dim, config.network, outputs)
+        network_class = (
+            CrossModalDistanceNetwork
+            if config.network.architecture == "transformer"
+            else DistanceNetwork
+        )
+        self.network = network_class(feature_dim, self.text.output_dim, config.network, outputs)
         self.register_buffer("feature_mean", torch.zeros(feature_dim))
         self.register_buffer("feature_std", torch.ones(feature_dim))
         self._centres = torch.from_numpy(config.bin_centres_m)
@@ -154,10 +162,10 @@ class DistanceFunction(nn.Module):
 
     def encode(self, token_ids: Tensor) -> Tensor | TextEncoding:
         """What the network reads of token ids ``[T, L]``: the sentence vectors ``[T, 2H]``, or
-        with ``network.token_grounding`` the whole ``TextEncoding`` (token states too). Callers
-        pass it on to ``raw`` / ``distances`` unchanged."""
+        with ``network.token_grounding`` or the transformer the whole ``TextEncoding`` (token
+        states too). Callers pass it on to ``raw`` / ``distances`` unchanged."""
         encoding = self.text(token_ids)
-        return encoding if self.config.network.token_grounding else encoding.sentence
+        return encoding if self.config.network.reads_tokens else encoding.sentence
 
     def raw(self, batch: GraphBatch, sentence: Tensor) -> Tensor:
         """The network's output on standardised features: ``[N]`` scaled distances
