@@ -8,7 +8,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from test_distance_function import D, T, _encoding, _row, make_arrays, random_arrays
 
 from dreamwalker.perception.text import TextEncoding
 from dreamwalker.planning.cross_modal_distance import (
@@ -21,6 +20,7 @@ from dreamwalker.planning.distance import (
     collate_graphs,
     predict_distances,
 )
+from test_distance_function import D, T, _encoding, _row, make_arrays, random_arrays
 
 TORCH_THREADS = 1
 """One torch thread for the whole module (``conftest.module_torch_threads``)."""
