@@ -132,6 +132,16 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         "training state per epoch)",
         reference="phase1",
     ),
+    GroundingVariant(
+        "transformer",
+        "instruction-graph cross-modal transformer (first phase)",
+        "runs/grounding/distance_transformer.safetensors",
+        "dreamwalker train distance --preset cpu --data DIR --run-dir "
+        "runs/grounding/train_transformer --weights "
+        "runs/grounding/distance_transformer.safetensors "
+        "--set distance.model.network.architecture=transformer",
+        reference="phase1",
+    ),
 )
 """The levers' ``F_d`` variants for the ``cpu`` preset, each with the command that trains it
 (its checkpoint lies in ``runs/`` until one is shipped)."""
