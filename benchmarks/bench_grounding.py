@@ -1,7 +1,7 @@
 """Mental planning with a grounding lever's ``F_d``: seconds per Dreamwalker decision at the
-``cpu`` preset's agent and search with the shipped ``F_d`` and with the class-colours /
-open-vocabulary ``F_d`` (``DREAMWALKER_BENCH_DISTANCE``, default
-``runs/grounding/distance_colours_open.safetensors``, trained by the command in
+``cpu`` preset's agent and search with the shipped ``F_d`` and with a lever's ``F_d``
+(``DREAMWALKER_BENCH_DISTANCE``, default the cross-modal transformer,
+``runs/grounding/distance_transformer.safetensors``, trained by the command in
 ``experiments/grounding.py``), alternating in one run, each twice, on the same episodes and
 setup as ``bench_planning`` (one torch thread, at most ``DECISIONS`` decisions per episode).
 ``ratio`` is lever / shipped: issue 27's goal is at most 1.2. Skipped (one key saying so) when
@@ -27,7 +27,7 @@ from dreamwalker.config import preset
 from dreamwalker.parallel import torch_threads
 from dreamwalker.world.env import VLNCEEnv
 
-DEFAULT_LEVER = "runs/grounding/distance_colours_open.safetensors"
+DEFAULT_LEVER = "runs/grounding/distance_transformer.safetensors"
 
 
 def _planning():
