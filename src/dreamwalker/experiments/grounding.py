@@ -168,10 +168,12 @@ AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...], bool], ...] = (
     ("tuned_swapped", "tuned-greedy", (), True),
     ("tuned_p70", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.7),), False),
     ("tuned_p50", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.5),), False),
+    ("tuned_p95", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.95),), False),
 )
 """Per ``F_d``: the agents that plan with it (key, agent, settings, swapped instructions).
-The last two retune tuned greedy's stop threshold (0.9, chosen on the shipped ``F_d``) for a
-variant whose stop probabilities are calibrated otherwise; they are shown, not paired."""
+The last three retune tuned greedy's stop threshold (0.9, chosen on the shipped ``F_d``) for a
+variant whose stop probabilities are calibrated otherwise (lower for one that stops late,
+higher for one that stops early); they are shown, not paired."""
 AGENT_LABELS = {
     "tuned": "tuned greedy",
     "dw": "Dreamwalker",
@@ -179,6 +181,7 @@ AGENT_LABELS = {
     "tuned_swapped": "tuned greedy, swapped instructions",
     "tuned_p70": "tuned greedy at stop probability 0.7",
     "tuned_p50": "tuned greedy at stop probability 0.5",
+    "tuned_p95": "tuned greedy at stop probability 0.95",
 }
 PAIRED_AGENTS = ("tuned", "dw", "dw_h0")
 
