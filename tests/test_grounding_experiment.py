@@ -7,6 +7,7 @@ import json
 import pytest
 
 from dreamwalker.experiments.grounding import (
+    AGENTS,
     TRAINED_VARIANTS,
     GroundingVariant,
     claimed_pairs,
@@ -21,7 +22,7 @@ def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
     assert variants[0].checkpoint == "distance_cpu_imagined"
     assert set(TRAINED_VARIANTS) <= set(variants)
     rows = plan_rows(variants)
-    assert len(rows) == 6 * len(variants)
+    assert len(rows) == len(AGENTS) * len(variants)
     pairs = claimed_pairs(rows)
     labels = {(row.variant.key, row.agent_key): row.label for row in rows}
     assert {p.metric for p in pairs} == {"sr", "spl"}
@@ -31,6 +32,8 @@ def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
         ("phase1", "shipped"),
         ("colours_open", "phase1"),
         ("colours_open_neg", "colours_open"),
+        ("transformer", "phase1"),
+        ("data10x", "phase1"),
     ):
         for agent in ("tuned", "dw", "dw_h0"):
             found = [p for p in pairs if p.row == labels[(variant, agent)]]
