@@ -18,8 +18,7 @@ from typing import TextIO
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-PLAIN_PROGRESS_S = 30.0
-"""Seconds between two plain progress lines (the evaluation runner's own lines use the same)."""
+from ..evaluation.runner import PLAIN_PROGRESS_S
 
 
 def _clock(seconds: float) -> str:
