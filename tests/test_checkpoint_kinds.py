@@ -42,7 +42,12 @@ def test_the_registry_names_the_four_kinds_their_files_and_commands():
     assert distance.shipped_name("cpu") == "distance_cpu"
     assert distance.shipped_path("cpu") == SHIPPED_DIR / "distance_cpu.safetensors"
     assert distance.train_command("test") == "dreamwalker train distance --preset test"
-    assert distance.shipped_names() == ["distance_cpu", "distance_cpu_imagined", "distance_test"]
+    assert distance.shipped_names() == [
+        "distance_cpu",
+        "distance_cpu_data10x",
+        "distance_cpu_imagined",
+        "distance_test",
+    ]
     with pytest.raises(ValueError, match="choose one of segmenter, waypoints"):
         get_kind("depth")
 
