@@ -55,7 +55,7 @@ from torch import Tensor, nn
 from torch.nn import functional as F
 
 from ..perception.text import TextEncoding
-from .distance import DistanceNetConfig, GraphBatch
+from .distance import DistanceNetConfig, GraphBatch, check_batch_inputs, check_network_widths
 
 NODE_EXTRA_INPUTS = 5
 """Per node beside its features: the visited flag, ``x / 10``, ``z / 10``, distance from the
@@ -164,10 +164,7 @@ class CrossModalDistanceNetwork(nn.Module):
     ):
         super().__init__()
         config = config or DistanceNetConfig(architecture="transformer")
-        if outputs < 1:
-            raise ValueError(f"outputs must be >= 1, got {outputs}")
-        if feature_dim < 0 or text_dim < 1:
-            raise ValueError(f"bad widths: feature_dim={feature_dim}, text_dim={text_dim}")
+        check_network_widths(feature_dim, text_dim, outputs)
         self.feature_dim = int(feature_dim)
         self.text_dim = int(text_dim)
         self.outputs = int(outputs)
@@ -194,18 +191,9 @@ class CrossModalDistanceNetwork(nn.Module):
             raise ValueError(
                 f"token states must be [T, L, {self.text_dim}], got {tuple(text.tokens.shape)}"
             )
-        if batch.node_features.shape[1] != self.feature_dim:
-            raise ValueError(
-                f"node features are {batch.node_features.shape[1]} wide, the network expects "
-                f"{self.feature_dim}"
-            )
         if batch.positions is None:
             raise ValueError("the cross-modal F_d needs the nodes' positions in the batch")
-        if batch.num_graphs and int(batch.graph_text.max()) >= text.tokens.shape[0]:
-            raise ValueError(
-                f"graph_text names instruction row {int(batch.graph_text.max())}, but only "
-                f"{text.tokens.shape[0]} rows were given"
-            )
+        check_batch_inputs(batch, self.feature_dim, text.tokens.shape[0])
         return text
 
     def forward(self, batch: GraphBatch, text: TextEncoding) -> Tensor:

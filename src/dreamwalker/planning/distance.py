@@ -277,6 +277,30 @@ def collate_graphs(
     )
 
 
+def check_network_widths(feature_dim: int, text_dim: int, outputs: int) -> None:
+    """The constructor arguments every ``F_d`` network shares: ``outputs >= 1``, a feature
+    width ``>= 0`` and a text width ``>= 1``; a ``ValueError`` names the bad one."""
+    if outputs < 1:
+        raise ValueError(f"outputs must be >= 1, got {outputs}")
+    if feature_dim < 0 or text_dim < 1:
+        raise ValueError(f"bad widths: feature_dim={feature_dim}, text_dim={text_dim}")
+
+
+def check_batch_inputs(batch: GraphBatch, feature_dim: int, text_rows: int) -> None:
+    """What every ``F_d`` network checks of a batch: its node features are ``feature_dim``
+    wide and ``graph_text`` names only the ``text_rows`` instruction rows given."""
+    if batch.node_features.shape[1] != feature_dim:
+        raise ValueError(
+            f"node features are {batch.node_features.shape[1]} wide, the network expects "
+            f"{feature_dim}"
+        )
+    if batch.num_graphs and int(batch.graph_text.max()) >= text_rows:
+        raise ValueError(
+            f"graph_text names instruction row {int(batch.graph_text.max())}, but only "
+            f"{text_rows} rows were given"
+        )
+
+
 # --------------------------------------------------------------------------------------------
 # The network.
 
@@ -413,11 +437,8 @@ class DistanceNetwork(nn.Module):
     ):
         super().__init__()
         config = config or DistanceNetConfig()
-        if outputs < 1:
-            raise ValueError(f"outputs must be >= 1, got {outputs}")
+        check_network_widths(feature_dim, text_dim, outputs)
         self.outputs = int(outputs)
-        if feature_dim < 0 or text_dim < 1:
-            raise ValueError(f"bad widths: feature_dim={feature_dim}, text_dim={text_dim}")
         self.feature_dim = int(feature_dim)
         self.text_dim = int(text_dim)
         self.config = config
@@ -468,16 +489,7 @@ class DistanceNetwork(nn.Module):
             sentence = sentence.unsqueeze(0)
         if sentence.dim() != 2 or sentence.shape[1] != self.text_dim:
             raise ValueError(f"sentence must be [T, {self.text_dim}], got {tuple(sentence.shape)}")
-        if batch.node_features.shape[1] != self.feature_dim:
-            raise ValueError(
-                f"node features are {batch.node_features.shape[1]} wide, the network expects "
-                f"{self.feature_dim}"
-            )
-        if batch.num_graphs and int(batch.graph_text.max()) >= sentence.shape[0]:
-            raise ValueError(
-                f"graph_text names sentence row {int(batch.graph_text.max())}, but only "
-                f"{sentence.shape[0]} rows were given"
-            )
+        check_batch_inputs(batch, self.feature_dim, sentence.shape[0])
         graph_x = sentence.index_select(0, batch.graph_text)  # [G, T]
         node_graph = batch.node_graph
         parts = [batch.node_features, batch.visited.to(sentence.dtype)[:, None]]
