@@ -43,12 +43,12 @@ def test_overrides_set_nested_fields_with_their_types():
     tuned = replace(
         SearchConfig(), step_cost_per_m=0.1, horizon=2, reward="progress", root_stops=False
     )
-    both_phases = CheckpointsConfig(distance="distance_cpu_imagined")
+    ten_times_the_houses = CheckpointsConfig(distance="distance_cpu_data10x")
     greedy = GreedyConfig(patience=None, stop_probability=0.9)
     assert untouched == replace(
         AgentConfig(),
         search=tuned,
-        checkpoints=both_phases,
+        checkpoints=ten_times_the_houses,
         scope="neighbours",
         stop_probability=0.9,
         tuned_greedy=greedy,

@@ -26,10 +26,10 @@ def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
     pairs = claimed_pairs(rows)
     labels = {(row.variant.key, row.agent_key): row.label for row in rows}
     assert {p.metric for p in pairs} == {"sr", "spl"}
-    # The first phase against the shipped F_d; a first-phase lever against the first phase;
+    # The first phase against both phases; a first-phase lever against the first phase;
     # hard negatives against what they are added to. The swapped runs are not paired.
     for variant, reference in (
-        ("phase1", "shipped"),
+        ("phase1", "both_phases"),
         ("colours_open", "phase1"),
         ("colours_open_neg", "colours_open"),
         ("transformer", "phase1"),

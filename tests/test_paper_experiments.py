@@ -400,19 +400,19 @@ def test_true_distance_mix_replaces_a_fixed_share_of_places():
 
 
 def test_table2_runs_the_phase_of_f_d_the_agent_does_not_use_and_claims_the_second_better():
-    """The cpu agent plans with F_d after both training phases (a shipped name, not a path);
-    Table 2 adds the first phase alone, claimed lower. An agent on the first phase gets the
-    second, claimed higher."""
+    """An agent on F_d after both training phases (a shipped name, not a path) gets the first
+    phase alone in Table 2, claimed lower; an agent on the first phase gets the second, claimed
+    higher. The cpu agent plans with F_d trained on ten times the houses, which has no second
+    phase, so its Table 2 has no phase row."""
     from dreamwalker.checkpoint_io import SHIPPED_DIR, checkpoint_path
     from dreamwalker.experiments.paper_plan import other_phase_distance
 
-    assert preset("cpu").agent.checkpoints.distance == "distance_cpu_imagined"
+    assert preset("cpu").agent.checkpoints.distance == "distance_cpu_data10x"
     assert (
-        checkpoint_path("distance_cpu_imagined")
-        == SHIPPED_DIR / "distance_cpu_imagined.safetensors"
+        checkpoint_path("distance_cpu_data10x") == SHIPPED_DIR / "distance_cpu_data10x.safetensors"
     )
     assert checkpoint_path("runs/x/round_2.safetensors").parts[:2] == ("runs", "x")
-    assert other_phase_distance("cpu") == "distance_cpu"
+    assert other_phase_distance("cpu") is None  # another checkpoint than either phase's
     assert other_phase_distance("test") is None  # the test preset ships one phase only
 
     for other, claim, row in (

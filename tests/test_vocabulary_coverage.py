@@ -133,7 +133,7 @@ def test_docs_tabulate_what_the_f_d_knows_of_each_split(tmp_path):
 
 
 def test_the_real_train_split_is_far_from_covered_by_the_shipped_f_d(shared_data):
-    """The shipped cpu F_d (375 words, trained on generated instructions) against real R2R-CE
+    """The shipped cpu F_d (385 words, trained on generated instructions) against real R2R-CE
     instructions: the file's own vocabulary counts 232 unknown tokens, the F_d's far more."""
     path = shared_data / "r2r_ce_train" / "train.json.gz"
     if not path.is_file():
@@ -142,7 +142,7 @@ def test_the_real_train_split_is_far_from_covered_by_the_shipped_f_d(shared_data
     report = check_file(path, reader=reader)
     coverage = report.coverage
     assert report.episode_stats.unknown_tokens == 232
-    assert coverage.instructions == 10819 and coverage.vocabulary_size == 375
+    assert coverage.instructions == 10819 and coverage.vocabulary_size == 385
     assert coverage.unknown_type_share > 0.8 and coverage.covered_share < 0.25
     assert coverage.unknown_tokens > 100 * report.episode_stats.unknown_tokens
     assert coverage.top_unknown[0][0] == "stairs"

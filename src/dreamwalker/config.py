@@ -140,18 +140,19 @@ def _cpu() -> Config:
     distance = DistanceTrainingConfig(dagger=DaggerConfig(rounds=2))
     # Dreamwalker's step cost and horizon, chosen on the val_unseen ablation subset
     # (docs/protocol.md): 0.1 per metre against 0 and 0.5; horizon 2 against the paper's 4
-    # (and 0) with that step cost. F_d after both of the paper's training phases (§3.2), as
-    # the paper's agent; chosen on the same subset against the first phase alone.
+    # (and 0) with that step cost. F_d trained on ten times the training houses (1,000, first
+    # phase; issue 27): chosen by the rule docs/protocol.md states on the same subset (77.1 SR
+    # against 68.0 for both of the paper's phases on 100 houses); its test run is in the protocol.
     # Greedy selection's rules tuned as hard as the planner's, on the same val_unseen subset
     # (12 runs, docs/protocol.md and docs/results/levers.md): no patience stop, stop once the
     # best visited node's P(d < 3 m) reaches 0.9 (against 0.4-0.8), the neighbour scope, the
-    # final stop and both phases' F_d kept.
+    # final stop kept (tuned with both phases' F_d on 100 houses).
     # The planner's levers (experiments levers, the same subset; the row with the highest SR by
     # the rule docs/protocol.md states): the neighbour scope, the calibrated stop at tuned
     # greedy's threshold (the search answers moves only) and the progress reward; the root
     # move by Q was measured and not taken.
     agent = AgentConfig(
-        checkpoints=CheckpointsConfig(distance="distance_cpu_imagined"),
+        checkpoints=CheckpointsConfig(distance="distance_cpu_data10x"),
         search=SearchConfig(step_cost_per_m=0.1, horizon=2, reward="progress", root_stops=False),
         scope="neighbours",
         stop_probability=0.9,

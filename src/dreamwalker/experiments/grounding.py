@@ -7,8 +7,8 @@ navigation metrics, ``F_d``'s own scores on the graphs the agent built (``distan
 sibling ranking, "within 3 m" AUROC, MAE) and where the failures end (``failure_diagnosis``:
 the share that never came within 3 m, overshot, stopped in the goal's room, short on the path,
 in another room). Each variant is paired, per agent, with the variant it adds one lever to
-(``GroundingVariant.reference``; the first-phase variants with the shipped first phase), SR
-and SPL with 95 % house-bootstrap intervals.
+(``GroundingVariant.reference``; the first-phase variants with the shipped first phase, the
+rest with the first variant), SR and SPL with 95 % house-bootstrap intervals.
 
 A variant is a checkpoint plus the command that trains it; a variant whose checkpoint is not
 there yet is listed as not trained. A finished run is not rerun, a half-done one resumes, and
@@ -77,6 +77,16 @@ class GroundingVariant:
     variant, the preset agent's own ``F_d``."""
 
 
+BOTH_PHASES = GroundingVariant(
+    "both_phases",
+    "both phases, 100 houses (distance_cpu_imagined)",
+    "distance_cpu_imagined",
+    "dreamwalker train distance --preset cpu --data DIR --init "
+    "src/dreamwalker/checkpoints/distance_cpu.safetensors --imagined-fraction 0.5 --epochs 6 "
+    "--set distance.dagger.rounds=0 (README)",
+)
+"""The ``cpu`` page's first variant, the reference of those without their own: the ``F_d`` the
+levers were measured against (the ``cpu`` agent's until ten times the houses replaced it)."""
 FIRST_PHASE = GroundingVariant(
     "phase1",
     "shipped first-phase F_d (distance_cpu)",
@@ -123,8 +133,8 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
     ),
     GroundingVariant(
         "data10x",
-        "ten times the training houses (1,000; the shipped recipe, first phase)",
-        "runs/grounding/distance_data10x.safetensors",
+        "ten times the houses (distance_cpu_data10x, first phase; the cpu agent's)",
+        "distance_cpu_data10x",
         "dreamwalker episodes DIR10X --preset cpu --set benchmark.train_houses=1000, then "
         "dreamwalker train distance --preset cpu --data DIR10X --run-dir "
         "runs/grounding/train_data10x --weights runs/grounding/distance_data10x.safetensors "
@@ -148,17 +158,15 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
 
 
 def default_variants(preset: str) -> tuple[GroundingVariant, ...]:
-    """The preset agent's own ``F_d`` (the reference every variant is paired with), then for
-    ``cpu`` the shipped first-phase ``F_d`` and ``TRAINED_VARIANTS``."""
+    """For ``cpu``: ``F_d`` after both phases on 100 houses (the reference of every variant
+    without its own), the shipped first-phase ``F_d`` and ``TRAINED_VARIANTS``, among them the
+    preset agent's own. For another preset: its agent's own ``F_d`` alone."""
     from ..config import preset as preset_config
 
+    if preset == "cpu":
+        return (BOTH_PHASES, FIRST_PHASE, *TRAINED_VARIANTS)
     own = preset_config(preset).agent.checkpoints.distance or f"distance_{preset}"
-    shipped = GroundingVariant(
-        "shipped", f"shipped F_d ({own})", own, "as shipped (docs/distance.md)"
-    )
-    if preset != "cpu":
-        return (shipped,)
-    return (shipped, FIRST_PHASE, *TRAINED_VARIANTS)
+    return (GroundingVariant("shipped", f"shipped F_d ({own})", own, "as shipped"),)
 
 
 AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...], bool], ...] = (
@@ -171,8 +179,8 @@ AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...], bool], ...] = (
     ("tuned_p95", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.95),), False),
 )
 """Per ``F_d``: the agents that plan with it (key, agent, settings, swapped instructions).
-The last three retune tuned greedy's stop threshold (0.9, chosen on the shipped ``F_d``) for a
-variant whose stop probabilities are calibrated otherwise (lower for one that stops late,
+The last three retune tuned greedy's stop threshold (0.9, chosen on
+``distance_cpu_imagined``) for a variant whose stop probabilities are calibrated otherwise (lower for one that stops late,
 higher for one that stops early); they are shown, not paired."""
 AGENT_LABELS = {
     "tuned": "tuned greedy",
@@ -344,7 +352,7 @@ def grounding_markdown(
             _language_lines(rows, done),
             "## Paired differences\n",
             "Each variant against the one it adds a lever to (a first-phase variant against the "
-            "shipped first phase), with the same agent (paired on the same episodes, 95 % "
+            "shipped first phase, the rest against the first variant), with the same agent (paired on the same episodes, 95 % "
             "house-bootstrap interval, claimed higher; development results).\n",
             findings.strip() + "\n" if findings.strip() else "(no pair finished yet)\n",
             "## Variants\n",
