@@ -36,6 +36,18 @@ def test_every_row_spells_out_its_rules_so_it_means_the_same_whatever_the_defaul
     # The calibrated stop borrows tuned greedy's threshold.
     threshold = eval_config("cpu", {}).agent.tuned_greedy.stop_probability
     assert dict(rows["dw_nb_stop"].settings)["agent.stop_probability"] == threshold
+    # The F_d the levers were chosen with, whatever the preset's F_d has become since; the
+    # first-phase row keeps its own.
+    for row in rows.values():
+        distance = dict(row.settings)["agent.checkpoints.distance"]
+        assert distance == (
+            "distance_cpu" if row.key == "greedy_phase1" else "distance_cpu_imagined"
+        )
+        config = eval_config("cpu", {}, row.assignments())
+        assert config.agent.checkpoints.distance == distance
+    assert eval_config("cpu", {}).agent.checkpoints.distance != "distance_cpu_imagined"
+    unpinned = [r for r in plan_rows("test") if r.key != "greedy_phase1"]
+    assert all("agent.checkpoints.distance" not in dict(r.settings) for r in unpinned)
 
 
 def test_the_preset_names_a_tuned_row_and_the_pairs_judge_against_it():

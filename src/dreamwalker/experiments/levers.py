@@ -30,7 +30,7 @@ part is a separate page (``dreamwalker divergence``).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -226,10 +226,26 @@ def tuned_row(preset: str) -> LeverRun | None:
     return None
 
 
+LEVERS_DISTANCE = {"cpu": "distance_cpu_imagined"}
+"""Per preset, the ``F_d`` every row plans with unless it names its own: the one the levers
+were measured and chosen with (the ``cpu`` agent's until issue 27), so the page means the same
+after the preset's ``F_d`` changed."""
+
+
+def _pinned(row: LeverRun, distance: str | None) -> LeverRun:
+    """``row`` planning with ``distance`` unless it sets ``agent.checkpoints.distance``."""
+    paths = [path for path, _ in row.settings]
+    if distance is None or "agent.checkpoints.distance" in paths:
+        return row
+    return replace(row, settings=(("agent.checkpoints.distance", distance), *row.settings))
+
+
 def plan_rows(preset: str) -> tuple[LeverRun, ...]:
-    """Every run of the page, in the order they run."""
+    """Every run of the page, in the order they run (for ``cpu`` each on ``LEVERS_DISTANCE``
+    unless it names its own ``F_d``)."""
     threshold = preset_config(preset).agent.tuned_greedy.stop_probability
-    return (*GREEDY_ROWS, *lever_rows(threshold), *probe_rows(threshold))
+    rows = (*GREEDY_ROWS, *lever_rows(threshold), *probe_rows(threshold))
+    return tuple(_pinned(row, LEVERS_DISTANCE.get(preset)) for row in rows)
 
 
 def claimed_pairs(preset: str, rows: Sequence[LeverRun]) -> list[ClaimedPair]:
@@ -394,6 +410,7 @@ __all__ = [
     "claimed_pairs",
     "lever_rows",
     "levers_markdown",
+    "LEVERS_DISTANCE",
     "plan_rows",
     "probe_rows",
     "run_levers_experiment",
