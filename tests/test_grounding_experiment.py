@@ -34,6 +34,7 @@ def test_every_variant_is_paired_with_the_variant_it_adds_a_lever_to():
         ("colours_open_neg", "colours_open"),
         ("transformer", "phase1"),
         ("data10x", "phase1"),
+        ("data10x_imagined", "data10x"),
     ):
         for agent in ("tuned", "dw", "dw_h0"):
             found = [p for p in pairs if p.row == labels[(variant, agent)]]

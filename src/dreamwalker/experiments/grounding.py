@@ -143,6 +143,17 @@ TRAINED_VARIANTS: tuple[GroundingVariant, ...] = (
         reference="phase1",
     ),
     GroundingVariant(
+        "data10x_imagined",
+        "ten times the houses + the second phase (imagined visits, 100 houses)",
+        "runs/grounding/distance_data10x_imagined.safetensors",
+        "dreamwalker train distance --preset cpu --data DIR --init "
+        "src/dreamwalker/checkpoints/distance_cpu_data10x.safetensors --imagined-fraction 0.5 "
+        "--epochs 6 --set distance.dagger.rounds=0 --run-dir "
+        "runs/grounding/train_data10x_imagined --weights "
+        "runs/grounding/distance_data10x_imagined.safetensors",
+        reference="data10x",
+    ),
+    GroundingVariant(
         "transformer",
         "instruction-graph cross-modal transformer (first phase)",
         "runs/grounding/distance_transformer.safetensors",
