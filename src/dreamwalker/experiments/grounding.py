@@ -190,8 +190,8 @@ AGENTS: tuple[tuple[str, str, tuple[tuple[str, Any], ...], bool], ...] = (
     ("tuned_p95", "tuned-greedy", (("agent.tuned_greedy.stop_probability", 0.95),), False),
 )
 """Per ``F_d``: the agents that plan with it (key, agent, settings, swapped instructions).
-The last three retune tuned greedy's stop threshold (0.9, chosen on
-``distance_cpu_imagined``) for a variant whose stop probabilities are calibrated otherwise (lower for one that stops late,
+The last three retune tuned greedy's stop threshold (0.9, chosen on ``distance_cpu_imagined``)
+for a variant whose stop probabilities are calibrated otherwise (lower for one that stops late,
 higher for one that stops early); they are shown, not paired."""
 AGENT_LABELS = {
     "tuned": "tuned greedy",
@@ -363,8 +363,9 @@ def grounding_markdown(
             _language_lines(rows, done),
             "## Paired differences\n",
             "Each variant against the one it adds a lever to (a first-phase variant against the "
-            "shipped first phase, the rest against the first variant), with the same agent (paired on the same episodes, 95 % "
-            "house-bootstrap interval, claimed higher; development results).\n",
+            "shipped first phase, the rest against the first variant), with the same agent "
+            "(paired on the same episodes, 95 % house-bootstrap interval, claimed higher; "
+            "development results).\n",
             findings.strip() + "\n" if findings.strip() else "(no pair finished yet)\n",
             "## Variants\n",
             variants + "\n",
