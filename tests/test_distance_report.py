@@ -6,7 +6,13 @@ from __future__ import annotations
 
 import json
 
-from dreamwalker.experiments.distance_page import AGENT_RUNS, CLAIMS, run_distance_report
+from dreamwalker.config import preset
+from dreamwalker.experiments.distance_page import (
+    AGENT_RUNS,
+    CLAIMS,
+    agents_distance,
+    run_distance_report,
+)
 from page_digests import assert_page_digests
 
 TORCH_THREADS = 1
@@ -43,3 +49,14 @@ def test_distance_report_judges_the_benchmark_claims(tiny_benchmark, tmp_path):
             digests[key] = stored["agents"][split][label]["actions_digest"]
             folders[key] = tmp_path / "runs" / key
     assert_page_digests(markdown, digests, folders)
+
+
+def test_the_page_scores_the_f_d_the_agents_plan_with(tmp_path):
+    # The cpu agents plan with a checkpoint other than the preset's first F_d (distance_cpu):
+    # the page follows the agents, and a given checkpoint wins.
+    named = preset("cpu").agent.checkpoints.distance
+    assert named and named != "distance_cpu"
+    assert agents_distance("cpu", None).stem == named
+    assert agents_distance("test", None).stem == "distance_test"
+    given = tmp_path / "mine.safetensors"
+    assert agents_distance("cpu", given) == given

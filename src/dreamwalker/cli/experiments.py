@@ -60,7 +60,9 @@ def experiments_waypoints(
 def experiments_distance(
     data: Benchmark,
     preset: Preset = "cpu",
-    distance: Path | None = typer.Option(None, help="F_d checkpoint (default: the shipped one)."),
+    distance: Path | None = typer.Option(
+        None, help="F_d checkpoint (default: the one the preset's agents plan with)."
+    ),
     out: Markdown = Path("docs/results/distance.md"),
     images: Path = typer.Option(Path("docs/images"), help="Folder for the plot."),
     runs: RunResults = Path("runs/baselines"),

@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checkpoint_kinds import KINDS, load
+from ..checkpoint_kinds import KINDS, load, resolve
+from ..config import preset as preset_config
 from ..evaluation.session import (
     EvalRequest,
     benchmark_config,
@@ -111,6 +112,15 @@ def draw_error_plot(labels: np.ndarray, predicted: np.ndarray, swapped: np.ndarr
     return save_figure(fig, path, dpi=110)
 
 
+def agents_distance(preset: str, distance: Path | None) -> Path:
+    """The ``F_d`` checkpoint the page scores: ``distance`` when given, else the one the
+    preset's agents plan with (``agent.checkpoints.distance``; the preset's shipped
+    ``distance_PRESET`` when that names none)."""
+    if distance:
+        return Path(distance)
+    return resolve("distance", preset_config(preset).agent.checkpoints.distance, preset)
+
+
 def run_distance_report(
     *,
     data: Path,
@@ -125,7 +135,7 @@ def run_distance_report(
     """Score ``F_d`` and the greedy agent; write and return the markdown. ``progress`` shows
     the graphs growing and says which run goes."""
     ensure_output_dirs(out.parent, images, runs)  # fail in one line before any work
-    weights = Path(distance) if distance else KINDS["distance"].shipped_path(preset)
+    weights = agents_distance(preset, distance)
     model = load("distance", weights, preset)
     card = read_card(weights, KIND)
     config = benchmark_config(data, preset)
@@ -201,8 +211,8 @@ def _distance_sections(
         GENERATED,
         "# The distance function F_d and greedy selection\n",
         f"Regenerate with `dreamwalker experiments distance --data DIR --preset {preset}` (here "
-        f"DIR was `{data.name}`), after `dreamwalker train distance --preset {preset}`. The "
-        f"checkpoint is `{weights.name}`, made by `{card.get('command', '?')}` "
+        f"DIR was `{data.name}`). The checkpoint is `{weights.name}` (by default the one the "
+        f"`{preset}` preset's agents plan with), made by `{card.get('command', '?')}` "
         f"(AdamW, learning rate {training.get('learning_rate', '?')}, "
         f"{training.get('epochs', '?')} epochs, batch {training.get('batch_size', '?')}; "
         "the paper's 2.5e-5 is discussed in docs/distance.md).\n",
